@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(hrad VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HRAD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HRAD_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HRAD_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+
+include(cmake/HradTargets.cmake)
+
+find_package(embree 3 REQUIRED)
+find_package(glm REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LMDB REQUIRED IMPORTED_TARGET lmdb)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(Threads REQUIRED)
+
+# Modules, in the order data flows (DESIGN.md): each is one static library.
+add_subdirectory(src/util)
+add_subdirectory(src/geometry)
+add_subdirectory(src/scene)
+add_subdirectory(src/visibility)
+add_subdirectory(tools)
+
+if(HRAD_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(HRAD_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

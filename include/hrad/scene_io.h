@@ -1,0 +1,39 @@
+// Reading and writing scenes. The format follows the file name's extension:
+// .gltf (JSON with external or embedded buffers) or .glb (binary glTF 2.0).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "hrad/scene.h"
+#include "hrad/status.h"
+
+namespace hrad {
+
+class Progress;
+
+struct LoadOptions {
+  // Merge consecutive coplanar triangles of one primitive that share an edge
+  // and form a planar convex quad into one quad polygon (the hierarchy
+  // subdivides quads better than triangle pairs).
+  bool merge_quads = true;
+  Progress* progress = nullptr;
+};
+
+struct LoadReport {
+  size_t merged_quads = 0;
+  std::vector<std::string> warnings;  // e.g. skipped point/line primitives, repairs by ValidateScene
+};
+
+// Loads and validates (ValidateScene) a scene. Errors name the file and the
+// problem: missing or unreadable file, truncated or malformed glTF/JSON,
+// missing buffer, accessor of the wrong type or out of its buffer, index out
+// of range, non-finite value, bad material. Never crashes on bad bytes.
+Expected<Scene> LoadScene(const std::string& path, const LoadOptions& options = {}, LoadReport* report = nullptr);
+
+// Writes a scene (.gltf or .glb by extension). The file is written to a
+// temporary name beside it and renamed, so an existing file is never left
+// half-overwritten. Quads are written as two triangles (v0 v1 v2, v0 v2 v3).
+Status SaveScene(const Scene& scene, const std::string& path);
+
+}  // namespace hrad

@@ -1,0 +1,1 @@
+hrad_module(hrad_geometry glm::glm)

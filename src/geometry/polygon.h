@@ -1,0 +1,43 @@
+// Small geometry on input polygons (triangles and planar convex quads given
+// as 3 or 4 corners), shared by every module above it.
+#pragma once
+
+#include <span>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+namespace hrad::geometry {
+
+// Area vector: normal * area, for a planar polygon with corners in order
+// (Newell's method, exact for planar polygons and stable for slivers).
+inline glm::dvec3 AreaVector(std::span<const glm::vec3> c) {
+  glm::dvec3 n(0.0);
+  for (size_t i = 0; i < c.size(); ++i) {
+    glm::dvec3 a(c[i]), b(c[(i + 1) % c.size()]);
+    n += glm::cross(a, b);
+  }
+  return 0.5 * n;
+}
+
+inline double Area(std::span<const glm::vec3> c) { return glm::length(AreaVector(c)); }
+
+// Unit normal of the front side; (0,0,0) for a degenerate polygon.
+inline glm::vec3 Normal(std::span<const glm::vec3> c) {
+  glm::dvec3 n = AreaVector(c);
+  double len = glm::length(n);
+  return len > 0.0 ? glm::vec3(n / len) : glm::vec3(0.f);
+}
+
+inline glm::vec3 Centroid(std::span<const glm::vec3> c) {
+  glm::dvec3 s(0.0);
+  for (const auto& p : c) s += glm::dvec3(p);
+  return glm::vec3(s / static_cast<double>(c.size()));
+}
+
+// True if the four corners form a planar convex quad: every corner turns the
+// same way around the normal, and no corner is off the plane by more than
+// `rel_tol` times the quad's diameter.
+bool IsPlanarConvexQuad(std::span<const glm::vec3, 4> q, double rel_tol = 1e-4);
+
+}  // namespace hrad::geometry

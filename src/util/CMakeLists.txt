@@ -1,0 +1,1 @@
+hrad_module(hrad_util Threads::Threads)

@@ -1,0 +1,1 @@
+hrad_module(hrad_visibility hrad_scene hrad_util embree)

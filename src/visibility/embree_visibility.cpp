@@ -1,0 +1,2 @@
+#include "visibility/visibility.h"
+// Implementation in progress (issue 2, visibility).

@@ -1,0 +1,37 @@
+#include "commands.h"
+
+#include <cstdio>
+
+#include "util/progress.h"
+
+namespace hrad::cli {
+
+namespace {
+CommandList& Registry() {
+  static CommandList list;
+  return list;
+}
+}  // namespace
+
+bool GlobalOptions::ProgressEnabled() const { return !quiet && Progress::StderrIsTerminal(); }
+
+void RegisterCommands(CLI::App& app, const GlobalOptions& global) {
+  AddGenerateCommand(app, global, Registry());
+  AddInfoCommand(app, global, Registry());
+  AddRenderCommand(app, global, Registry());
+}
+
+int RunSelected(const CLI::App& /*app*/) {
+  for (const Command& c : Registry())
+    if (c.app->parsed()) return c.run();
+  return kExitUsage;
+}
+
+int ReportError(const Status& status) {
+  std::fprintf(stderr, "hrad: error: %s\n", status.message().c_str());
+  return status.code() == StatusCode::kInternal ? kExitInternal : kExitUsage;
+}
+
+void Warn(const std::string& message) { std::fprintf(stderr, "hrad: warning: %s\n", message.c_str()); }
+
+}  // namespace hrad::cli

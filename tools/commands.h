@@ -1,0 +1,43 @@
+// Shared plumbing of the hrad subcommands. Each subcommand lives in its own
+// cmd_NAME.cpp and registers itself through one Add*Command function.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "hrad/status.h"
+
+namespace hrad::cli {
+
+constexpr int kExitOk = 0;
+constexpr int kExitUsage = 1;     // bad input or usage
+constexpr int kExitInternal = 2;  // a bug
+
+struct GlobalOptions {
+  bool quiet = false;
+  // Progress bars: on unless --quiet or stderr is not a terminal.
+  bool ProgressEnabled() const;
+};
+
+// A registered subcommand and what runs it once parsed.
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
+};
+using CommandList = std::vector<Command>;
+
+void AddGenerateCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands);
+void AddInfoCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands);
+void AddRenderCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands);
+
+void RegisterCommands(CLI::App& app, const GlobalOptions& global);
+int RunSelected(const CLI::App& app);
+
+// Prints "hrad: error: MESSAGE" and returns the exit code for its kind.
+int ReportError(const Status& status);
+void Warn(const std::string& message);
+
+}  // namespace hrad::cli

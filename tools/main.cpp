@@ -1,0 +1,31 @@
+// The `hrad` command line: one subcommand per file (cmd_*.cpp), each
+// registered here. Exit codes: 0 ok, 1 bad input or usage, 2 internal error.
+#include <csignal>
+#include <cstdio>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+
+namespace {
+// A failed invariant (HRAD_CHECK, assert) aborts: report it as exit code 2.
+extern "C" void OnAbort(int) { _exit(hrad::cli::kExitInternal); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::signal(SIGABRT, OnAbort);
+  CLI::App app{"hrad: hierarchical radiosity with clustering for huge scenes"};
+  app.set_version_flag("--version", std::string("hrad ") + HRAD_VERSION);
+  app.require_subcommand(1);
+  hrad::cli::GlobalOptions global;
+  app.add_flag("-q,--quiet", global.quiet, "no progress bars");
+  hrad::cli::RegisterCommands(app, global);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int rc = app.exit(e);
+    return rc == 0 ? 0 : hrad::cli::kExitUsage;
+  }
+  return hrad::cli::RunSelected(app);
+}
