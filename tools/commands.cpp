@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "hrad/scene.h"
+#include "hrad/scene_io.h"
 #include "util/progress.h"
 
 namespace hrad::cli {
@@ -33,5 +35,16 @@ int ReportError(const Status& status) {
 }
 
 void Warn(const std::string& message) { std::fprintf(stderr, "hrad: warning: %s\n", message.c_str()); }
+
+Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions& global) {
+  Progress progress("loading " + path, 0, global.ProgressEnabled());
+  LoadOptions options;
+  options.progress = &progress;
+  LoadReport report;
+  Expected<Scene> scene = LoadScene(path, options, &report);
+  progress.Finish();
+  for (const std::string& w : report.warnings) Warn(w);
+  return scene;
+}
 
 }  // namespace hrad::cli

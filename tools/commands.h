@@ -41,3 +41,12 @@ int ReportError(const Status& status);
 void Warn(const std::string& message);
 
 }  // namespace hrad::cli
+
+namespace hrad {
+struct Scene;
+}
+namespace hrad::cli {
+// Loads a scene for a command: progress per the global options, warnings
+// printed on stderr. Errors carry the file name.
+Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions& global);
+}  // namespace hrad::cli
