@@ -1,0 +1,149 @@
+// End-to-end tests of the `hrad` command line: exit codes, messages, and
+// the files it writes, through the real binary.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string ReadFile(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("hrad_cli_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+
+  // Runs hrad with `args` (a shell-quoted string), stdin closed.
+  RunResult Run(const std::string& args) const {
+    const std::string cmd = std::string(HRAD_BINARY_DIR) + "/tools/hrad " + args + " >" + Path("stdout") +
+                            " 2>" + Path("stderr") + " </dev/null";
+    int raw = std::system(cmd.c_str());
+    RunResult r;
+    r.exit_code = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
+    r.out = ReadFile(Path("stdout"));
+    r.err = ReadFile(Path("stderr"));
+    return r;
+  }
+
+  nlohmann::json Info(const std::string& scene) const {
+    RunResult r = Run("info --json " + scene);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out);
+  }
+
+  std::filesystem::path dir_;
+};
+
+TEST_F(CliTest, VersionAndHelp) {
+  RunResult r = Run("--version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("hrad "), std::string::npos);
+  for (const char* sub : {"generate", "generate cornell", "generate hall", "generate furnace", "generate hardcase",
+                          "info", "render"}) {
+    r = Run(std::string(sub) + " --help");
+    EXPECT_EQ(r.exit_code, 0) << sub;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << sub;
+  }
+}
+
+TEST_F(CliTest, UsageErrorsExitWithOne) {
+  EXPECT_EQ(Run("").exit_code, 1);
+  EXPECT_EQ(Run("frobnicate").exit_code, 1);
+  EXPECT_EQ(Run("render").exit_code, 1);  // missing scene and output
+  RunResult r = Run("generate furnace --reflectance 1.5 -o " + Path("f.glb"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--reflectance must be in [0, 1)"), std::string::npos) << r.err;
+  r = Run("generate hall --preset HUGE -o " + Path("h.glb"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("HUGE"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, MissingSceneNamesTheFile) {
+  RunResult r = Run("info " + Path("nothing.glb"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("hrad: error: " + Path("nothing.glb")), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, CornellBoxGeneratesReadsBackAndRenders) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  nlohmann::json info = Info(Path("c.glb"));
+  EXPECT_GE(info["input_polygons"].get<int>(), 17);  // 5 walls + light + 2 x 5 box faces, some split
+  EXPECT_LE(info["input_polygons"].get<int>(), 34);
+  EXPECT_EQ(info["cameras"].get<int>(), 1);
+  EXPECT_GE(info["emitter_polygons"].get<int>(), 1);
+  EXPECT_NEAR(info["bounds_max"][1].get<double>(), 0.5488, 1e-4);
+
+  RunResult r = Run("render " + Path("c.glb") + " -o " + Path("c.png") + " --width 64 --height 64 --spp 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(std::filesystem::file_size(Path("c.png")), 100u);
+  r = Run("render " + Path("c.glb") + " -o " + Path("c.pfm") + " --width 32 --height 16");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(std::filesystem::file_size(Path("c.pfm")), ReadFile(Path("c.pfm")).find("-1.0\n") + 5 + 32 * 16 * 12);
+}
+
+TEST_F(CliTest, RenderWithExplicitCameraAndBadCamera) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  RunResult r = Run("render " + Path("c.glb") + " -o " + Path("c.png") +
+                    " --width 16 --height 16 --camera 0.278,0.273,-0.8,0.278,0.273,0,0,1,0,40");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = Run("render " + Path("c.glb") + " -o " + Path("c.png") + " --camera 1,2,3");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("expected 10 numbers"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, FurnaceAndHardCasesGenerate) {
+  ASSERT_EQ(Run("generate furnace --reflectance 0.9 -o " + Path("f.gltf")).exit_code, 0);
+  nlohmann::json info = Info(Path("f.gltf"));
+  EXPECT_EQ(info["input_polygons"].get<int>(), 6);
+  EXPECT_NEAR(info["area_m2"].get<double>(), 6.0, 1e-5);
+  EXPECT_NEAR(info["emitted_power_w"][0].get<double>(), 6.0, 1e-5);
+  for (const char* name : {"shared-edge", "tiny-light", "coplanar-overlap", "piercing"}) {
+    RunResult r = Run(std::string("generate hardcase ") + name + " -o " + Path("h.glb"));
+    EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    EXPECT_GE(Info(Path("h.glb"))["emitter_polygons"].get<int>(), 1) << name;
+  }
+  EXPECT_EQ(Run("generate hardcase no-such-case -o " + Path("h.glb")).exit_code, 1);
+}
+
+// The paper's halls: input polygon counts within 5% after the glTF round trip.
+TEST_F(CliTest, HallPresetsHaveThePapersPolygonCounts) {
+  for (auto [preset, target] : {std::pair{"SH", 65000.0}, std::pair{"CH", 676000.0}}) {
+    RunResult r = Run(std::string("generate hall --preset ") + preset + " -o " + Path("h.glb"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    nlohmann::json info = Info(Path("h.glb"));
+    EXPECT_NEAR(info["input_polygons"].get<double>(), target, 0.05 * target) << preset;
+    EXPECT_EQ(info["cameras"].get<int>(), 1) << preset;
+  }
+}
+
+TEST_F(CliTest, SameSeedSameBytes) {
+  ASSERT_EQ(Run("generate hall --preset SH --seed 7 -o " + Path("a.glb")).exit_code, 0);
+  ASSERT_EQ(Run("generate hall --preset SH --seed 7 -o " + Path("b.glb")).exit_code, 0);
+  ASSERT_EQ(Run("generate hall --preset SH --seed 8 -o " + Path("c.glb")).exit_code, 0);
+  EXPECT_EQ(ReadFile(Path("a.glb")), ReadFile(Path("b.glb")));
+  EXPECT_NE(ReadFile(Path("a.glb")), ReadFile(Path("c.glb")));
+}
+
+}  // namespace
