@@ -28,6 +28,7 @@ find_package(Threads REQUIRED)
 # Modules, in the order data flows (DESIGN.md): each is one static library.
 add_subdirectory(src/util)
 add_subdirectory(src/geometry)
+add_subdirectory(src/transport)
 add_subdirectory(src/scene)
 add_subdirectory(src/visibility)
 add_subdirectory(tools)

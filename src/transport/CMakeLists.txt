@@ -1,0 +1,1 @@
+hrad_module(hrad_transport hrad_geometry)

@@ -1,0 +1,339 @@
+#include "transport/form_factor.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+#include <glm/geometric.hpp>
+
+#include "geometry/polygon.h"
+#include "util/check.h"
+#include "util/random.h"
+
+namespace hrad::transport {
+
+namespace {
+
+constexpr double kInv2Pi = 0.5 * std::numbers::inv_pi;
+
+// An emitter prepared once for many kernel evaluations.
+struct Emitter {
+  std::span<const glm::vec3> corners;
+  glm::dvec3 normal{0.0};
+  glm::dvec3 centroid{0.0};
+  double diameter = 0.0;
+};
+
+Emitter PrepareEmitter(std::span<const glm::vec3> corners) {
+  Emitter e;
+  e.corners = corners;
+  if (corners.size() < 3) return e;
+  e.normal = glm::dvec3(geometry::Normal(corners));
+  e.centroid = glm::dvec3(geometry::Centroid(corners));
+  e.diameter = Diameter(corners);
+  return e;
+}
+
+// One edge of the contour, from r_a to r_b (both relative to x):
+// angle(r_a, r_b) times the cosine between n and the normal of their plane.
+double EdgeTerm(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& n) {
+  glm::dvec3 c = glm::cross(b, a);
+  double len = glm::length(c);
+  double cosine = glm::dot(a, b);
+  // Degenerate edge (zero or collinear ends): no area swept. With x off the
+  // emitter's plane the ends cannot be opposite, so dropping the term is the
+  // limit; opposite ends mean x is on the edge within rounding, where the
+  // term has no limit and dropping it keeps the sum bounded.
+  if (!(len > 1e-12 * std::sqrt(glm::dot(a, a) * glm::dot(b, b)))) return 0.0;
+  return std::atan2(len, cosine) * glm::dot(n, c) / len;
+}
+
+double Kernel(const Emitter& e, const glm::dvec3& x, const glm::dvec3& n) {
+  // Front side only: x must be strictly in front of the emitter's plane.
+  if (e.corners.size() < 3 || !(e.diameter > 0.0)) return 0.0;
+  double height = glm::dot(e.normal, x - e.centroid);
+  if (!(height > 1e-12 * (e.diameter + glm::length(x - e.centroid)))) return 0.0;
+
+  // Clip to n . (p - x) >= 0 (Sutherland-Hodgman) and sum the clipped contour's
+  // edges as its vertices stream out.
+  glm::dvec3 first(0.0), prev(0.0);
+  bool started = false;
+  double sum = 0.0;
+  auto emit = [&](const glm::dvec3& r) {
+    if (started)
+      sum += EdgeTerm(prev, r, n);
+    else
+      first = r, started = true;
+    prev = r;
+  };
+  glm::dvec3 a = glm::dvec3(e.corners.back()) - x;
+  double da = glm::dot(n, a);
+  for (const glm::vec3& corner : e.corners) {
+    glm::dvec3 b = glm::dvec3(corner) - x;
+    double db = glm::dot(n, b);
+    if ((da >= 0.0) != (db >= 0.0)) emit(a + (da / (da - db)) * (b - a));
+    if (db >= 0.0) emit(b);
+    a = b;
+    da = db;
+  }
+  if (started) sum += EdgeTerm(prev, first, n);
+
+  double f = sum * kInv2Pi;
+  return std::isfinite(f) ? std::clamp(f, 0.0, 1.0) : 0.0;
+}
+
+// Gauss-Legendre nodes and weights on [0, 1], orders 1..kMaxOrder, by Newton
+// iteration on the Legendre polynomial from the Chebyshev guess.
+constexpr int kMaxOrder = 16;
+struct GaussRule {
+  std::array<double, kMaxOrder> t{}, w{};
+};
+
+const GaussRule& Gauss(int order) {
+  static const std::array<GaussRule, kMaxOrder + 1> rules = [] {
+    std::array<GaussRule, kMaxOrder + 1> r{};
+    for (int m = 1; m <= kMaxOrder; ++m) {
+      const double md = m;
+      for (int i = 0; i < m; ++i) {
+        double z = std::cos(std::numbers::pi * (i + 0.75) / (md + 0.5));
+        double dp = 1.0;
+        for (int iter = 0; iter < 100; ++iter) {
+          // P_m(z) and P_m'(z) by the three-term recurrence.
+          double p0 = 1.0, p1 = z;
+          for (int k = 2; k <= m; ++k) {
+            double p2 = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
+            p0 = p1;
+            p1 = p2;
+          }
+          dp = md * (z * p1 - p0) / (z * z - 1.0);
+          double dz = p1 / dp;
+          z -= dz;
+          if (std::abs(dz) < 1e-16) break;
+        }
+        r[m].t[i] = 0.5 * (1.0 - z);
+        r[m].w[i] = 1.0 / ((1.0 - z * z) * dp * dp);  // = (2 / ((1-z^2) P'^2)) / 2
+      }
+    }
+    return r;
+  }();
+  return rules[static_cast<size_t>(order)];
+}
+
+// Receiver: the bilinear map of the unit square onto its corners (a triangle
+// repeats its last corner), with the area element of the map.
+struct ReceiverMap {
+  std::array<glm::dvec3, 4> p;
+  glm::dvec3 normal;
+
+  glm::dvec3 Point(double u, double v) const {
+    return (1.0 - u) * (1.0 - v) * p[0] + u * (1.0 - v) * p[1] + u * v * p[2] + (1.0 - u) * v * p[3];
+  }
+  double Jacobian(double u, double v) const {
+    glm::dvec3 du = (1.0 - v) * (p[1] - p[0]) + v * (p[2] - p[3]);
+    glm::dvec3 dv = (1.0 - u) * (p[3] - p[0]) + u * (p[2] - p[1]);
+    return glm::length(glm::cross(du, dv));
+  }
+};
+
+// A square cell [u0, u0 + h] x [v0, v0 + h] of the parameter square with the
+// rule's value on it (`coarse`) and on its four children (`kids`).
+struct Cell {
+  double u0, v0, h;
+  int depth;
+  double coarse;
+  std::array<double, 4> kids;
+  double Fine() const { return kids[0] + kids[1] + kids[2] + kids[3]; }
+  double Error() const { return std::abs(Fine() - coarse); }
+};
+
+class Integrator {
+ public:
+  Integrator(const ReceiverMap& r, const Emitter& e, int order) : r_(r), e_(e), rule_(Gauss(order)), order_(order) {}
+
+  // Integral of the kernel times the area element over one cell.
+  double Rule(double u0, double v0, double h) {
+    double s = 0.0;
+    for (int i = 0; i < order_; ++i) {
+      double u = u0 + h * rule_.t[i];
+      double row = 0.0;
+      for (int j = 0; j < order_; ++j) {
+        double v = v0 + h * rule_.t[j];
+        row += rule_.w[j] * Kernel(e_, r_.Point(u, v), r_.normal) * r_.Jacobian(u, v);
+      }
+      s += rule_.w[i] * row;
+    }
+    evaluations_ += order_ * order_;
+    return s * h * h;
+  }
+
+  Cell MakeCell(double u0, double v0, double h, int depth, double coarse) {
+    double k = 0.5 * h;
+    return Cell{u0, v0, h, depth, coarse,
+                {Rule(u0, v0, k), Rule(u0 + k, v0, k), Rule(u0, v0 + k, k), Rule(u0 + k, v0 + k, k)}};
+  }
+
+  int evaluations() const { return evaluations_; }
+  int SplitCost() const { return 16 * order_ * order_; }
+
+ private:
+  const ReceiverMap& r_;
+  const Emitter& e_;
+  const GaussRule& rule_;
+  int order_;
+  int evaluations_ = 0;
+};
+
+}  // namespace
+
+double Diameter(std::span<const glm::vec3> polygon) {
+  double d2 = 0.0;
+  for (size_t i = 0; i < polygon.size(); ++i)
+    for (size_t j = i + 1; j < polygon.size(); ++j) {
+      glm::dvec3 v = glm::dvec3(polygon[i]) - glm::dvec3(polygon[j]);
+      d2 = std::max(d2, glm::dot(v, v));
+    }
+  return std::sqrt(d2);
+}
+
+double PointToPolygonFormFactor(const glm::dvec3& x, const glm::dvec3& n, std::span<const glm::vec3> polygon) {
+  return Kernel(PrepareEmitter(polygon), x, n);
+}
+
+double PointToDiskFormFactor(const glm::dvec3& x, const glm::dvec3& n, const glm::dvec3& c, const glm::dvec3& nc,
+                             double area) {
+  glm::dvec3 v = c - x;
+  double d2 = glm::dot(v, v);
+  if (!(d2 > 0.0) || !(area > 0.0)) return 0.0;
+  double d = std::sqrt(d2);
+  double cos_x = glm::dot(n, v) / d;
+  double cos_c = -glm::dot(nc, v) / d;
+  if (!(cos_x > 0.0) || !(cos_c > 0.0)) return 0.0;
+  double f = cos_x * cos_c * area / (std::numbers::pi * d2 + area);
+  return std::isfinite(f) ? std::min(f, 1.0) : 0.0;
+}
+
+double FarFieldFormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter) {
+  if (receiver.size() < 3 || emitter.size() < 3) return 0.0;
+  return PointToDiskFormFactor(glm::dvec3(geometry::Centroid(receiver)), glm::dvec3(geometry::Normal(receiver)),
+                               glm::dvec3(geometry::Centroid(emitter)), glm::dvec3(geometry::Normal(emitter)),
+                               geometry::Area(emitter));
+}
+
+FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
+                                            const FormFactorOptions& options) {
+  HRAD_CHECK(receiver.size() == 3 || receiver.size() == 4);
+  FormFactorResult result;
+  const double area = geometry::Area(receiver);
+  if (!(area > 0.0) || emitter.size() < 3) return result;
+
+  // Set up the receiver's map and the emitter.
+  ReceiverMap map;
+  for (size_t i = 0; i < 4; ++i) map.p[i] = glm::dvec3(receiver[std::min(i, receiver.size() - 1)]);
+  map.normal = glm::dvec3(geometry::Normal(receiver));
+  const Emitter e = PrepareEmitter(emitter);
+  Integrator integrator(map, e, std::clamp(options.order, 1, kMaxOrder));
+
+  // Start from the whole square; keep the cells in a max-heap on their error.
+  auto less_error = [](const Cell& a, const Cell& b) { return a.Error() < b.Error(); };
+  std::vector<Cell> heap;
+  heap.push_back(integrator.MakeCell(0.0, 0.0, 1.0, 0, integrator.Rule(0.0, 0.0, 1.0)));
+  double total = heap[0].Fine(), error = heap[0].Error();
+  double final_total = 0.0, final_error = 0.0;  // cells at the depth limit
+
+  // Split the worst cell until the error estimate meets the tolerance.
+  auto tolerance = [&](double value) { return std::max(options.rel_tol * std::abs(value), options.abs_tol * area); };
+  while (error > tolerance(total + final_total)) {
+    if (heap.empty() || integrator.evaluations() + integrator.SplitCost() > options.max_evaluations) break;
+    std::pop_heap(heap.begin(), heap.end(), less_error);
+    Cell worst = heap.back();
+    heap.pop_back();
+    total -= worst.Fine();
+    error -= worst.Error();
+    if (worst.depth >= options.max_depth) {
+      final_total += worst.Fine();
+      final_error += worst.Error();
+      continue;
+    }
+    double k = 0.5 * worst.h;
+    for (int q = 0; q < 4; ++q) {
+      Cell child = integrator.MakeCell(worst.u0 + k * (q & 1), worst.v0 + k * (q >> 1), k, worst.depth + 1,
+                                       worst.kids[static_cast<size_t>(q)]);
+      total += child.Fine();
+      error += child.Error();
+      heap.push_back(child);
+      std::push_heap(heap.begin(), heap.end(), less_error);
+    }
+  }
+
+  // Sum afresh (the running sums drift by rounding) and normalise by the area.
+  double sum = final_total, err = final_error;
+  for (const Cell& c : heap) sum += c.Fine(), err += c.Error();
+  result.value = std::clamp(sum / area, 0.0, 1.0);
+  result.error = err / area;
+  result.converged = err <= tolerance(sum);
+  result.evaluations = integrator.evaluations();
+  return result;
+}
+
+FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
+                            const FormFactorOptions& options) {
+  if (options.far_field_ratio > 0.0 && receiver.size() >= 3 && emitter.size() >= 3) {
+    double d = glm::length(glm::dvec3(geometry::Centroid(emitter)) - glm::dvec3(geometry::Centroid(receiver)));
+    double size = std::max(Diameter(receiver), Diameter(emitter));
+    if (d > options.far_field_ratio * size) {
+      FormFactorResult r;
+      r.value = FarFieldFormFactor(receiver, emitter);
+      r.error = r.value * (size / d) * (size / d);
+      r.far_field = true;
+      return r;
+    }
+  }
+  return PolygonToPolygonFormFactor(receiver, emitter, options);
+}
+
+void StratifiedPoints(std::span<const glm::vec3> polygon, uint64_t seed, std::span<glm::vec3> out) {
+  HRAD_CHECK(polygon.size() == 3 || polygon.size() == 4);
+  const size_t n = out.size();
+  if (n == 0) return;
+  const glm::dvec3 p0(polygon[0]), p1(polygon[1]), p2(polygon[2]);
+  const glm::dvec3 p3(polygon[polygon.size() - 1]);
+
+  // Choose the area-preserving map of the unit square.
+  auto triangle = [](const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, double u, double v) {
+    double su = std::sqrt(u);
+    return (1.0 - su) * a + su * (1.0 - v) * b + su * v * c;
+  };
+  const bool is_quad = polygon.size() == 4;
+  const bool parallelogram = is_quad && glm::length(p0 + p2 - p1 - p3) <= 1e-6 * Diameter(polygon);
+  const double a1 = 0.5 * glm::length(glm::cross(p1 - p0, p2 - p0));
+  const double a2 = 0.5 * glm::length(glm::cross(p2 - p0, p3 - p0));
+  const double split = a1 + a2 > 0.0 ? a1 / (a1 + a2) : 1.0;
+  auto map = [&](double u, double v) -> glm::dvec3 {
+    if (!is_quad) return triangle(p0, p1, p2, u, v);
+    if (parallelogram) return p0 + u * (p1 - p0) + v * (p3 - p0);
+    if (u < split) return triangle(p0, p1, p2, u / split, v);
+    return triangle(p0, p2, p3, std::min((u - split) / (1.0 - split), 1.0), v);
+  };
+
+  // Rows of strata, one jittered point each.
+  Rng rng(seed);
+  const size_t rows = std::max<size_t>(1, static_cast<size_t>(std::lround(std::sqrt(static_cast<double>(n)))));
+  size_t k = 0;
+  for (size_t j = 0; j < rows; ++j) {
+    const size_t cols = n / rows + (j < n % rows ? 1 : 0);
+    for (size_t i = 0; i < cols; ++i, ++k) {
+      double u = (static_cast<double>(i) + rng.UniformDouble()) / static_cast<double>(cols);
+      double v = (static_cast<double>(j) + rng.UniformDouble()) / static_cast<double>(rows);
+      out[k] = glm::vec3(map(u, v));
+    }
+  }
+}
+
+std::vector<glm::vec3> StratifiedPoints(std::span<const glm::vec3> polygon, int n, uint64_t seed) {
+  std::vector<glm::vec3> points(static_cast<size_t>(std::max(n, 0)));
+  StratifiedPoints(polygon, seed, points);
+  return points;
+}
+
+}  // namespace hrad::transport

@@ -1,0 +1,103 @@
+// Surface-to-surface form factors (geometry only: no visibility).
+//
+// Polygons are 3 or 4 corners (the point kernel takes any convex polygon),
+// counter-clockwise seen from the front; the front normal is
+// geometry::Normal. Arithmetic is double inside, float at the interface.
+//
+// Two estimates of F_{R->E}, the fraction of the power leaving a Lambertian
+// receiver patch R that arrives at the emitter E (equivalently, the fraction
+// of E's radiosity that R gathers):
+//  - the exact kernel: Lambert's contour integral gives the differential-area-
+//    to-polygon form factor in closed form, and R is integrated by adaptive
+//    Gauss-Legendre quadrature that subdivides towards shared or touching
+//    edges, where the integrand is not smooth;
+//  - the far field: the classical point-to-disk approximation at the
+//    centroids, correct to O((size / distance)^2).
+// FormFactor() picks between them by distance over size.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace hrad::transport {
+
+// Exact form factor from the differential area at `x` with unit normal `n`
+// to the convex polygon `polygon`, by Lambert's contour formula
+//   F = 1/(2 pi) sum_i angle(r_i, r_{i+1}) n . unit(r_{i+1} x r_i),  r_i = p_i - x,
+// after clipping the polygon to the half-space in front of x (n . (p - x) >= 0).
+// Only the emitter's front side emits: 0 when x is behind or on its plane.
+// Always finite and in [0, 1], also for x on an edge or corner, and for
+// degenerate edges or a degenerate polygon (0).
+double PointToPolygonFormFactor(const glm::dvec3& x, const glm::dvec3& n, std::span<const glm::vec3> polygon);
+
+// Classical point-to-disk approximation: differential area at `x` (normal `n`)
+// to a disk of area `area` centred at `c` with unit normal `nc`,
+//   F = cos(theta_x) cos(theta_c) area / (pi d^2 + area),
+// exact for a coaxial disk, 0 when either side faces away.
+double PointToDiskFormFactor(const glm::dvec3& x, const glm::dvec3& n, const glm::dvec3& c, const glm::dvec3& nc,
+                             double area);
+
+// Point-to-disk approximation between the centroids of R and E, E taken as a
+// disk of its own area. Cheap; accurate only far away (see FormFactor).
+double FarFieldFormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter);
+
+struct FormFactorOptions {
+  // The adaptive quadrature stops when its error estimate is below
+  // max(rel_tol * F, abs_tol) ...
+  double rel_tol = 1e-3;
+  double abs_tol = 1e-7;
+  // ... or when it reaches one of these limits (then `converged` is false).
+  int max_depth = 12;            // quad-tree levels of the receiver's parameter square
+  int max_evaluations = 100000;  // point-kernel evaluations
+  int order = 3;                 // Gauss-Legendre points per axis and cell, 1..16
+  // FormFactor() uses the far field when the centroids are more than
+  // far_field_ratio times the larger polygon diameter apart; <= 0: never.
+  double far_field_ratio = 10.0;
+};
+
+struct FormFactorResult {
+  double value = 0.0;  // F_{R->E}, in [0, 1]
+  // Estimated absolute error of `value`: for the quadrature, the sum over its
+  // cells of |one rule on the cell - the same rule on its four children|
+  // (conservative: the value is the finer of the two); for the far field,
+  // value * (diameter / distance)^2.
+  double error = 0.0;
+  int evaluations = 0;  // point-kernel evaluations (0 for the far field)
+  bool far_field = false;
+  bool converged = true;  // false if a quadrature limit stopped it first
+};
+
+// F_{R->E} = (1/A_R) integral over R of PointToPolygonFormFactor(x, n_R, E) dx,
+// by globally adaptive quadrature on R's parameter square: each cell carries an
+// order x order tensor Gauss-Legendre rule and the same rule on its four
+// children; the cell with the largest difference is split next. Triangles use
+// the collapsed square (the bilinear map with corners p0 p1 p2 p2).
+// REQUIRES: receiver has 3 or 4 corners (a planar convex quad).
+FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
+                                            const FormFactorOptions& options = {});
+
+// The far field when the polygons are far apart for their size (see
+// FormFactorOptions::far_field_ratio), PolygonToPolygonFormFactor otherwise.
+FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
+                            const FormFactorOptions& options = {});
+
+// Largest distance between two corners.
+double Diameter(std::span<const glm::vec3> polygon);
+
+// `out.size()` jittered stratified points, uniform by area on a triangle or a
+// planar convex quad, the same for the same seed on every platform.
+// Pattern: the unit square is cut into rows = round(sqrt(n)) rows, row j into
+// n/rows columns (the first n % rows rows get one more); stratum k (row-major)
+// gets the point (u, v) = its corner + its size * (two Rng(seed).Uniform()
+// draws, u first). (u, v) is mapped to the polygon by an area-preserving map:
+// a triangle by barycentrics (1 - sqrt(u), sqrt(u) (1 - v), sqrt(u) v); a
+// parallelogram bilinearly; any other quad as the triangles (p0 p1 p2) and
+// (p0 p2 p3), u split between them in proportion to their areas.
+// REQUIRES: polygon has 3 or 4 corners.
+void StratifiedPoints(std::span<const glm::vec3> polygon, uint64_t seed, std::span<glm::vec3> out);
+std::vector<glm::vec3> StratifiedPoints(std::span<const glm::vec3> polygon, int n, uint64_t seed);
+
+}  // namespace hrad::transport

@@ -1,0 +1,338 @@
+// Form factors against closed forms (Howell's catalogue), invariants (a closed
+// enclosure sums to 1, reciprocity) and hard cases (shared and touching edges).
+#include "transport/form_factor.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "geometry/polygon.h"
+#include "util/random.h"
+
+namespace hrad::transport {
+namespace {
+
+using Quad = std::array<glm::vec3, 4>;
+using Tri = std::array<glm::vec3, 3>;
+constexpr double kPi = std::numbers::pi;
+
+// Parallelogram o, o + e1, o + e1 + e2, o + e2: front normal along e1 x e2.
+Quad Rect(glm::vec3 o, glm::vec3 e1, glm::vec3 e2) { return {o, o + e1, o + e1 + e2, o + e2}; }
+
+// Howell C-11: directly opposed parallel a x b rectangles at distance c.
+double HowellParallel(double a, double b, double c) {
+  const double x = a / c, y = b / c;
+  const double x1 = std::sqrt(1 + x * x), y1 = std::sqrt(1 + y * y);
+  return 2.0 / (kPi * x * y) *
+         (std::log(x1 * y1 / std::sqrt(1 + x * x + y * y)) + x * y1 * std::atan(x / y1) +
+          y * x1 * std::atan(y / x1) - x * std::atan(x) - y * std::atan(y));
+}
+
+// Howell C-14: from an l x w rectangle to a perpendicular l x h rectangle
+// sharing the edge of length l.
+double HowellPerpendicular(double l, double w, double h) {
+  const double W = w / l, H = h / l, W2 = W * W, H2 = H * H, S = std::sqrt(W2 + H2);
+  const double log_term = std::log((1 + W2) * (1 + H2) / (1 + W2 + H2)) +
+                          W2 * std::log(W2 * (1 + W2 + H2) / ((1 + W2) * (W2 + H2))) +
+                          H2 * std::log(H2 * (1 + H2 + W2) / ((1 + H2) * (H2 + W2)));
+  return 1.0 / (kPi * W) * (W * std::atan(1 / W) + H * std::atan(1 / H) - S * std::atan(1 / S) + 0.25 * log_term);
+}
+
+double RelErr(double value, double ref) { return std::abs(value - ref) / std::abs(ref); }
+
+TEST(FormFactorTest, HowellClosedFormsAreTheCatalogueValues) {
+  EXPECT_NEAR(HowellParallel(1, 1, 1), 0.19982, 1e-5);
+  EXPECT_NEAR(HowellPerpendicular(1, 1, 1), 0.20004, 1e-5);
+}
+
+TEST(FormFactorTest, ParallelOpposedSquaresMatchHowell) {
+  for (auto [a, b, c] : std::vector<std::array<float, 3>>{{1, 1, 1}, {1, 2, 1}, {2, 1, 0.5f}, {1, 1, 0.1f}}) {
+    Quad r = Rect({0, 0, 0}, {a, 0, 0}, {0, b, 0});
+    Quad e = Rect({0, 0, c}, {0, b, 0}, {a, 0, 0});
+    FormFactorResult f = FormFactor(r, e);
+    double ref = HowellParallel(a, b, c);
+    std::printf("parallel %gx%g at %g: F = %.6f, Howell %.6f, rel err %.2e, est err %.1e, %d evaluations\n",
+                static_cast<double>(a), static_cast<double>(b), static_cast<double>(c), f.value, ref,
+                RelErr(f.value, ref), f.error, f.evaluations);
+    EXPECT_LT(RelErr(f.value, ref), 1e-3);
+    EXPECT_GE(f.error, std::abs(f.value - ref));
+    EXPECT_TRUE(f.converged);
+    EXPECT_FALSE(f.far_field);
+  }
+}
+
+TEST(FormFactorTest, PerpendicularRectanglesSharingAnEdgeMatchHowell) {
+  // {common edge l, receiver width w, emitter height h}
+  for (auto [l, w, h] : std::vector<std::array<float, 3>>{
+           {1, 1, 1}, {1, 1, 2}, {1, 2, 1}, {2, 1, 1}, {1, 0.5f, 3}, {0.3f, 1, 2}, {1, 0.05f, 1}}) {
+    Quad r = Rect({0, 0, 0}, {l, 0, 0}, {0, w, 0});
+    Quad e = Rect({0, 0, 0}, {0, 0, h}, {l, 0, 0});
+    FormFactorResult f = FormFactor(r, e);
+    double ref = HowellPerpendicular(l, w, h);
+    std::printf("perpendicular l=%g w=%g h=%g: F = %.6f, Howell %.6f, rel err %.2e, est err %.1e, %d evaluations\n",
+                static_cast<double>(l), static_cast<double>(w), static_cast<double>(h), f.value, ref,
+                RelErr(f.value, ref), f.error, f.evaluations);
+    EXPECT_LT(RelErr(f.value, ref), 1e-3);
+    EXPECT_GE(f.error, std::abs(f.value - ref));
+    EXPECT_TRUE(f.converged);
+  }
+}
+
+TEST(FormFactorTest, TriangleReceiverMatchesHalfOfASquare) {
+  // By symmetry of the opposed squares about the diagonal, either half of the
+  // receiver square has the square's form factor.
+  Tri r{glm::vec3(0, 0, 0), glm::vec3(1, 0, 0), glm::vec3(1, 1, 0)};
+  Quad e = Rect({0, 0, 1}, {0, 1, 0}, {1, 0, 0});
+  EXPECT_LT(RelErr(FormFactor(r, e).value, HowellParallel(1, 1, 1)), 1e-3);
+}
+
+TEST(FormFactorTest, DifferentialAreaToCoaxialDisk) {
+  constexpr int kSides = 64;
+  for (double radius : {0.25, 1.0, 4.0}) {
+    for (double h : {0.1, 1.0, 3.0}) {
+      // A regular 64-gon facing down at height h (clockwise seen from above).
+      std::vector<glm::vec3> disk;
+      for (int i = 0; i < kSides; ++i) {
+        double phi = -2.0 * kPi * i / kSides;
+        disk.emplace_back(radius * std::cos(phi), radius * std::sin(phi), h);
+      }
+      ASSERT_LT(geometry::Normal(disk).z, -0.999f);
+      double r2 = geometry::Area(disk) / kPi;  // the disk of the polygon's area
+      double ref = r2 / (r2 + h * h);
+      double f = PointToPolygonFormFactor({0, 0, 0}, {0, 0, 1}, disk);
+      EXPECT_LT(RelErr(f, ref), 1e-3) << "R " << radius << " h " << h;
+      double disk_ff = PointToDiskFormFactor({0, 0, 0}, {0, 0, 1}, {0, 0, h}, {0, 0, -1}, kPi * radius * radius);
+      EXPECT_NEAR(disk_ff, radius * radius / (radius * radius + h * h), 1e-12);
+    }
+  }
+}
+
+TEST(FormFactorTest, ClosedCubeSumsToOne) {
+  const std::array<Quad, 6> cube{
+      Rect({-1, -1, -1}, {2, 0, 0}, {0, 2, 0}), Rect({-1, -1, 1}, {0, 2, 0}, {2, 0, 0}),
+      Rect({-1, -1, -1}, {0, 2, 0}, {0, 0, 2}), Rect({1, -1, -1}, {0, 0, 2}, {0, 2, 0}),
+      Rect({-1, -1, -1}, {0, 0, 2}, {2, 0, 0}), Rect({-1, 1, -1}, {2, 0, 0}, {0, 0, 2})};
+  Rng rng(7);
+  for (int trial = 0; trial < 200; ++trial) {
+    glm::dvec3 x(rng.Range(-0.99f, 0.99f), rng.Range(-0.99f, 0.99f), rng.Range(-0.99f, 0.99f));
+    glm::dvec3 n = glm::normalize(glm::dvec3(rng.Range(-1, 1), rng.Range(-1, 1), rng.Range(-1, 1)) + 1e-9);
+    double sum = 0.0;
+    for (const Quad& face : cube) sum += PointToPolygonFormFactor(x, n, face);
+    EXPECT_NEAR(sum, 1.0, 1e-6) << trial;
+  }
+  // A point on the floor of the cube, looking up: the other five faces.
+  double sum = 0.0;
+  for (const Quad& face : cube) sum += PointToPolygonFormFactor({0.3, -0.4, -1}, {0, 0, 1}, face);
+  EXPECT_NEAR(sum, 1.0, 1e-6);
+}
+
+TEST(FormFactorTest, DegeneratePointsAreFiniteAndBounded) {
+  Quad floor = Rect({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+  Quad wall = Rect({0, 0, 0}, {0, 0, 1}, {1, 0, 0});
+  // On the shared edge, at its corner, on the emitter's plane, on the emitter.
+  for (glm::dvec3 x : {glm::dvec3(0.5, 0, 0), glm::dvec3(0, 0, 0), glm::dvec3(1, 0, 0), glm::dvec3(2, 0, 0.5),
+                       glm::dvec3(0.5, 0, 0.5), glm::dvec3(0.5, 1e-30, 0)}) {
+    for (glm::dvec3 n : {glm::dvec3(0, 0, 1), glm::dvec3(0, 1, 0), glm::dvec3(0, 0.6, 0.8), glm::dvec3(0.0)}) {
+      double f = PointToPolygonFormFactor(x, n, wall);
+      EXPECT_TRUE(std::isfinite(f));
+      EXPECT_GE(f, 0.0);
+      EXPECT_LE(f, 1.0);
+    }
+  }
+  // Just above the shared edge the wall fills half of the hemisphere.
+  EXPECT_NEAR(PointToPolygonFormFactor({0.5, 1e-7, 0}, {0, 0, 1}, wall), 0.5, 1e-5);
+  // Behind the emitter, and from behind the receiver's own plane.
+  EXPECT_EQ(PointToPolygonFormFactor({0.5, -0.5, 0.5}, {0, 1, 0}, wall), 0.0);
+  EXPECT_EQ(PointToPolygonFormFactor({0.5, 0.5, -1}, {0, 0, -1}, floor), 0.0);
+  EXPECT_EQ(PointToPolygonFormFactor({0.5, 0.5, 1}, {0, 0, -1}, Rect({0, 0, 2}, {0, 1, 0}, {1, 0, 0})), 0.0);
+  // Degenerate emitters: repeated corners, a zero-area polygon, NaN.
+  Quad repeated{glm::vec3(0, 0, 1), glm::vec3(0, 1, 1), glm::vec3(0, 1, 1), glm::vec3(1, 0, 1)};
+  double f = PointToPolygonFormFactor({0.2, 0.2, 0}, {0, 0, 1}, repeated);
+  Tri tri{glm::vec3(0, 0, 1), glm::vec3(0, 1, 1), glm::vec3(1, 0, 1)};
+  EXPECT_NEAR(f, PointToPolygonFormFactor({0.2, 0.2, 0}, {0, 0, 1}, tri), 1e-12);
+  Quad line{glm::vec3(0, 0, 1), glm::vec3(1, 0, 1), glm::vec3(2, 0, 1), glm::vec3(3, 0, 1)};
+  EXPECT_EQ(PointToPolygonFormFactor({0, 0, 0}, {0, 0, 1}, line), 0.0);
+  EXPECT_EQ(PointToPolygonFormFactor({NAN, 0, 0}, {0, 0, 1}, tri), 0.0);
+  // Polygon pairs that touch at a corner or lie in one plane.
+  Quad corner = Rect({1, 1, 0}, {0, 0, 1}, {1, 0, 0});
+  for (const Quad& e : {corner, Rect({1, 0, 0}, {1, 0, 0}, {0, 1, 0}), wall}) {
+    FormFactorResult r = FormFactor(floor, e);
+    EXPECT_TRUE(std::isfinite(r.value) && std::isfinite(r.error));
+    EXPECT_GE(r.value, 0.0);
+    EXPECT_LE(r.value, 1.0);
+  }
+}
+
+TEST(FormFactorTest, FarFieldConvergesToTheExactValue) {
+  FormFactorOptions fine;
+  fine.rel_tol = 1e-7;
+  fine.abs_tol = 0.0;
+  // Opposed squares, and a tilted, offset triangle.
+  for (int config = 0; config < 2; ++config) {
+    double previous = 1.0;
+    for (double ratio : {11.0, 20.0, 40.0}) {
+      const float d = static_cast<float>(ratio * std::sqrt(2.0));  // diameter of the unit square
+      Quad r = Rect({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+      std::vector<glm::vec3> e;
+      if (config == 0) {
+        Quad q = Rect({0, 0, d}, {0, 1, 0}, {1, 0, 0});
+        e.assign(q.begin(), q.end());
+      } else {
+        glm::vec3 c = d * glm::normalize(glm::vec3(0.3f, 0.2f, 0.9f));
+        e = {c, c + glm::vec3(0, 0.8f, -0.5f), c + glm::vec3(0.9f, 0.3f, -0.7f)};
+      }
+      ASSERT_LT(glm::dot(geometry::Normal(e), geometry::Centroid(e) - geometry::Centroid(r)), 0.f);
+      double exact = PolygonToPolygonFormFactor(r, e, fine).value;
+      double far = FarFieldFormFactor(r, e);
+      FormFactorResult picked = FormFactor(r, e);
+      double rel = RelErr(far, exact);
+      EXPECT_LT(rel, 0.01) << "config " << config << " ratio " << ratio;
+      EXPECT_LT(rel, previous);
+      EXPECT_TRUE(picked.far_field);
+      EXPECT_EQ(picked.value, far);
+      EXPECT_GE(picked.error, std::abs(far - exact)) << "config " << config << " ratio " << ratio;
+      previous = rel;
+    }
+  }
+}
+
+// A random triangle or parallelogram of size 0.1..1 facing any way.
+std::vector<glm::vec3> RandomPolygon(Rng& rng, glm::vec3 centre) {
+  glm::vec3 e1(rng.Range(-1, 1), rng.Range(-1, 1), rng.Range(-1, 1));
+  glm::vec3 e2(rng.Range(-1, 1), rng.Range(-1, 1), rng.Range(-1, 1));
+  e1 *= rng.Range(0.1f, 1.f) / glm::length(e1);
+  e2 *= rng.Range(0.1f, 1.f) / glm::length(e2);
+  glm::vec3 o = centre - 0.5f * (e1 + e2);
+  if (rng.Below(2) == 0) return {o, o + e1, o + e2};
+  return {o, o + e1, o + e1 + e2, o + e2};
+}
+
+TEST(FormFactorTest, RandomPairsAreBoundedAndReciprocal) {
+  Rng rng(42);
+  int pairs = 0;
+  while (pairs < 300) {
+    std::vector<glm::vec3> a = RandomPolygon(rng, {0, 0, 0});
+    glm::vec3 offset(rng.Range(-1.5f, 1.5f), rng.Range(-1.5f, 1.5f), rng.Range(-1.5f, 1.5f));
+    std::vector<glm::vec3> b = RandomPolygon(rng, offset);
+    // Non-touching: bounding spheres apart.
+    float gap = glm::length(geometry::Centroid(b) - geometry::Centroid(a));
+    if (!(gap > 0.51f * static_cast<float>(Diameter(a) + Diameter(b)))) continue;
+    ++pairs;
+    FormFactorResult ab = FormFactor(a, b), ba = FormFactor(b, a);
+    for (const FormFactorResult& f : {ab, ba}) {
+      ASSERT_TRUE(std::isfinite(f.value) && std::isfinite(f.error));
+      EXPECT_GE(f.value, 0.0);
+      EXPECT_LE(f.value, 1.0);
+    }
+    double ta = geometry::Area(a) * ab.value, tb = geometry::Area(b) * ba.value;
+    EXPECT_NEAR(ta, tb, 0.01 * std::max(ta, tb) + 1e-6) << "pair " << pairs;
+  }
+}
+
+// Reference for a face standing on a floor along its bottom edge: the outer
+// integral graded geometrically towards the edge, 16-point Gauss-Legendre on
+// each of 40 layers times 4 pieces along the edge.
+double ContactReference(const Quad& face, const Quad& floor) {
+  static const std::array<double, 8> kT{0.0950125098376374, 0.2816035507792589, 0.4580167776572274,
+                                        0.6178762444026438, 0.7554044083550030, 0.8656312023878318,
+                                        0.9445750230732326, 0.9894009349916499};
+  static const std::array<double, 8> kW{0.1894506104550685, 0.1826034150449236, 0.1691565193950025,
+                                        0.1495959888165767, 0.1246289712555339, 0.0951585116824928,
+                                        0.0622535239386479, 0.0271524594117541};
+  auto gauss = [&](double lo, double hi, auto&& f) {
+    double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo), s = 0.0;
+    for (size_t i = 0; i < 8; ++i) s += kW[i] * (f(mid - half * kT[i]) + f(mid + half * kT[i]));
+    return s * half;
+  };
+  const glm::dvec3 o(face[0]), along = glm::dvec3(face[1]) - o, up = glm::dvec3(face[3]) - o;
+  const glm::dvec3 n(geometry::Normal(face));
+  double sum = 0.0;
+  for (int layer = 0; layer < 40; ++layer) {
+    double hi = std::ldexp(1.0, -layer), lo = layer == 39 ? 0.0 : 0.5 * hi;
+    for (int piece = 0; piece < 4; ++piece) {
+      sum += gauss(lo, hi, [&](double t) {
+        return gauss(0.25 * piece, 0.25 * (piece + 1),
+                     [&](double s) { return PointToPolygonFormFactor(o + s * along + t * up, n, floor); });
+      });
+    }
+  }
+  return sum;  // the parameter square has unit area: the mean kernel
+}
+
+TEST(FormFactorTest, BoxOnFloorContactConverges) {
+  // A 1 x 1 box face standing on a 4 x 4 floor that reaches past it on every side.
+  Quad floor = Rect({-2, -2, 0}, {4, 0, 0}, {0, 4, 0});
+  Quad face = Rect({0, -0.5f, 0}, {0, 1, 0}, {0, 0, 1});
+  const double ref = ContactReference(face, floor);
+  std::printf("box on floor: reference F(face->floor) = %.8f\n", ref);
+  ASSERT_GT(ref, 0.3);
+  ASSERT_LT(ref, 0.5);
+
+  for (double tol : {1e-2, 1e-3, 1e-4, 1e-5}) {
+    FormFactorOptions options;
+    options.rel_tol = tol;
+    FormFactorResult f = PolygonToPolygonFormFactor(face, floor, options);
+    double rel = RelErr(f.value, ref);
+    std::printf("  face->floor rel_tol %.0e: rel err %.2e, est %.1e, %d evaluations\n", tol, rel, f.error / ref,
+                f.evaluations);
+    EXPECT_LT(rel, tol);
+    EXPECT_GE(f.error, std::abs(f.value - ref));
+  }
+
+  // The other way, integrated over the floor towards the contact segment and
+  // its ends: reciprocity against the reference.
+  const double ref_back = ref * geometry::Area(face) / geometry::Area(floor);
+  for (double tol : {1e-2, 1e-3, 1e-4}) {
+    FormFactorOptions options;
+    options.rel_tol = tol;
+    FormFactorResult f = PolygonToPolygonFormFactor(floor, face, options);
+    double rel = RelErr(f.value, ref_back);
+    std::printf("  floor->face rel_tol %.0e: rel err %.2e, est %.1e, %d evaluations\n", tol, rel,
+                f.error / ref_back, f.evaluations);
+    EXPECT_LT(rel, tol);
+    EXPECT_GE(f.error, std::abs(f.value - ref_back));
+  }
+}
+
+TEST(StratifiedPointsTest, DeterministicStratifiedAndInside) {
+  Quad square = Rect({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+  std::vector<glm::vec3> p = StratifiedPoints(square, 16, 3);
+  EXPECT_EQ(p, StratifiedPoints(square, 16, 3));
+  EXPECT_NE(p, StratifiedPoints(square, 16, 4));
+  // One point in each cell of the 4 x 4 grid.
+  std::array<int, 16> count{};
+  for (const glm::vec3& q : p) {
+    ASSERT_TRUE(q.x >= 0 && q.x <= 1 && q.y >= 0 && q.y <= 1 && q.z == 0);
+    ++count[static_cast<size_t>(std::min(3, static_cast<int>(q.x * 4)) + 4 * std::min(3, static_cast<int>(q.y * 4)))];
+  }
+  for (int c : count) EXPECT_EQ(c, 1);
+  EXPECT_EQ(StratifiedPoints(square, 7, 1).size(), 7u);
+  EXPECT_TRUE(StratifiedPoints(square, 0, 1).empty());
+}
+
+TEST(StratifiedPointsTest, UniformByAreaOnTrianglesAndTrapezoids) {
+  Tri tri{glm::vec3(0, 0, 0), glm::vec3(2, 0, 0), glm::vec3(0, 1, 1)};
+  Quad trapezoid{glm::vec3(0, 0, 0), glm::vec3(4, 0, 0), glm::vec3(3, 1, 0), glm::vec3(1, 1, 0)};
+  // Area centroid of the trapezoid: its two triangles' centroids by area.
+  glm::dvec3 trap_centroid = (2.0 * glm::dvec3(7.0 / 3, 1.0 / 3, 0) + 1.0 * glm::dvec3(4.0 / 3, 2.0 / 3, 0)) / 3.0;
+  auto mean = [](const std::vector<glm::vec3>& pts) {
+    glm::dvec3 s(0.0);
+    for (const glm::vec3& q : pts) s += glm::dvec3(q);
+    return s / static_cast<double>(pts.size());
+  };
+  std::vector<glm::vec3> pt = StratifiedPoints(tri, 65536, 9);
+  EXPECT_LT(glm::length(mean(pt) - glm::dvec3(geometry::Centroid(tri))), 2e-3);
+  std::vector<glm::vec3> pq = StratifiedPoints(trapezoid, 65536, 9);
+  EXPECT_LT(glm::length(mean(pq) - trap_centroid), 2e-3);
+  for (const glm::vec3& q : pq) EXPECT_TRUE(q.y >= 0 && q.y <= 1 && q.x >= q.y - 1e-6f && q.x <= 4 - q.y + 1e-6f);
+  for (const glm::vec3& q : pt) EXPECT_NEAR(q.z, q.y, 1e-6f);
+}
+
+}  // namespace
+}  // namespace hrad::transport
