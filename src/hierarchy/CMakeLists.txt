@@ -1,0 +1,1 @@
+hrad_module(hrad_hierarchy hrad_scene hrad_geometry hrad_util)

@@ -1,0 +1,249 @@
+#include "hierarchy/hierarchy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <glm/geometric.hpp>
+
+#include "geometry/polygon.h"
+#include "util/check.h"
+#include "util/random.h"
+
+namespace hrad {
+
+namespace {
+
+std::array<glm::vec3, 4> PolygonCorners(const Scene& scene, uint32_t p) {
+  const auto& idx = scene.polygons[p];
+  return {scene.positions[idx[0]], scene.positions[idx[1]], scene.positions[idx[2]], scene.positions[idx[3]]};
+}
+
+}  // namespace
+
+Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options) : scene_(&scene) {
+  const auto n = static_cast<uint32_t>(scene.polygon_count());
+  // Input polygons are elements 0..n-1.
+  elements_.resize(n);
+  polygon_area_.resize(n);
+  std::vector<glm::vec3> centroids(n);
+  for (uint32_t p = 0; p < n; ++p) {
+    elements_[p].polygon = p;
+    auto c = PolygonCorners(scene, p);
+    std::span<const glm::vec3> corners(c.data(), static_cast<size_t>(scene.VertexCount(p)));
+    polygon_area_[p] = static_cast<float>(geometry::Area(corners));
+    centroids[p] = geometry::Centroid(corners);
+  }
+  std::vector<uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  clusters_.reserve(n / std::max(1u, options.max_polygons_per_leaf_cluster) * 2 + 1);
+  const uint32_t root = BuildClusters(order, centroids, options);
+  HRAD_CHECK(root == 0);
+  clusters_.shrink_to_fit();
+  cluster_children_.shrink_to_fit();
+  cluster_samples_.shrink_to_fit();
+}
+
+// Builds the cluster for `polygons` (a range of the permuted polygon order)
+// and returns its index.
+uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vector<glm::vec3>& centroids,
+                                  const HierarchyOptions& options) {
+  // Pre-order: a cluster's slot is taken before its children's, so the root is 0.
+  const auto self = static_cast<uint32_t>(clusters_.size());
+  clusters_.push_back({});
+
+  // Bounds, area and reflectance of everything below.
+  ClusterNode node{};
+  node.lo = glm::vec3(INFINITY);
+  node.hi = glm::vec3(-INFINITY);
+  node.rho_area = glm::vec3(0.f);
+  node.area = 0.f;
+  const Scene& scene = *scene_;
+  for (uint32_t p : polygons) {
+    const auto& idx = scene.polygons[p];
+    for (int k = 0; k < scene.VertexCount(p); ++k) {
+      node.lo = glm::min(node.lo, scene.positions[idx[static_cast<size_t>(k)]]);
+      node.hi = glm::max(node.hi, scene.positions[idx[static_cast<size_t>(k)]]);
+    }
+    node.area += polygon_area_[p];
+    node.rho_area += scene.MaterialOf(p).reflectance * polygon_area_[p];
+  }
+  if (polygons.empty()) node.lo = node.hi = glm::vec3(0.f);
+
+  // Representative points: polygons drawn by area, a stratified point on each.
+  node.first_sample = static_cast<uint32_t>(cluster_samples_.size());
+  node.sample_count = polygons.empty() ? 0 : options.samples_per_cluster;
+  if (node.sample_count > 0) {
+    std::vector<double> prefix(polygons.size());
+    double sum = 0.0;
+    for (size_t i = 0; i < polygons.size(); ++i) prefix[i] = sum += static_cast<double>(polygon_area_[polygons[i]]);
+    Rng rng(options.seed, self);
+    for (uint32_t k = 0; k < node.sample_count; ++k) {
+      double target = (k + rng.UniformDouble()) / node.sample_count * sum;
+      size_t i = static_cast<size_t>(std::lower_bound(prefix.begin(), prefix.end(), target) - prefix.begin());
+      i = std::min(i, polygons.size() - 1);
+      // A point well inside the polygon (away from edges, where rays graze).
+      float a = 0.15f + 0.7f * rng.Uniform(), b = 0.15f + 0.7f * rng.Uniform();
+      if (!scene.IsQuad(polygons[i]) && a + b > 0.9f) a *= 0.45f, b *= 0.45f;
+      cluster_samples_.push_back(PointOnPolygon(polygons[i], a, b));
+    }
+  }
+
+  if (polygons.size() <= options.max_polygons_per_leaf_cluster) {
+    node.first_child = static_cast<uint32_t>(cluster_children_.size());
+    node.child_count = static_cast<uint32_t>(polygons.size());
+    for (uint32_t p : polygons) cluster_children_.push_back(NodeId::Element(p));
+  } else {
+    // Median split of centroids along the bounds' longest axis.
+    glm::vec3 extent = node.hi - node.lo;
+    int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
+    size_t mid = polygons.size() / 2;
+    std::nth_element(polygons.begin(), polygons.begin() + static_cast<ptrdiff_t>(mid), polygons.end(),
+                     [&](uint32_t a, uint32_t b) {
+                       return centroids[a][axis] < centroids[b][axis] ||
+                              (centroids[a][axis] == centroids[b][axis] && a < b);
+                     });
+    uint32_t left = BuildClusters(polygons.subspan(0, mid), centroids, options);
+    uint32_t right = BuildClusters(polygons.subspan(mid), centroids, options);
+    node.first_child = static_cast<uint32_t>(cluster_children_.size());
+    node.child_count = 2;
+    cluster_children_.push_back(NodeId::Cluster(left));
+    cluster_children_.push_back(NodeId::Cluster(right));
+  }
+  clusters_[self] = node;
+  return self;
+}
+
+uint32_t Hierarchy::Subdivide(uint32_t e) {
+  HRAD_CHECK(IsLeaf(e));
+  const ElementNode parent = elements_[e];
+  const float h = 0.5f * parent.s;
+  const auto first = static_cast<uint32_t>(elements_.size());
+  auto child = [&](float u, float v, uint32_t flags) {
+    ElementNode c;
+    c.polygon = parent.polygon;
+    c.u = u, c.v = v, c.s = h, c.flags = flags;
+    elements_.push_back(c);
+  };
+  if (scene_->IsQuad(parent.polygon)) {
+    child(parent.u, parent.v, 0);
+    child(parent.u + h, parent.v, 0);
+    child(parent.u + h, parent.v + h, 0);
+    child(parent.u, parent.v + h, 0);
+  } else {
+    // Three corner triangles keep the orientation, the middle one flips.
+    const float dir = (parent.flags & ElementNode::kFlipped) ? -1.f : 1.f;
+    const uint32_t same = parent.flags, flipped = parent.flags ^ ElementNode::kFlipped;
+    child(parent.u, parent.v, same);
+    child(parent.u + dir * h, parent.v, same);
+    child(parent.u, parent.v + dir * h, same);
+    child(parent.u + dir * h, parent.v + dir * h, flipped);
+  }
+  elements_[e].first_child = first;
+  return first;
+}
+
+glm::vec3 Hierarchy::PointOnPolygon(uint32_t polygon, float u, float v) const {
+  auto p = PolygonCorners(*scene_, polygon);
+  if (scene_->IsQuad(polygon))
+    return (1.f - u) * (1.f - v) * p[0] + u * (1.f - v) * p[1] + u * v * p[2] + (1.f - u) * v * p[3];
+  return p[0] + u * (p[1] - p[0]) + v * (p[2] - p[0]);
+}
+
+int Hierarchy::Corners(uint32_t e, std::array<glm::vec3, 4>& out) const {
+  const ElementNode& el = elements_[e];
+  if (scene_->IsQuad(el.polygon)) {
+    out[0] = PointOnPolygon(el.polygon, el.u, el.v);
+    out[1] = PointOnPolygon(el.polygon, el.u + el.s, el.v);
+    out[2] = PointOnPolygon(el.polygon, el.u + el.s, el.v + el.s);
+    out[3] = PointOnPolygon(el.polygon, el.u, el.v + el.s);
+    return 4;
+  }
+  const float d = (el.flags & ElementNode::kFlipped) ? -el.s : el.s;
+  out[0] = PointOnPolygon(el.polygon, el.u, el.v);
+  out[1] = PointOnPolygon(el.polygon, el.u + d, el.v);
+  out[2] = PointOnPolygon(el.polygon, el.u, el.v + d);
+  out[3] = out[2];
+  return 3;
+}
+
+float Hierarchy::Area(uint32_t e) const {
+  if (e < polygon_area_.size()) return polygon_area_[e];
+  std::array<glm::vec3, 4> c;
+  int n = Corners(e, c);
+  return static_cast<float>(geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(n))));
+}
+
+glm::vec3 Hierarchy::Normal(uint32_t e) const {
+  auto c = PolygonCorners(*scene_, elements_[e].polygon);
+  return geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene_->VertexCount(elements_[e].polygon))));
+}
+
+glm::vec3 Hierarchy::Center(NodeId node) const {
+  if (node.is_cluster()) {
+    const ClusterNode& c = clusters_[node.index()];
+    return 0.5f * (c.lo + c.hi);
+  }
+  std::array<glm::vec3, 4> c;
+  int n = Corners(node.index(), c);
+  return geometry::Centroid(std::span<const glm::vec3>(c.data(), static_cast<size_t>(n)));
+}
+
+float Hierarchy::Radius(NodeId node) const {
+  if (node.is_cluster()) {
+    const ClusterNode& c = clusters_[node.index()];
+    return 0.5f * glm::length(c.hi - c.lo);
+  }
+  std::array<glm::vec3, 4> c;
+  int n = Corners(node.index(), c);
+  float d = 0.f;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) d = std::max(d, glm::length(c[static_cast<size_t>(i)] - c[static_cast<size_t>(j)]));
+  return 0.5f * d;
+}
+
+float Hierarchy::NodeArea(NodeId node) const {
+  return node.is_cluster() ? clusters_[node.index()].area : Area(node.index());
+}
+
+glm::vec3 Hierarchy::Reflectance(NodeId node) const {
+  if (node.is_cluster()) {
+    const ClusterNode& c = clusters_[node.index()];
+    return c.area > 0.f ? c.rho_area / c.area : glm::vec3(0.f);
+  }
+  return scene_->MaterialOf(elements_[node.index()].polygon).reflectance;
+}
+
+uint32_t Hierarchy::LeafAt(uint32_t polygon, float u, float v) const {
+  uint32_t e = polygon;
+  const bool quad = scene_->IsQuad(polygon);
+  while (!IsLeaf(e)) {
+    const ElementNode& el = elements_[e];
+    const uint32_t c = el.first_child;
+    const float h = 0.5f * el.s;
+    if (quad) {
+      const bool right = u >= el.u + h, top = v >= el.v + h;
+      e = c + (top ? (right ? 2u : 3u) : (right ? 1u : 0u));
+    } else {
+      // Local coordinates in the parent's frame (flipped frames mirror).
+      const float sign = (el.flags & ElementNode::kFlipped) ? -1.f : 1.f;
+      const float lu = sign * (u - el.u), lv = sign * (v - el.v);
+      if (lu >= h) e = c + 1;
+      else if (lv >= h) e = c + 2;
+      else if (lu + lv <= h) e = c;
+      else e = c + 3;
+    }
+  }
+  return e;
+}
+
+size_t Hierarchy::cluster_bytes() const {
+  return clusters_.capacity() * sizeof(ClusterNode) + cluster_children_.capacity() * sizeof(NodeId) +
+         cluster_samples_.capacity() * sizeof(glm::vec3);
+}
+
+size_t Hierarchy::element_bytes() const {
+  return elements_.capacity() * sizeof(ElementNode) + polygon_area_.capacity() * sizeof(float);
+}
+
+}  // namespace hrad

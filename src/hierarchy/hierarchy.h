@@ -1,0 +1,129 @@
+// The element hierarchy: clusters over all input polygons under one root,
+// input polygons as surface elements, and their regular subdivision.
+//
+// Nodes live in two pools addressed by 32-bit ids (NodeId): clusters and
+// surface elements. Element i < polygon_count() is input polygon i; its
+// subdivision appends four children at a time. A node's geometry is derived
+// on demand from the scene (an element stores only where it lies in the
+// parameter square of its polygon), so the pools stay small and can later be
+// written out whole. Radiosity and other solver state live in arrays the
+// solver owns, indexed by the same ids.
+//
+//   quad:     P(u,v) = (1-u)(1-v) p0 + u(1-v) p1 + uv p2 + (1-u)v p3
+//   triangle: P(u,v) = p0 + u (p1 - p0) + v (p2 - p0)
+// An element covers the parameter square [u,u+s]x[v,v+s] of a quad, or the
+// parameter triangle (u,v) (u+s,v) (u,v+s) of a triangle; a "flipped"
+// triangle element (the middle child) covers (u,v) (u-s,v) (u,v-s).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "hrad/scene.h"
+
+namespace hrad {
+
+// A node: a cluster or a surface element. The top bit says which.
+class NodeId {
+ public:
+  static constexpr uint32_t kClusterBit = 0x80000000u;
+  constexpr NodeId() = default;
+  static constexpr NodeId Cluster(uint32_t i) { return NodeId(i | kClusterBit); }
+  static constexpr NodeId Element(uint32_t i) { return NodeId(i); }
+  constexpr bool is_cluster() const { return (raw_ & kClusterBit) != 0; }
+  constexpr uint32_t index() const { return raw_ & ~kClusterBit; }
+  constexpr uint32_t raw() const { return raw_; }
+  constexpr bool operator==(const NodeId&) const = default;
+
+ private:
+  explicit constexpr NodeId(uint32_t raw) : raw_(raw) {}
+  uint32_t raw_ = 0;
+};
+
+inline constexpr uint32_t kNoChild = UINT32_MAX;
+
+struct ClusterNode {
+  glm::vec3 lo, hi;          // bounds
+  glm::vec3 rho_area;        // sum of reflectance * area over contained polygons
+  float area;                // total area of contained polygons
+  uint32_t first_child;      // into Hierarchy::cluster_children()
+  uint32_t child_count;
+  uint32_t first_sample;     // into Hierarchy::cluster_samples()
+  uint32_t sample_count;
+};
+
+struct ElementNode {
+  uint32_t polygon;
+  uint32_t first_child = kNoChild;  // four consecutive elements, or kNoChild
+  float u = 0.f, v = 0.f, s = 1.f;  // place in the polygon's parameter domain
+  uint32_t flags = 0;               // kFlipped
+  static constexpr uint32_t kFlipped = 1;
+};
+
+struct HierarchyOptions {
+  uint32_t max_polygons_per_leaf_cluster = 8;
+  // Representative points per cluster (on its polygons, area-weighted), used
+  // as visibility sample ends for links to the cluster.
+  uint32_t samples_per_cluster = 8;
+  uint64_t seed = 1;
+};
+
+class Hierarchy {
+ public:
+  // Builds the clusters over every polygon of `scene` (top-down median splits
+  // of polygon centroids along the longest axis). `scene` must outlive this.
+  Hierarchy(const Scene& scene, const HierarchyOptions& options = {});
+
+  const Scene& scene() const { return *scene_; }
+  NodeId root() const { return NodeId::Cluster(0); }
+  size_t cluster_count() const { return clusters_.size(); }
+  size_t element_count() const { return elements_.size(); }
+  const ClusterNode& cluster(uint32_t i) const { return clusters_[i]; }
+  const ElementNode& element(uint32_t i) const { return elements_[i]; }
+  std::span<const NodeId> children(const ClusterNode& c) const {
+    return {cluster_children_.data() + c.first_child, c.child_count};
+  }
+  std::span<const glm::vec3> samples(const ClusterNode& c) const {
+    return {cluster_samples_.data() + c.first_sample, c.sample_count};
+  }
+
+  // Splits a leaf element into four; returns the first child's index.
+  // Invalidates references into the element pool.
+  uint32_t Subdivide(uint32_t element);
+  bool IsLeaf(uint32_t element) const { return elements_[element].first_child == kNoChild; }
+
+  // World-space corners of an element (3 or 4 of the array are used).
+  int Corners(uint32_t element, std::array<glm::vec3, 4>& out) const;
+  float Area(uint32_t element) const;         // exact for planar polygons
+  glm::vec3 Normal(uint32_t element) const;   // the input polygon's normal
+  glm::vec3 Center(NodeId node) const;
+  float Radius(NodeId node) const;            // half the bounds' diagonal / element diameter
+  float NodeArea(NodeId node) const;
+  glm::vec3 Reflectance(NodeId node) const;   // area-weighted for clusters
+
+  // The world position of parameter (u, v) of a polygon.
+  glm::vec3 PointOnPolygon(uint32_t polygon, float u, float v) const;
+  // The leaf element of `polygon` containing parameter (u, v).
+  uint32_t LeafAt(uint32_t polygon, float u, float v) const;
+
+  // Bytes held by each pool, from capacities.
+  size_t cluster_bytes() const;
+  size_t element_bytes() const;
+
+ private:
+  uint32_t BuildClusters(std::span<uint32_t> polygons, const std::vector<glm::vec3>& centroids,
+                         const HierarchyOptions& options);
+
+  const Scene* scene_;
+  std::vector<ClusterNode> clusters_;
+  std::vector<NodeId> cluster_children_;
+  std::vector<glm::vec3> cluster_samples_;
+  std::vector<ElementNode> elements_;
+  std::vector<float> polygon_area_;  // area of each input polygon
+};
+
+}  // namespace hrad

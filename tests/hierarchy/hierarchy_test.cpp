@@ -1,0 +1,133 @@
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "geometry/polygon.h"
+#include "hierarchy/hierarchy.h"
+#include "util/random.h"
+
+namespace hrad {
+namespace {
+
+// A grid of n x n unit quads on the floor plus one triangle per cell above it.
+Scene Grid(int n) {
+  Scene s;
+  uint32_t m = s.AddMaterial({"grey", glm::vec3(0.25f, 0.5f, 0.75f), glm::vec3(0.f)});
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      float x = static_cast<float>(i), z = static_cast<float>(j);
+      uint32_t a = s.AddVertex({x, 0, z}), b = s.AddVertex({x, 0, z + 1}), c = s.AddVertex({x + 1, 0, z + 1}),
+               d = s.AddVertex({x + 1, 0, z});
+      s.AddQuad(a, b, c, d, m);
+      uint32_t e = s.AddVertex({x, 1, z}), f = s.AddVertex({x + 1, 1, z}), g = s.AddVertex({x, 1, z + 1});
+      s.AddTriangle(e, f, g, m);
+    }
+  return s;
+}
+
+// Collects the polygons below a node.
+void CollectPolygons(const Hierarchy& h, NodeId node, std::multiset<uint32_t>& out) {
+  if (!node.is_cluster()) {
+    out.insert(h.element(node.index()).polygon);
+    return;
+  }
+  for (NodeId c : h.children(h.cluster(node.index()))) CollectPolygons(h, c, out);
+}
+
+TEST(HierarchyTest, ClustersCoverEveryPolygonOnceWithConsistentTotals) {
+  Scene s = Grid(10);
+  Hierarchy h(s);
+  std::multiset<uint32_t> polys;
+  CollectPolygons(h, h.root(), polys);
+  ASSERT_EQ(polys.size(), s.polygon_count());
+  EXPECT_EQ(std::set<uint32_t>(polys.begin(), polys.end()).size(), s.polygon_count());
+  const ClusterNode& root = h.cluster(0);
+  EXPECT_NEAR(root.area, 100.f + 50.f, 1e-3f);
+  EXPECT_NEAR(h.Reflectance(h.root()).z, 0.75f, 1e-5f);
+  EXPECT_EQ(root.lo, glm::vec3(0, 0, 0));
+  EXPECT_EQ(root.hi, glm::vec3(10, 1, 10));
+  // Every cluster's area is the sum of its children's, and bounds nest.
+  for (uint32_t c = 0; c < h.cluster_count(); ++c) {
+    const ClusterNode& cl = h.cluster(c);
+    float sum = 0.f;
+    for (NodeId child : h.children(cl)) {
+      sum += h.NodeArea(child);
+      if (child.is_cluster()) {
+        EXPECT_TRUE(glm::all(glm::greaterThanEqual(h.cluster(child.index()).lo, cl.lo)));
+        EXPECT_TRUE(glm::all(glm::lessThanEqual(h.cluster(child.index()).hi, cl.hi)));
+      }
+    }
+    EXPECT_NEAR(sum, cl.area, 1e-3f * cl.area);
+    EXPECT_LE(cl.child_count, 8u);
+    for (const glm::vec3& p : h.samples(cl)) {
+      EXPECT_TRUE(glm::all(glm::greaterThanEqual(p, cl.lo - 1e-5f)));
+      EXPECT_TRUE(glm::all(glm::lessThanEqual(p, cl.hi + 1e-5f)));
+    }
+  }
+}
+
+TEST(HierarchyTest, SubdivisionPreservesAreaAndLocatesLeaves) {
+  Scene s = Grid(1);  // polygon 0 a quad, polygon 1 a triangle
+  Hierarchy h(s);
+  for (uint32_t poly : {0u, 1u}) {
+    // Three levels everywhere: 64 leaves.
+    std::vector<uint32_t> level{poly};
+    for (int depth = 0; depth < 3; ++depth) {
+      std::vector<uint32_t> next;
+      for (uint32_t e : level) {
+        uint32_t c = h.Subdivide(e);
+        for (uint32_t k = 0; k < 4; ++k) next.push_back(c + k);
+      }
+      level = next;
+    }
+    double area = 0.0;
+    for (uint32_t e : level) {
+      area += static_cast<double>(h.Area(e));
+      EXPECT_NEAR(h.Area(e), h.Area(poly) / 64.f, 1e-5f);
+      EXPECT_GT(glm::dot(h.Normal(e), h.Normal(poly)), 0.999f);
+    }
+    EXPECT_NEAR(area, h.Area(poly), 1e-5);
+    // Each leaf's own centre maps back to that leaf.
+    for (uint32_t e : level) {
+      const ElementNode& el = h.element(e);
+      float d = (el.flags & ElementNode::kFlipped) ? -el.s : el.s;
+      float cu = s.IsQuad(poly) ? el.u + 0.5f * el.s : el.u + d / 3.f;
+      float cv = s.IsQuad(poly) ? el.v + 0.5f * el.s : el.v + d / 3.f;
+      EXPECT_EQ(h.LeafAt(poly, cu, cv), e) << "polygon " << poly;
+    }
+  }
+}
+
+TEST(HierarchyTest, SubdividedTriangleCornersMatchThePolygon) {
+  Scene s = Grid(1);
+  Hierarchy h(s);
+  uint32_t c = h.Subdivide(1);
+  std::array<glm::vec3, 4> mid;
+  ASSERT_EQ(h.Corners(c + 3, mid), 3);
+  // The middle child's corners are the edge midpoints of the triangle.
+  std::array<glm::vec3, 4> tri;
+  h.Corners(1, tri);
+  std::set<std::tuple<float, float, float>> want{
+      {(tri[0].x + tri[1].x) / 2, (tri[0].y + tri[1].y) / 2, (tri[0].z + tri[1].z) / 2},
+      {(tri[1].x + tri[2].x) / 2, (tri[1].y + tri[2].y) / 2, (tri[1].z + tri[2].z) / 2},
+      {(tri[0].x + tri[2].x) / 2, (tri[0].y + tri[2].y) / 2, (tri[0].z + tri[2].z) / 2}};
+  std::set<std::tuple<float, float, float>> got;
+  for (int i = 0; i < 3; ++i) got.insert({mid[static_cast<size_t>(i)].x, mid[static_cast<size_t>(i)].y, mid[static_cast<size_t>(i)].z});
+  EXPECT_EQ(got, want);
+}
+
+TEST(HierarchyTest, PoolBytesMatchAnIndependentCount) {
+  Scene s = Grid(20);
+  Hierarchy h(s);
+  h.Subdivide(0);
+  size_t elements_lower_bound = h.element_count() * sizeof(ElementNode) + s.polygon_count() * sizeof(float);
+  EXPECT_GE(h.element_bytes(), elements_lower_bound);
+  EXPECT_LE(h.element_bytes(), 2 * elements_lower_bound + 64 * sizeof(ElementNode));
+  size_t children = 0, samples = 0;
+  for (uint32_t c = 0; c < h.cluster_count(); ++c) children += h.cluster(c).child_count, samples += h.cluster(c).sample_count;
+  EXPECT_EQ(h.cluster_bytes(),
+            h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + samples * sizeof(glm::vec3));
+}
+
+}  // namespace
+}  // namespace hrad
