@@ -188,7 +188,7 @@ void GltfStreamWriter::RemoveTemporaries() {
   bin_ = nullptr;
   std::error_code ec;
   fs::remove(bin_temp_path_, ec);
-  fs::remove(path_ + ".tmp", ec);
+  if (out_tmp_created_) fs::remove(path_ + ".tmp", ec);
 }
 
 Status GltfStreamWriter::Fail(Status s) {
@@ -348,6 +348,7 @@ Status GltfStreamWriter::WriteGlb(const std::string& json_text) {
   const std::string tmp = path_ + ".tmp";
   std::FILE* out = std::fopen(tmp.c_str(), "wb");
   if (!out) return Status::IoError("cannot create " + tmp + ": " + ErrnoText());
+  out_tmp_created_ = true;
   bool ok = WriteU32(out, kGlbMagic) && WriteU32(out, 2) && WriteU32(out, static_cast<uint32_t>(total)) &&
             WriteU32(out, static_cast<uint32_t>(json_len)) && WriteU32(out, kChunkJson) &&
             std::fwrite(json_text.data(), 1, json_text.size(), out) == json_text.size() &&
@@ -383,6 +384,7 @@ Status GltfStreamWriter::WriteGltf(const std::string& json_text) {
   const std::string tmp = path_ + ".tmp";
   std::FILE* out = std::fopen(tmp.c_str(), "wb");
   if (!out) return Status::IoError("cannot create " + tmp + ": " + ErrnoText());
+  out_tmp_created_ = true;
   const bool ok = std::fwrite(json_text.data(), 1, json_text.size(), out) == json_text.size();
   HRAD_RETURN_IF_ERROR(CloseFile(out, tmp));
   if (!ok) return Status::IoError("cannot write " + tmp);

@@ -78,6 +78,7 @@ class GltfStreamWriter final : public SceneSink {
   std::FILE* bin_ = nullptr;
   uint64_t bin_size_ = 0;
   bool finished_ = false;
+  bool out_tmp_created_ = false;  // path_ + ".tmp" is ours to remove
   Status error_;
 
   nlohmann::json nodes_ = nlohmann::json::array();

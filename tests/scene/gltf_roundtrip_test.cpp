@@ -1,0 +1,227 @@
+// SaveScene / GltfStreamWriter / LoadScene round trips, determinism, atomic writes.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <tuple>
+
+#include <glm/geometric.hpp>
+
+#include "gltf_fixture.h"
+#include "scene/gltf_stream_writer.h"
+
+namespace hrad::gltf_test {
+namespace {
+
+// Two quads (floor, lamp) and two triangles that share no edge, three
+// materials (one an emitter brighter than radiance 1, one dimmer), one camera.
+Scene TestScene() {
+  Scene s;
+  const uint32_t grey = s.AddMaterial({"grey", glm::vec3(0.5f, 0.4f, 0.3f), glm::vec3(0.f)});
+  const uint32_t red = s.AddMaterial({"red", glm::vec3(0.7f, 0.1f, 0.1f), glm::vec3(0.5f, 0.25f, 0.f)});
+  const uint32_t lamp = s.AddMaterial({"lamp", glm::vec3(0.f), glm::vec3(50.f, 40.f, 30.f)});
+  auto v = [&](float x, float y, float z) { return s.AddVertex({x, y, z}); };
+  s.AddQuad(v(0, 0, 0), v(2, 0, 0), v(2, 0, -2), v(0, 0, -2), grey);
+  s.AddTriangle(v(0, 0, 0), v(0, 1, 0), v(0, 0, -1), red);
+  s.AddQuad(v(0.5f, 2, -0.5f), v(0.5f, 2, -1.5f), v(1.5f, 2, -1.5f), v(1.5f, 2, -0.5f), lamp);
+  s.AddTriangle(v(3, 0, 0), v(4, 0, 0), v(3, 1, 0), grey);
+  s.cameras.push_back({"cam", {1, 1, 4}, {1, 1, 0}, {0, 1, 0}, 0.7f, 1.5f});
+  return s;
+}
+
+// Each polygon as (material name, corner positions): compares scenes whatever
+// the order of polygons and vertices.
+using PolygonKey = std::tuple<std::string, std::vector<float>>;
+std::vector<PolygonKey> Polygons(const Scene& s) {
+  std::vector<PolygonKey> keys;
+  for (size_t p = 0; p < s.polygon_count(); ++p) {
+    std::vector<float> c;
+    for (int i = 0; i < s.VertexCount(p); ++i)
+      for (int k = 0; k < 3; ++k) c.push_back(s.positions[s.polygons[p][static_cast<size_t>(i)]][k]);
+    keys.emplace_back(s.MaterialOf(p).name, c);
+  }
+  std::sort(keys.begin(), keys.end());
+  return keys;
+}
+
+const Material* Find(const Scene& s, const std::string& name) {
+  for (const auto& m : s.materials)
+    if (m.name == name) return &m;
+  return nullptr;
+}
+
+void ExpectNear(glm::vec3 a, glm::vec3 b, float tol = 1e-5f) {
+  EXPECT_NEAR(a.x, b.x, tol * std::max(1.f, std::abs(b.x)));
+  EXPECT_NEAR(a.y, b.y, tol * std::max(1.f, std::abs(b.y)));
+  EXPECT_NEAR(a.z, b.z, tol * std::max(1.f, std::abs(b.z)));
+}
+
+class GltfRoundTripTest : public GltfTest, public ::testing::WithParamInterface<std::string> {};
+
+TEST_P(GltfRoundTripTest, GivesBackTheScene) {
+  const Scene in = TestScene();
+  const std::string path = Path("scene" + GetParam());
+  ASSERT_TRUE(SaveScene(in, path).ok());
+  LoadReport report;
+  auto out = LoadScene(path, {}, &report);
+  ASSERT_TRUE(out.ok()) << out.status().message();
+  EXPECT_EQ(report.merged_quads, 2u);
+  EXPECT_TRUE(report.warnings.empty()) << report.warnings.front();
+  EXPECT_EQ(Polygons(*out), Polygons(in));
+  ASSERT_EQ(out->materials.size(), 3u);
+  for (const auto& m : in.materials) {
+    const Material* got = Find(*out, m.name);
+    ASSERT_NE(got, nullptr) << m.name;
+    ExpectNear(got->reflectance, m.reflectance);
+    ExpectNear(got->emission, m.emission);  // E -> L = E/pi -> E
+  }
+  ASSERT_EQ(out->cameras.size(), 1u);
+  const Camera& c = out->cameras[0];
+  ExpectNear(c.eye, in.cameras[0].eye);
+  ExpectNear(glm::normalize(c.target - c.eye), glm::normalize(in.cameras[0].target - in.cameras[0].eye));
+  ExpectNear(c.up, in.cameras[0].up);
+  EXPECT_FLOAT_EQ(c.yfov, 0.7f);
+  EXPECT_FLOAT_EQ(c.aspect, 1.5f);
+}
+
+TEST_P(GltfRoundTripTest, WithoutMergingAQuadIsTwoTriangles) {
+  const std::string path = Path("scene" + GetParam());
+  ASSERT_TRUE(SaveScene(TestScene(), path).ok());
+  LoadOptions options;
+  options.merge_quads = false;
+  LoadReport report;
+  auto out = LoadScene(path, options, &report);
+  ASSERT_TRUE(out.ok()) << out.status().message();
+  EXPECT_EQ(out->polygon_count(), 6u);
+  EXPECT_EQ(report.merged_quads, 0u);
+  for (size_t p = 0; p < out->polygon_count(); ++p) EXPECT_FALSE(out->IsQuad(p));
+}
+
+TEST_P(GltfRoundTripTest, SavingTwiceGivesTheSameBytes) {
+  const std::string name = "scene" + GetParam();
+  ASSERT_TRUE(SaveScene(TestScene(), Path(name)).ok());
+  const Bytes first = Read(name);
+  ASSERT_TRUE(SaveScene(TestScene(), Path(name)).ok());
+  EXPECT_EQ(Read(name), first);
+  EXPECT_FALSE(first.empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, GltfRoundTripTest, ::testing::Values(".glb", ".gltf"),
+                         [](const auto& p) { return p.param.substr(1); });
+
+TEST_F(GltfTest, GltfWritesItsBufferBesideIt) {
+  ASSERT_TRUE(SaveScene(TestScene(), Path("my scene.gltf")).ok());
+  EXPECT_EQ(Files(), (std::vector<std::string>{"my scene.bin", "my scene.gltf"}));
+  const Bytes text = Read("my scene.gltf");
+  const json j = json::parse(text.begin(), text.end());
+  EXPECT_EQ(j["buffers"][0]["uri"], "my%20scene.bin");
+  EXPECT_EQ(j["asset"]["generator"], "hrad");
+  EXPECT_EQ(j["asset"]["version"], "2.0");
+  EXPECT_EQ(j["extensionsUsed"], json::array({"KHR_materials_emissive_strength"}));
+  // The lamp: L = E / pi, written as a normalised factor times a strength.
+  for (const auto& m : j["materials"]) {
+    EXPECT_EQ(m["pbrMetallicRoughness"]["metallicFactor"], 0.0);
+    EXPECT_EQ(m["pbrMetallicRoughness"]["roughnessFactor"], 1.0);
+    if (m["name"] == "lamp") {
+      EXPECT_NEAR(m["emissiveFactor"][0].get<double>(), 1.0, 1e-12);
+      EXPECT_NEAR(m["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"].get<double>(),
+                  50.0 / std::numbers::pi, 1e-5);
+    }
+    if (m["name"] == "red") {
+      EXPECT_FALSE(m.contains("extensions"));  // L <= 1: no strength
+    }
+  }
+}
+
+TEST_F(GltfTest, StreamWriterWritesRepeatedMaterialsOnce) {
+  constexpr int kChunks = 40;
+  auto writer = GltfStreamWriter::Create(Path("hall.glb"));
+  ASSERT_TRUE(writer.ok()) << writer.status().message();
+  for (int c = 0; c < kChunks; ++c) {
+    Scene room = TestScene();
+    room.cameras.clear();
+    for (auto& p : room.positions) p.x += 10.f * static_cast<float>(c);
+    ASSERT_TRUE((*writer)->AddChunk("room" + std::to_string(c), room).ok());
+  }
+  ASSERT_TRUE((*writer)->AddCamera(TestScene().cameras[0]).ok());
+  ASSERT_TRUE((*writer)->Finish().ok());
+  EXPECT_FALSE((*writer)->AddChunk("late", TestScene()).ok());
+  EXPECT_EQ(Files(), std::vector<std::string>{"hall.glb"});  // no temporary left
+
+  LoadReport report;
+  auto out = LoadScene(Path("hall.glb"), {}, &report);
+  ASSERT_TRUE(out.ok()) << out.status().message();
+  EXPECT_EQ(out->materials.size(), 3u);
+  EXPECT_EQ(out->polygon_count(), 4u * kChunks);
+  EXPECT_EQ(report.merged_quads, 2u * kChunks);
+  EXPECT_EQ(out->cameras.size(), 1u);
+}
+
+TEST_F(GltfTest, StreamWriterDestroyedWithoutFinishLeavesNothing) {
+  {
+    auto writer = GltfStreamWriter::Create(Path("x.glb"));
+    ASSERT_TRUE(writer.ok());
+    ASSERT_TRUE((*writer)->AddChunk("a", TestScene()).ok());
+  }
+  EXPECT_TRUE(Files().empty());
+}
+
+TEST_F(GltfTest, StreamWriterRefusesBadChunk) {
+  auto writer = GltfStreamWriter::Create(Path("x.gltf"));
+  ASSERT_TRUE(writer.ok());
+  Scene bad = TestScene();
+  bad.polygons[0][1] = 999;
+  Status st = (*writer)->AddChunk("bad", bad);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidInput);
+  EXPECT_NE(st.message().find("out of range"), std::string::npos) << st.message();
+  EXPECT_FALSE((*writer)->Finish().ok());  // the error is sticky
+  EXPECT_TRUE(Files().empty());
+}
+
+TEST_F(GltfTest, SaveRefusesUnknownExtension) {
+  Status st = SaveScene(TestScene(), Path("x.obj"));
+  EXPECT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("unknown extension"), std::string::npos) << st.message();
+}
+
+// A failed save leaves an existing file byte-identical and no temporaries.
+class GltfAtomicWriteTest : public GltfTest {
+ protected:
+  void SetUp() override {
+    GltfTest::SetUp();
+    ASSERT_TRUE(SaveScene(TestScene(), Path("old.glb")).ok());
+    old_ = Read("old.glb");
+  }
+  void ExpectOldFileIntact(const std::vector<std::string>& files) {
+    EXPECT_EQ(Read("old.glb"), old_);
+    EXPECT_EQ(Files(), files);
+  }
+  Bytes old_;
+};
+
+TEST_F(GltfAtomicWriteTest, InvalidSceneLeavesOldFile) {
+  Scene bad = TestScene();
+  bad.positions.pop_back();  // the last triangle now indexes past the end
+  EXPECT_FALSE(SaveScene(bad, Path("old.glb")).ok());
+  ExpectOldFileIntact({"old.glb"});
+}
+
+TEST_F(GltfAtomicWriteTest, FailedTemporaryLeavesOldFile) {
+  // The output's temporary name is taken by a directory: the write fails late,
+  // after the binary data is written.
+  std::filesystem::create_directory(Path("old.glb.tmp"));
+  Status st = SaveScene(TestScene(), Path("old.glb"));
+  EXPECT_EQ(st.code(), StatusCode::kIoError);
+  EXPECT_EQ(st.message().rfind(Path("old.glb"), 0), 0u) << st.message();
+  ExpectOldFileIntact({"old.glb", "old.glb.tmp"});
+}
+
+TEST_F(GltfAtomicWriteTest, UnwritableDirectoryLeavesOldFile) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root writes into read-only directories";
+  std::filesystem::permissions(dir_, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+  EXPECT_EQ(SaveScene(TestScene(), Path("old.glb")).code(), StatusCode::kIoError);
+  std::filesystem::permissions(dir_, std::filesystem::perms::owner_all);
+  ExpectOldFileIntact({"old.glb"});
+}
+
+}  // namespace
+}  // namespace hrad::gltf_test
