@@ -1,17 +1,24 @@
 // Visibility: an Embree scene over the input polygons and batched queries.
 //
-// Only positions and indices go to Embree (quads as Embree quads, triangles
-// as quads with a repeated last vertex), in shared buffers where possible, so
-// the visibility structure costs little beyond the BVH itself.
+// Only positions and indices go to Embree: one quad geometry whose primitive
+// i is polygon i (triangles are quads with a repeated last vertex, which
+// Embree intersects as one triangle). The index buffer is always shared with
+// the Scene; the vertex buffer is shared when the positions' allocation
+// extends past the last vertex (Embree reads 16 bytes from a vertex's start,
+// 4 past a glm::vec3), and copied into an Embree-padded buffer otherwise. So
+// the visibility structure costs the BVH and at most one copy of positions.
 //
 // Occlusion between surface points is asked for segments. A segment's ends
-// lie on surfaces, so each end is moved inward along the segment by an offset
-// scaled to the scene's extent (and never more than a small fraction of the
-// segment): a ray leaving a polygon does not hit the polygon itself or a
-// neighbour sharing its edge. Segments with a non-finite coordinate are
-// reported as occluded and counted; they never reach Embree.
+// lie on surfaces, so each end is moved inward along the segment by
+// offset() = relative_offset * (scene bounding-box diagonal), but never by more
+// than kMaxEndFraction of the segment's length: a ray leaving a polygon does
+// not hit the polygon itself or a neighbour sharing its edge, and a short
+// segment keeps most of its length. A segment no longer than offset() is
+// visible (its ends are one point at the resolution the offset sets).
+// Segments with a non-finite coordinate are reported as occluded and counted;
+// they never reach Embree.
 //
-// Results are deterministic: each query's answer depends only on the segment,
+// Results are deterministic: each query's answer depends only on the query,
 // not on batching or threads.
 #pragma once
 
@@ -51,32 +58,47 @@ struct Hit {
 struct VisibilityOptions {
   // Offset of segment ends, as a fraction of the scene's bounding-box diagonal.
   float relative_offset = 1e-5f;
-  ThreadPool* pool = nullptr;  // null: ThreadPool::Default()
-  Progress* progress = nullptr;  // BVH build progress (may be null)
+  ThreadPool* pool = nullptr;    // null: ThreadPool::Default()
+  // BVH build progress (may be null): Update(done) with done in
+  // [0, kBuildProgressSteps], from Embree's build threads.
+  Progress* progress = nullptr;
 };
 
 class Visibility {
  public:
-  // Builds the BVH. Errors: Embree device or build failure (kInternal), a
-  // scene with non-finite coordinates (kInvalidInput; validate first).
+  // Cap on each end's offset, as a fraction of the segment's length.
+  static constexpr float kMaxEndFraction = 1e-2f;
+  static constexpr uint64_t kBuildProgressSteps = 1000;
+
+  // Builds the BVH. The Scene's polygons (and maybe positions, see above) are
+  // shared, not copied: REQUIRES the Scene outlives the Visibility and its
+  // positions and polygons are not changed meanwhile.
+  // Errors: a non-finite coordinate or a vertex index out of range
+  // (kInvalidInput; validate first), an Embree device or build failure
+  // (kInternal, with Embree's message).
   static Expected<std::unique_ptr<Visibility>> Build(const Scene& scene, const VisibilityOptions& options = {});
   virtual ~Visibility() = default;
 
   // visible[i] = 1 if nothing blocks segments[i], else 0.
-  // REQUIRES: visible.size() == segments.size(). Multi-threaded over the pool.
+  // REQUIRES: visible.size() == segments.size(). Multi-threaded over the pool;
+  // not to be called from inside a ParallelFor on that pool (use the serial form).
   virtual void TestSegments(std::span<const Segment> segments, std::span<uint8_t> visible) const = 0;
   // The same on the calling thread only (for callers that parallelise themselves).
   virtual void TestSegmentsSerial(std::span<const Segment> segments, std::span<uint8_t> visible) const = 0;
 
-  // Closest hits, multi-threaded. REQUIRES: hits.size() == rays.size().
+  // Closest hits with t in [0, tmax], multi-threaded. A ray with a non-finite
+  // origin or direction, or a NaN tmax, gets no hit and is counted.
+  // REQUIRES: hits.size() == rays.size().
   virtual void Intersect(std::span<const Ray> rays, std::span<Hit> hits) const = 0;
 
   // The absolute offset applied to segment ends (metres).
   virtual float offset() const = 0;
   // Queries with non-finite input seen so far (reported as occluded / no hit).
   virtual uint64_t nonfinite_queries() const = 0;
-  // Bytes of the BVH and buffers, as reported by Embree's memory monitor.
+  // Bytes Embree holds (BVH and any copied buffers), from its memory monitor.
   virtual size_t bytes() const = 0;
+  // Whether the vertex buffer is shared with the Scene (else copied).
+  virtual bool shares_positions() const = 0;
 };
 
 }  // namespace hrad
