@@ -23,6 +23,7 @@ struct Emitter {
   glm::dvec3 normal{0.0};
   glm::dvec3 centroid{0.0};
   double diameter = 0.0;
+  double radius = 0.0;  // of the bounding sphere about the centroid
 };
 
 Emitter PrepareEmitter(std::span<const glm::vec3> corners) {
@@ -32,6 +33,7 @@ Emitter PrepareEmitter(std::span<const glm::vec3> corners) {
   e.normal = glm::dvec3(geometry::Normal(corners));
   e.centroid = glm::dvec3(geometry::Centroid(corners));
   e.diameter = Diameter(corners);
+  for (const glm::vec3& c : corners) e.radius = std::max(e.radius, glm::length(glm::dvec3(c) - e.centroid));
   return e;
 }
 
@@ -128,6 +130,13 @@ struct ReceiverMap {
 
   glm::dvec3 Point(double u, double v) const {
     return (1.0 - u) * (1.0 - v) * p[0] + u * (1.0 - v) * p[1] + u * v * p[2] + (1.0 - u) * v * p[3];
+  }
+  // Bounding sphere of the image of the cell [u0, u0 + h] x [v0, v0 + h].
+  void Bound(double u0, double v0, double h, glm::dvec3* centre, double* radius) const {
+    *centre = Point(u0 + 0.5 * h, v0 + 0.5 * h);
+    *radius = 0.0;
+    for (int q = 0; q < 4; ++q)
+      *radius = std::max(*radius, glm::length(Point(u0 + h * (q & 1), v0 + h * (q >> 1)) - *centre));
   }
   double Jacobian(double u, double v) const {
     glm::dvec3 du = (1.0 - v) * (p[1] - p[0]) + v * (p[2] - p[3]);
@@ -234,15 +243,39 @@ FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver,
   const Emitter e = PrepareEmitter(emitter);
   Integrator integrator(map, e, std::clamp(options.order, 1, kMaxOrder));
 
-  // Start from the whole square; keep the cells in a max-heap on their error.
-  auto less_error = [](const Cell& a, const Cell& b) { return a.Error() < b.Error(); };
+  // Split the square, before any evaluation, until no cell is larger than
+  // both the emitter and its gap to the emitter: a rule on a cell can step
+  // over the narrow peak of a small emitter close by.
   std::vector<Cell> heap;
-  heap.push_back(integrator.MakeCell(0.0, 0.0, 1.0, 0, integrator.Rule(0.0, 0.0, 1.0)));
-  double total = heap[0].Fine(), error = heap[0].Error();
+  auto less_error = [](const Cell& a, const Cell& b) { return a.Error() < b.Error(); };
+  struct Square {
+    double u0, v0, h;
+    int depth;
+  };
+  std::vector<Square> pending{{0.0, 0.0, 1.0, 0}};
+  while (!pending.empty()) {
+    Square sq = pending.back();
+    pending.pop_back();
+    glm::dvec3 centre;
+    double radius;
+    map.Bound(sq.u0, sq.v0, sq.h, &centre, &radius);
+    double gap = glm::length(centre - e.centroid) - radius - e.radius;
+    if (sq.depth < options.max_depth && 2.0 * radius > 4.0 * std::max(gap, e.diameter)) {
+      double k = 0.5 * sq.h;
+      for (int q = 0; q < 4; ++q) pending.push_back({sq.u0 + k * (q & 1), sq.v0 + k * (q >> 1), k, sq.depth + 1});
+      continue;
+    }
+    heap.push_back(integrator.MakeCell(sq.u0, sq.v0, sq.h, sq.depth, integrator.Rule(sq.u0, sq.v0, sq.h)));
+  }
+  std::make_heap(heap.begin(), heap.end(), less_error);
+  double total = 0.0, error = 0.0;
+  for (const Cell& c : heap) total += c.Fine(), error += c.Error();
   double final_total = 0.0, final_error = 0.0;  // cells at the depth limit
 
-  // Split the worst cell until the error estimate meets the tolerance.
-  auto tolerance = [&](double value) { return std::max(options.rel_tol * std::abs(value), options.abs_tol * area); };
+  // Split the worst cell until the error estimate meets the tolerance; the
+  // absolute part scales with the largest possible F_{R->E} = min(1, A_E / A_R).
+  const double scale = std::min(area, geometry::Area(emitter));
+  auto tolerance = [&](double value) { return std::max(options.rel_tol * std::abs(value), options.abs_tol * scale); };
   while (error > tolerance(total + final_total)) {
     if (heap.empty() || integrator.evaluations() + integrator.SplitCost() > options.max_evaluations) break;
     std::pop_heap(heap.begin(), heap.end(), less_error);

@@ -46,7 +46,7 @@ double FarFieldFormFactor(std::span<const glm::vec3> receiver, std::span<const g
 
 struct FormFactorOptions {
   // The adaptive quadrature stops when its error estimate is below
-  // max(rel_tol * F, abs_tol) ...
+  // max(rel_tol * F, abs_tol * min(1, A_E / A_R)) (F_{R->E} <= A_E / A_R) ...
   double rel_tol = 1e-3;
   double abs_tol = 1e-7;
   // ... or when it reaches one of these limits (then `converged` is false).
@@ -73,8 +73,10 @@ struct FormFactorResult {
 // F_{R->E} = (1/A_R) integral over R of PointToPolygonFormFactor(x, n_R, E) dx,
 // by globally adaptive quadrature on R's parameter square: each cell carries an
 // order x order tensor Gauss-Legendre rule and the same rule on its four
-// children; the cell with the largest difference is split next. Triangles use
-// the collapsed square (the bilinear map with corners p0 p1 p2 p2).
+// children; the cell with the largest difference is split next. Before that,
+// cells larger than both the emitter and their gap to it are split (so a small
+// emitter close by is not stepped over). Triangles use the collapsed square
+// (the bilinear map with corners p0 p1 p2 p2).
 // REQUIRES: receiver has 3 or 4 corners (a planar convex quad).
 FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
                                             const FormFactorOptions& options = {});

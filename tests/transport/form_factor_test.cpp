@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <glm/geometric.hpp>
+#include <glm/vec4.hpp>
 
 #include "geometry/polygon.h"
 #include "util/random.h"
@@ -297,6 +298,25 @@ TEST(FormFactorTest, BoxOnFloorContactConverges) {
                 f.error / ref_back, f.evaluations);
     EXPECT_LT(rel, tol);
     EXPECT_GE(f.error, std::abs(f.value - ref_back));
+  }
+}
+
+TEST(FormFactorTest, TinyLightCloseToAHugeReceiverIsNotMissed) {
+  // A 0.1 x 0.1 light 0.05 above a 10 x 10 floor: the floor's integrand is a
+  // narrow peak that a coarse rule steps over. Reference by reciprocity from
+  // the light's side, where the integrand is smooth.
+  Quad floor = Rect({-5, -5, 0}, {10, 0, 0}, {0, 10, 0});
+  for (glm::vec4 at : {glm::vec4(0, 0, 0, 0.1f), glm::vec4(3.3f, -4.1f, 0, 0.1f), glm::vec4(4.9f, 4.9f, 0, 0.1f),
+                       glm::vec4(1.3f, 2.1f, 0, 0.01f), glm::vec4(-2.7f, 0.4f, 0, 0.001f)}) {
+    const float s = at.w;  // size of the light, at half its size above the floor
+    Quad light = Rect(glm::vec3(at) + glm::vec3(-0.5f * s, -0.5f * s, 0.5f * s), {0, s, 0}, {s, 0, 0});
+    double ref = FormFactor(light, floor).value * geometry::Area(light) / geometry::Area(floor);
+    FormFactorResult f = FormFactor(floor, light);
+    std::printf("tiny light %g at (%g, %g): F = %.6e, reference %.6e, rel err %.2e, %d evaluations\n",
+                static_cast<double>(s), static_cast<double>(at.x), static_cast<double>(at.y), f.value, ref,
+                RelErr(f.value, ref),
+                f.evaluations);
+    EXPECT_LT(RelErr(f.value, ref), 0.01);
   }
 }
 
