@@ -583,6 +583,13 @@ Expected<glm::dmat4> Extractor::LocalTransform(int node_index) const {
   return t * r * s;
 }
 
+bool FiniteMatrix(const glm::dmat4& m) {
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(m[c][r])) return false;
+  return true;
+}
+
 // Scene roots: the default scene, else scene 0, else every node that is no
 // node's child.
 Expected<std::vector<int>> Extractor::RootNodes() const {
@@ -621,6 +628,8 @@ Status Extractor::VisitNodes(const std::vector<int>& roots) {
     auto local = LocalTransform(index);
     if (!local.ok()) return local.status();
     const glm::dmat4 world = parent * *local;
+    if (!FiniteMatrix(world))
+      return Fail("node " + std::to_string(index) + ": non-finite world matrix (its transform times its parents')");
     const tinygltf::Node& n = model_.nodes[static_cast<size_t>(index)];
     if (n.mesh >= 0) HRAD_RETURN_IF_ERROR(AddMesh(n.mesh, world));
     if (n.camera >= 0) HRAD_RETURN_IF_ERROR(AddCamera(index, world));
