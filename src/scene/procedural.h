@@ -17,8 +17,10 @@ class Progress;
 Scene MakeCornellBox();
 
 // A closed inward-facing unit cube, every face emitting `emission` W/m^2 and
-// reflecting `reflectance`: the analytic answer is B = E / (1 - rho).
-Scene MakeFurnace(float reflectance, float emission = 1.f);
+// reflecting `reflectance`: the analytic answer is B = E / (1 - rho). Each
+// face is an n x n grid of quads (n = `subdivisions`), vertices shared, so the
+// enclosure is closed by index.
+Scene MakeFurnace(float reflectance, float emission = 1.f, uint32_t subdivisions = 1);
 
 enum class HallPreset { kSH, kMH, kCH, kXL, kXXL };
 
@@ -28,7 +30,21 @@ Expected<HallPreset> ParseHallPreset(const std::string& name);
 struct HallParams {
   HallPreset preset = HallPreset::kSH;
   uint64_t seed = 1;
+  // 0: the preset's grid of rooms. Otherwise a hall of rooms_x x rooms_z
+  // rooms furnished as the preset's (for quick tests).
+  uint32_t rooms_x = 0, rooms_z = 0;
 };
+
+// Every hall's rooms (metres): room (ix, iz) has its interior at
+// x in [ix * kHallRoomPitch, ix * kHallRoomPitch + kHallRoomSize],
+// y in [0, kHallRoomHeight], z likewise with iz; walls are kHallWallThickness
+// thick. Its chunk, named "room_<ix>_<iz>", also holds the reveals of the
+// doors in its +x and +z walls, so it lies within the cell
+// [ix * pitch, (ix + 1) * pitch] x [0, height] x [iz * pitch, (iz + 1) * pitch].
+inline constexpr float kHallRoomSize = 6.f;
+inline constexpr float kHallRoomHeight = 3.f;
+inline constexpr float kHallWallThickness = 0.2f;
+inline constexpr float kHallRoomPitch = kHallRoomSize + kHallWallThickness;
 
 // Target input-polygon count of a preset (the paper's Table 1 for SH/MH/CH).
 uint64_t HallTargetPolygons(HallPreset preset);
