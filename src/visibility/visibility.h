@@ -17,6 +17,13 @@
 // visible (its ends are one point at the resolution the offset sets).
 // Segments with a non-finite coordinate are reported as occluded and counted;
 // they never reach Embree.
+// Limitation: the offset is along the segment, so an end that leaves its
+// polygon at a grazing angle a rises only offset * sin(a) off the plane. With
+// a off-axis plane and a under ~1e-2 rad this is below the float rounding of
+// the point itself, and the segment can be reported blocked by the polygon it
+// starts on (its form-factor weight, ~sin(a), is small). Rays exactly through
+// a vertex shared by several polygons can, rarely, pass between them
+// (Embree's robust test is watertight along edges, not exactly at vertices).
 //
 // Results are deterministic: each query's answer depends only on the query,
 // not on batching or threads.
