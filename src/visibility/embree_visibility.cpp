@@ -153,13 +153,13 @@ Status EmbreeVisibility::Init(const Scene& scene, const VisibilityOptions& optio
   rtcSetDeviceErrorFunction(device_, OnEmbreeError, &state_);
   rtcSetDeviceMemoryMonitorFunction(device_, OnEmbreeMemory, &state_);
 
-  // COMPACT: the BVH indexes the vertex buffer instead of copying vertices
-  // into its leaves (memory first, DESIGN.md). ROBUST: watertight
-  // intersection and conservative traversal, so rays through shared edges
-  // and vertices cannot leak (see the benchmark for its cost).
+  // COMPACT (by default, memory first: DESIGN.md): see VisibilityOptions.
+  // ROBUST: the watertight (Pluecker) intersector and conservative traversal;
+  // without it a quarter of the rays aimed at shared edges pass through
+  // (tests), with it they cost ~5-10% more (benchmark).
   scene_ = rtcNewScene(device_);
   if (!scene_) return EmbreeError("cannot create scene");
-  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_COMPACT | RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneFlags(scene_, options.compact ? RTC_SCENE_FLAG_COMPACT | RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
   rtcSetSceneProgressMonitorFunction(scene_, OnBuildProgress, &state_);
 

@@ -65,6 +65,10 @@ struct Hit {
 struct VisibilityOptions {
   // Offset of segment ends, as a fraction of the scene's bounding-box diagonal.
   float relative_offset = 1e-5f;
+  // RTC_SCENE_FLAG_COMPACT: leaves index the vertex buffer (~46 bytes per
+  // polygon) instead of holding vertex copies (~92). On the 1 M-polygon bench
+  // hall the non-compact BVH traces incoherent rays about 2x faster.
+  bool compact = true;
   ThreadPool* pool = nullptr;    // null: ThreadPool::Default()
   // BVH build progress (may be null): Update(done) with done in
   // [0, kBuildProgressSteps], from Embree's build threads.
