@@ -52,7 +52,7 @@ struct FormFactorOptions {
   // ... or when it reaches one of these limits (then `converged` is false).
   int max_depth = 12;            // quad-tree levels of the receiver's parameter square
   int max_evaluations = 100000;  // point-kernel evaluations
-  int order = 3;                 // Gauss-Legendre points per axis and cell, 1..16
+  int order = 4;                 // Gauss-Legendre points per axis and cell, 1..16
   // FormFactor() uses the far field when the centroids are more than
   // far_field_ratio times the larger polygon diameter apart; <= 0: never.
   double far_field_ratio = 10.0;
@@ -62,8 +62,11 @@ struct FormFactorResult {
   double value = 0.0;  // F_{R->E}, in [0, 1]
   // Estimated absolute error of `value`: for the quadrature, the sum over its
   // cells of |one rule on the cell - the same rule on its four children|
-  // (conservative: the value is the finer of the two); for the far field,
-  // value * (diameter / distance)^2.
+  // (the value is the finer of the two). It can miss a feature thinner than
+  // the rule's spacing: a receiver passing an emitter's edge at a gap g much
+  // smaller than the polygons has a layer of width ~g that is seen only at a
+  // tight rel_tol (box 1e-3 above a floor: 0.13% off, estimate 0.003%, until
+  // rel_tol 1e-5). For the far field: value * (diameter / distance)^2.
   double error = 0.0;
   int evaluations = 0;  // point-kernel evaluations (0 for the far field)
   bool far_field = false;

@@ -72,16 +72,20 @@ TEST(FormFactorTest, PerpendicularRectanglesSharingAnEdgeMatchHowell) {
   // {common edge l, receiver width w, emitter height h}
   for (auto [l, w, h] : std::vector<std::array<float, 3>>{
            {1, 1, 1}, {1, 1, 2}, {1, 2, 1}, {2, 1, 1}, {1, 0.5f, 3}, {0.3f, 1, 2}, {1, 0.05f, 1}}) {
-    Quad r = Rect({0, 0, 0}, {l, 0, 0}, {0, w, 0});
-    Quad e = Rect({0, 0, 0}, {0, 0, h}, {l, 0, 0});
-    FormFactorResult f = FormFactor(r, e);
-    double ref = HowellPerpendicular(l, w, h);
-    std::printf("perpendicular l=%g w=%g h=%g: F = %.6f, Howell %.6f, rel err %.2e, est err %.1e, %d evaluations\n",
-                static_cast<double>(l), static_cast<double>(w), static_cast<double>(h), f.value, ref,
-                RelErr(f.value, ref), f.error, f.evaluations);
-    EXPECT_LT(RelErr(f.value, ref), 1e-3);
-    EXPECT_GE(f.error, std::abs(f.value - ref));
-    EXPECT_TRUE(f.converged);
+    Quad floor = Rect({0, 0, 0}, {l, 0, 0}, {0, w, 0});
+    Quad wall = Rect({0, 0, 0}, {0, 0, h}, {l, 0, 0});
+    // Both ways: floor -> wall, and wall -> floor (Howell with w and h swapped).
+    for (bool from_floor : {true, false}) {
+      FormFactorResult f = from_floor ? FormFactor(floor, wall) : FormFactor(wall, floor);
+      double ref = from_floor ? HowellPerpendicular(l, w, h) : HowellPerpendicular(l, h, w);
+      std::printf("perpendicular l=%g w=%g h=%g %s: F = %.6f, Howell %.6f, rel err %.2e, est err %.1e, "
+                  "%d evaluations\n",
+                  static_cast<double>(l), static_cast<double>(w), static_cast<double>(h),
+                  from_floor ? "w->h" : "h->w", f.value, ref, RelErr(f.value, ref), f.error, f.evaluations);
+      EXPECT_LT(RelErr(f.value, ref), 1e-3);
+      EXPECT_GE(f.error, std::abs(f.value - ref));
+      EXPECT_TRUE(f.converged);
+    }
   }
 }
 
@@ -267,37 +271,47 @@ double ContactReference(const Quad& face, const Quad& floor) {
 }
 
 TEST(FormFactorTest, BoxOnFloorContactConverges) {
-  // A 1 x 1 box face standing on a 4 x 4 floor that reaches past it on every side.
+  // A 1 x 1 box face standing on a 4 x 4 floor that reaches past it on every
+  // side, touching it, then with a narrow gap.
   Quad floor = Rect({-2, -2, 0}, {4, 0, 0}, {0, 4, 0});
-  Quad face = Rect({0, -0.5f, 0}, {0, 1, 0}, {0, 0, 1});
-  const double ref = ContactReference(face, floor);
-  std::printf("box on floor: reference F(face->floor) = %.8f\n", ref);
-  ASSERT_GT(ref, 0.3);
-  ASSERT_LT(ref, 0.5);
+  for (float gap : {0.f, 1e-3f}) {
+    Quad face = Rect({0, -0.5f, gap}, {0, 1, 0}, {0, 0, 1});
+    const double ref = ContactReference(face, floor);
+    std::printf("box on floor, gap %g: reference F(face->floor) = %.8f\n", static_cast<double>(gap), ref);
+    ASSERT_GT(ref, 0.3);
+    ASSERT_LT(ref, 0.5);
+    for (double tol : {1e-2, 1e-3, 1e-4, 1e-5}) {
+      FormFactorOptions options;
+      options.rel_tol = tol;
+      FormFactorResult f = PolygonToPolygonFormFactor(face, floor, options);
+      double rel = RelErr(f.value, ref);
+      std::printf("  face->floor rel_tol %.0e: rel err %.2e, est %.1e, %d evaluations\n", tol, rel, f.error / ref,
+                  f.evaluations);
+      EXPECT_LT(rel, tol);
+      EXPECT_GE(f.error, std::abs(f.value - ref));
+    }
 
-  for (double tol : {1e-2, 1e-3, 1e-4, 1e-5}) {
-    FormFactorOptions options;
-    options.rel_tol = tol;
-    FormFactorResult f = PolygonToPolygonFormFactor(face, floor, options);
-    double rel = RelErr(f.value, ref);
-    std::printf("  face->floor rel_tol %.0e: rel err %.2e, est %.1e, %d evaluations\n", tol, rel, f.error / ref,
-                f.evaluations);
-    EXPECT_LT(rel, tol);
-    EXPECT_GE(f.error, std::abs(f.value - ref));
-  }
-
-  // The other way, integrated over the floor towards the contact segment and
-  // its ends: reciprocity against the reference.
-  const double ref_back = ref * geometry::Area(face) / geometry::Area(floor);
-  for (double tol : {1e-2, 1e-3, 1e-4}) {
-    FormFactorOptions options;
-    options.rel_tol = tol;
-    FormFactorResult f = PolygonToPolygonFormFactor(floor, face, options);
-    double rel = RelErr(f.value, ref_back);
-    std::printf("  floor->face rel_tol %.0e: rel err %.2e, est %.1e, %d evaluations\n", tol, rel,
-                f.error / ref_back, f.evaluations);
-    EXPECT_LT(rel, tol);
-    EXPECT_GE(f.error, std::abs(f.value - ref_back));
+    // The other way, integrated over the floor towards the contact segment and
+    // its ends: reciprocity against the reference. Known limit: with a gap the
+    // floor's integrand has a layer as thin as the gap next to the face's
+    // plane, which the error estimate does not see until the tolerance is
+    // tight (at 1e-3 the value is 0.13% high and the estimate says 0.003%).
+    const double ref_back = ref * geometry::Area(face) / geometry::Area(floor);
+    for (double tol : {1e-2, 1e-3, 1e-4, 1e-5}) {
+      if (gap == 0.f && tol < 1e-4) continue;
+      FormFactorOptions options;
+      options.rel_tol = tol;
+      FormFactorResult f = PolygonToPolygonFormFactor(floor, face, options);
+      double rel = RelErr(f.value, ref_back);
+      std::printf("  floor->face rel_tol %.0e: rel err %.2e, est %.1e, %d evaluations\n", tol, rel,
+                  f.error / ref_back, f.evaluations);
+      if (gap == 0.f) {
+        EXPECT_LT(rel, tol);
+        EXPECT_GE(f.error, std::abs(f.value - ref_back));
+      } else {
+        EXPECT_LT(rel, tol < 1e-4 ? 1e-4 : 0.01);
+      }
+    }
   }
 }
 
