@@ -244,7 +244,7 @@ class CheckingSink final : public SceneSink {
   }
 
   uint64_t polygons = 0, hash = 0xcbf29ce484222325ull;
-  size_t chunks = 0, max_chunk_bytes = 0, lights_per_room = 0;
+  size_t chunks = 0, max_chunk_bytes = 0, lights_per_room = 0, doors_seen = 0;
   std::vector<Camera> cameras;
 
  private:
@@ -259,9 +259,41 @@ class CheckingSink final : public SceneSink {
     const glm::vec3 in_lo(x0 + eps, -eps, z0 + eps);  // inside the interior, off the walls
     const glm::vec3 in_hi(x0 + kHallRoomSize - eps, kHallRoomHeight + eps, z0 + kHallRoomSize - eps);
     const glm::vec3 room_centre(x0 + 0.5f * kHallRoomSize, 1.5f, z0 + 0.5f * kHallRoomSize);
+    // The room's doors, found from the wall pieces above them (on the room's
+    // side of the wall, bottom edge at the door's height): the space in front
+    // of each, up to 0.6 m into the room and ~0.3 m to either side, stays free.
+    struct Keepout {
+      glm::vec3 lo, hi;
+    };
+    std::vector<Keepout> doors;
+    for (size_t p = 0; p < chunk.polygon_count(); ++p) {
+      if (chunk.MaterialOf(p).name != "wall") continue;
+      glm::vec3 lo(INFINITY), hi(-INFINITY);
+      for (const glm::vec3& v : Corners(chunk, p)) lo = glm::min(lo, v), hi = glm::max(hi, v);
+      if (lo.y < 2.f || hi.y < kHallRoomHeight - eps) continue;  // not a piece above a door
+      const glm::vec3 n = NormalOf(chunk, p);
+      glm::vec3 klo = lo, khi = hi;
+      klo.y = 0.f, khi.y = lo.y;
+      for (int a : {0, 2}) {
+        if (std::abs(n[a]) > 0.5f) {  // the wall's normal axis: extend into the room
+          (n[a] > 0 ? khi[a] : klo[a]) += n[a] > 0 ? 0.6f : -0.6f;
+        } else {
+          klo[a] -= 0.29f, khi[a] += 0.29f;  // the generator keeps 0.3 m
+        }
+      }
+      doors.push_back({klo, khi});
+    }
+    doors_seen += doors.size();
     for (size_t p = 0; p < chunk.polygon_count(); ++p) {
       const std::string& m = chunk.MaterialOf(p).name;
       const bool shell = m == "wall" || m == "floor" || m == "ceiling";
+      for (const Keepout& k : doors) {
+        if (shell) break;
+        for (const glm::vec3& v : Corners(chunk, p)) {
+          ASSERT_FALSE(glm::all(glm::greaterThan(v, k.lo)) && glm::all(glm::lessThan(v, k.hi)))
+              << name << " polygon " << p << " (" << m << ") stands in front of a door";
+        }
+      }
       const glm::vec3 n = NormalOf(chunk, p), c = CentroidOf(chunk, p);
       for (const glm::vec3& v : Corners(chunk, p)) {
         ASSERT_TRUE(glm::all(glm::greaterThanEqual(v, cell_lo)) && glm::all(glm::lessThanEqual(v, cell_hi)))
@@ -332,6 +364,7 @@ TEST(HallTest, PaperPresetsHitTheirCountsAndEveryRoomChecksOut) {
                 static_cast<int>(p), static_cast<unsigned long long>(run.sink.polygons), run.sink.chunks,
                 100.0 * (n - target) / target, run.seconds);
     EXPECT_NEAR(n, target, 0.02 * target);
+    EXPECT_GT(run.sink.doors_seen, 0u);
     ASSERT_EQ(run.sink.cameras.size(), 1u);
     EXPECT_GT(run.sink.chunks, 1u);
     EXPECT_LT(run.sink.max_chunk_bytes, size_t{1} << 20);
