@@ -336,7 +336,7 @@ void BuildLamp(MeshBuilder& mb, Rng& rng, double x, double z, const Tessellation
   mb.Cylinder({x, kLampPoleHeight, z}, r, h, t.cylinder_segments, kFabric, kCapTop | kCapBottom);
 }
 
-// Picks `n` of `total` (<= 4) distinct indices, in random order.
+// A random order of the indices 0 .. total-1 (total <= 4); callers take a prefix.
 std::array<uint32_t, 4> Pick(Rng& rng, uint32_t total) {
   std::array<uint32_t, 4> idx{0, 1, 2, 3};
   for (uint32_t i = 0; i + 1 < total; ++i) std::swap(idx[i], idx[i + rng.Below(total - i)]);

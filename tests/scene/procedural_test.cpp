@@ -125,7 +125,10 @@ TEST(CornellBoxTest, PublishedGeometryAndMaterials) {
   for (size_t p = 0; p < s.polygon_count(); ++p) (s.IsQuad(p) ? quads : triangles)++;
   EXPECT_EQ(quads + triangles / 2, 16u);
   EXPECT_EQ(triangles % 2, 0u);
-  EXPECT_LE(s.polygon_count(), 32u);
+  // Only the red wall's published corners are off a plane (x runs 552.8 -> 549.6
+  // along the floor but 556 along the ceiling): it alone becomes two triangles.
+  EXPECT_EQ(s.polygon_count(), 17u);
+  EXPECT_EQ(triangles, 2u);
 
   // Areas from the published corners (mm^2 -> m^2): trapezoids and box sides.
   constexpr double kMm2 = 1e-6;
