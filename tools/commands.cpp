@@ -21,6 +21,7 @@ void RegisterCommands(CLI::App& app, const GlobalOptions& global) {
   AddGenerateCommand(app, global, Registry());
   AddInfoCommand(app, global, Registry());
   AddRenderCommand(app, global, Registry());
+  AddSolveCommand(app, global, Registry());
 }
 
 int RunSelected(const CLI::App& /*app*/) {

@@ -32,6 +32,7 @@ using CommandList = std::vector<Command>;
 void AddGenerateCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands);
 void AddInfoCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands);
 void AddRenderCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands);
+void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands);
 
 void RegisterCommands(CLI::App& app, const GlobalOptions& global);
 int RunSelected(const CLI::App& app);

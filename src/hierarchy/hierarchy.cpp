@@ -214,6 +214,40 @@ glm::vec3 Hierarchy::Reflectance(NodeId node) const {
   return scene_->MaterialOf(elements_[node.index()].polygon).reflectance;
 }
 
+glm::vec2 Hierarchy::ParamAt(uint32_t polygon, glm::vec3 point) const {
+  auto p = PolygonCorners(*scene_, polygon);
+  const glm::dvec3 x(point), p0(p[0]), p1(p[1]), p2(p[2]), p3(p[3]);
+  if (!scene_->IsQuad(polygon)) {
+    // Least squares in the triangle's plane: x - p0 = u e1 + v e2.
+    const glm::dvec3 e1 = p1 - p0, e2 = p2 - p0, r = x - p0;
+    const double a = glm::dot(e1, e1), b = glm::dot(e1, e2), c = glm::dot(e2, e2);
+    const double det = a * c - b * b;
+    if (!(det > 0.0)) return {0.f, 0.f};
+    double u = (c * glm::dot(r, e1) - b * glm::dot(r, e2)) / det;
+    double v = (a * glm::dot(r, e2) - b * glm::dot(r, e1)) / det;
+    u = std::clamp(u, 0.0, 1.0), v = std::clamp(v, 0.0, 1.0);
+    if (u + v > 1.0) {
+      const double s = u + v;
+      u /= s, v /= s;
+    }
+    return {static_cast<float>(u), static_cast<float>(v)};
+  }
+  // Gauss-Newton on the bilinear map (planar convex quad: converges in a few steps).
+  double u = 0.5, v = 0.5;
+  for (int it = 0; it < 8; ++it) {
+    const glm::dvec3 q = (1 - u) * (1 - v) * p0 + u * (1 - v) * p1 + u * v * p2 + (1 - u) * v * p3;
+    const glm::dvec3 du = (1 - v) * (p1 - p0) + v * (p2 - p3), dv = (1 - u) * (p3 - p0) + u * (p2 - p1);
+    const glm::dvec3 r = x - q;
+    const double a = glm::dot(du, du), b = glm::dot(du, dv), c = glm::dot(dv, dv);
+    const double det = a * c - b * b;
+    if (!(det > 0.0)) break;
+    u += (c * glm::dot(r, du) - b * glm::dot(r, dv)) / det;
+    v += (a * glm::dot(r, dv) - b * glm::dot(r, du)) / det;
+    u = std::clamp(u, 0.0, 1.0), v = std::clamp(v, 0.0, 1.0);
+  }
+  return {static_cast<float>(u), static_cast<float>(v)};
+}
+
 uint32_t Hierarchy::LeafAt(uint32_t polygon, float u, float v) const {
   uint32_t e = polygon;
   const bool quad = scene_->IsQuad(polygon);

@@ -21,6 +21,7 @@
 #include <span>
 #include <vector>
 
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include "hrad/scene.h"
@@ -107,6 +108,9 @@ class Hierarchy {
 
   // The world position of parameter (u, v) of a polygon.
   glm::vec3 PointOnPolygon(uint32_t polygon, float u, float v) const;
+  // The parameter (u, v) of the point of `polygon` nearest to `point`
+  // (inverse of PointOnPolygon; clamped to the polygon's domain).
+  glm::vec2 ParamAt(uint32_t polygon, glm::vec3 point) const;
   // The leaf element of `polygon` containing parameter (u, v).
   uint32_t LeafAt(uint32_t polygon, float u, float v) const;
 

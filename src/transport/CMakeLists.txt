@@ -1,1 +1,1 @@
-hrad_module(hrad_transport hrad_geometry)
+hrad_module(hrad_transport hrad_hierarchy hrad_visibility hrad_geometry hrad_util)

@@ -60,7 +60,7 @@ TEST(RngTest, UniformIsInRangeWithMeanOneHalf) {
     float u = rng.Uniform();
     ASSERT_GE(u, 0.f);
     ASSERT_LT(u, 1.f);
-    sum += u;
+    sum += static_cast<double>(u);
     ASSERT_LT(rng.Below(10), 10u);
   }
   EXPECT_NEAR(sum / kN, 0.5, 0.005);

@@ -1,0 +1,103 @@
+// Solving a scene: options, statistics, and access to the result.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include "hrad/scene.h"
+#include "hrad/status.h"
+
+namespace hrad {
+
+enum class Algorithm {
+  kHrc,    // standard BFA hierarchical radiosity with clustering, gathering, all links stored
+};
+
+enum class GatherMethod { kJacobi, kGaussSeidel };
+
+struct SolverOptions {
+  Algorithm algorithm = Algorithm::kHrc;
+  // BFA refinement: a link is refined while rho_R * B_E * F * A_R exceeds
+  // epsilon times the scene's emitted power (largest channel). Relative, so
+  // that one value means the same in a box and in a hall.
+  double epsilon = 1e-4;
+  // Elements are not subdivided below this area (m^2); <= 0 picks
+  // 1e-4 x (bounding-box diagonal)^2.
+  double min_element_area = 0.0;
+  int visibility_samples = 4;  // occlusion segments per link (0: no occlusion)
+  GatherMethod gather = GatherMethod::kJacobi;
+  // Stop when the estimated remaining change of radiosity (the last change
+  // extrapolated geometrically) is below tolerance x the largest radiosity...
+  double tolerance = 1e-3;
+  int max_iterations = 2000;  // ... or after this many iterations
+  uint64_t seed = 1;
+  unsigned threads = 0;  // 0: one per hardware thread
+};
+
+// Measured figures of a solve, named after the paper's Table 1.
+struct SolveStats {
+  uint64_t input_polygons = 0;
+  uint64_t mem_init_bytes = 0;       // input scene geometry and materials
+  uint64_t mem_clusters_bytes = 0;   // cluster pools (nodes, child lists, samples, radiosity)
+  uint64_t links = 0;
+  uint64_t elements = 0;             // surface elements incl. input polygons and subdivision
+  uint64_t mem_hierarchy_bytes = 0;  // element pools and their radiosity state
+  uint64_t mem_links_bytes = 0;
+  uint64_t mem_visibility_bytes = 0; // Embree BVH and buffers
+  uint64_t mem_total_bytes = 0;      // all of the above
+  uint64_t peak_rss_bytes = 0;       // getrusage at the end
+  int iterations = 0;
+  uint64_t rays = 0;
+  double epsilon = 0.0;
+  double time_s = 0.0;
+  double residual = 0.0;             // last estimated remaining relative change
+  bool converged = false;
+};
+
+// Progress of one iteration, for progress bars.
+struct IterationReport {
+  int iteration = 0;
+  uint64_t links = 0;
+  uint64_t links_refined = 0;
+  double residual = 0.0;
+  double elapsed_s = 0.0;
+};
+
+class Solution;
+
+struct SolveCallbacks {
+  std::function<void(const IterationReport&)> on_iteration;
+};
+
+// Solves `scene` (which must have passed ValidateScene and outlive the
+// Solution). Errors: Embree failure (kInternal), bad options (kInvalidInput).
+Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOptions& options, SolveStats* stats = nullptr,
+                                          const SolveCallbacks& callbacks = {});
+
+// One leaf element of the solution: where it lies and its radiosity.
+struct LeafPatch {
+  uint32_t polygon;
+  std::vector<glm::vec3> corners;  // 3 or 4, world space, the polygon's winding
+  std::vector<glm::vec2> params;   // the corners in the polygon's parameter domain
+  glm::vec3 radiosity;             // W/m^2, linear RGB
+  float area;
+};
+
+class Solution {
+ public:
+  virtual ~Solution() = default;
+  // Radiosity (W/m^2) of the leaf element at parameter (u, v) of `polygon`.
+  virtual glm::vec3 RadiosityAt(uint32_t polygon, float u, float v) const = 0;
+  // Radiosity at a world point on `polygon` (projected onto its plane).
+  virtual glm::vec3 RadiosityAtPoint(uint32_t polygon, glm::vec3 point) const = 0;
+  // Calls `visit` for every leaf element, polygon by polygon.
+  virtual void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const = 0;
+};
+
+}  // namespace hrad

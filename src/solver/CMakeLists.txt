@@ -1,0 +1,1 @@
+hrad_module(hrad_solver hrad_transport hrad_hierarchy hrad_visibility hrad_scene hrad_util)

@@ -1,0 +1,272 @@
+#include "solver/hrc_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+#include "geometry/polygon.h"
+#include "util/check.h"
+
+namespace hrad {
+
+namespace {
+
+float MaxChannel(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
+
+TransferOptions MakeTransferOptions(const SolverOptions& o) {
+  TransferOptions t;
+  t.visibility_samples = o.visibility_samples;
+  t.seed = o.seed;
+  return t;
+}
+
+// Largest channel of the power the scene emits (W).
+double EmittedPower(const Scene& scene) {
+  glm::dvec3 power(0.0);
+  for (size_t p = 0; p < scene.polygon_count(); ++p) {
+    const Material& m = scene.MaterialOf(p);
+    if (!m.IsEmitter()) continue;
+    const auto& idx = scene.polygons[p];
+    std::array<glm::vec3, 4> c{scene.positions[idx[0]], scene.positions[idx[1]], scene.positions[idx[2]],
+                               scene.positions[idx[3]]};
+    power += glm::dvec3(m.emission) * geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
+  }
+  return std::max(power.x, std::max(power.y, power.z));
+}
+
+}  // namespace
+
+HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options)
+    : scene_(scene),
+      options_(options),
+      hierarchy_(scene, HierarchyOptions{.seed = options.seed}),
+      transfer_(hierarchy_, &visibility, MakeTransferOptions(options)) {
+  epsilon_watts_ = options.epsilon * EmittedPower(scene);
+  min_area_ = options.min_element_area;
+  if (min_area_ <= 0.0) {
+    const ClusterNode& root = hierarchy_.cluster(0);
+    const double diag = glm::length(glm::dvec3(root.hi) - glm::dvec3(root.lo));
+    min_area_ = 1e-4 * diag * diag;
+  }
+  // Initial radiosity: the emission, pulled up the (unsubdivided) hierarchy.
+  state_.element_radiosity.resize(hierarchy_.element_count());
+  state_.element_irradiance.assign(hierarchy_.element_count(), glm::vec3(0.f));
+  for (size_t e = 0; e < hierarchy_.element_count(); ++e)
+    state_.element_radiosity[e] = scene.MaterialOf(hierarchy_.element(static_cast<uint32_t>(e)).polygon).emission;
+  state_.cluster_radiosity.assign(hierarchy_.cluster_count(), glm::vec3(0.f));
+  Pull();
+  // Everything starts as the root's self-link.
+  links_.push_back({hierarchy_.root(), hierarchy_.root(), 0.f, 1.f});
+}
+
+bool HrcSolver::Splittable(NodeId node) const {
+  if (node.is_cluster()) return hierarchy_.cluster(node.index()).child_count > 0;
+  return static_cast<double>(hierarchy_.Area(node.index())) >= 4.0 * min_area_;
+}
+
+glm::vec3 HrcSolver::NodeRadiosity(NodeId node) const {
+  return node.is_cluster() ? state_.cluster_radiosity[node.index()] : state_.element_radiosity[node.index()];
+}
+
+void HrcSolver::RefineLink(NodeId receiver, NodeId emitter, const Transfer& transfer, std::vector<Link>& out,
+                           uint64_t& refined) {
+  rays_ += transfer.rays;
+  // A cluster's self-link becomes the links between all pairs of its children.
+  if (receiver == emitter) {
+    if (!receiver.is_cluster()) return;  // a planar element does not light itself
+    ++refined;
+    const auto children = hierarchy_.children(hierarchy_.cluster(receiver.index()));
+    const std::vector<NodeId> kids(children.begin(), children.end());
+    for (NodeId r : kids)
+      for (NodeId e : kids) RefineLink(r, e, r == e ? Transfer{} : transfer_.Evaluate(r, e), out, refined);
+    return;
+  }
+  // BFA oracle on the unoccluded coupling where visibility is partial: a
+  // shadow boundary under-sampled by a few rays must still be refined.
+  const float coupling = transfer.visibility > 0.f && transfer.visibility < 1.f
+                             ? transfer.coupling_area / transfer.visibility
+                             : (transfer.visibility == 0.f && transfer.coefficient == 0.f ? 0.f : transfer.coupling_area);
+  const double oracle = static_cast<double>(MaxChannel(hierarchy_.Reflectance(receiver)) *
+                                            MaxChannel(NodeRadiosity(emitter)) * coupling);
+  const bool want = transfer.must_refine || oracle > epsilon_watts_;
+  const bool split_r = Splittable(receiver), split_e = Splittable(emitter);
+  if (!want || (!split_r && !split_e)) {
+    if (transfer.coefficient > 0.f) out.push_back({receiver, emitter, transfer.coefficient, transfer.visibility});
+    return;
+  }
+  ++refined;
+  // Split the larger side (a cluster before an element when the model fails).
+  bool split_receiver;
+  if (split_r != split_e) {
+    split_receiver = split_r;
+  } else if (transfer.must_refine && receiver.is_cluster() != emitter.is_cluster()) {
+    split_receiver = receiver.is_cluster();
+  } else {
+    split_receiver = hierarchy_.Radius(receiver) >= hierarchy_.Radius(emitter);
+  }
+  NodeId node = split_receiver ? receiver : emitter;
+  std::vector<NodeId> kids;
+  if (node.is_cluster()) {
+    auto c = hierarchy_.children(hierarchy_.cluster(node.index()));
+    kids.assign(c.begin(), c.end());
+  } else {
+    uint32_t first = hierarchy_.IsLeaf(node.index()) ? hierarchy_.Subdivide(node.index())
+                                                      : hierarchy_.element(node.index()).first_child;
+    for (uint32_t k = 0; k < 4; ++k) kids.push_back(NodeId::Element(first + k));
+    // New elements start with their parent's radiosity.
+    const glm::vec3 b = state_.element_radiosity[node.index()];
+    state_.element_radiosity.resize(hierarchy_.element_count(), b);
+    state_.element_irradiance.resize(hierarchy_.element_count(), glm::vec3(0.f));
+  }
+  for (NodeId k : kids) {
+    if (split_receiver) {
+      RefineLink(k, emitter, transfer_.Evaluate(k, emitter), out, refined);
+    } else {
+      RefineLink(receiver, k, transfer_.Evaluate(receiver, k), out, refined);
+    }
+  }
+}
+
+uint64_t HrcSolver::Refine() {
+  std::vector<Link> next;
+  next.reserve(links_.size() + links_.size() / 4);
+  uint64_t refined = 0;
+  for (const Link& l : links_) {
+    Transfer t;
+    t.coefficient = l.coefficient;
+    t.visibility = l.visibility;
+    t.coupling_area = (l.receiver.is_cluster() ? 0.25f : 1.f) * hierarchy_.NodeArea(l.receiver) * l.coefficient;
+    RefineLink(l.receiver, l.emitter, t, next, refined);
+  }
+  // Receivers together: the gather then writes each node's sums in one run.
+  if (refined > 0) std::stable_sort(next.begin(), next.end(),
+                   [](const Link& a, const Link& b) { return a.receiver.raw() < b.receiver.raw(); });
+  next.shrink_to_fit();
+  links_ = std::move(next);
+  return refined;
+}
+
+void HrcSolver::Gather() {
+  std::fill(state_.element_irradiance.begin(), state_.element_irradiance.end(), glm::vec3(0.f));
+  // Cluster receivers: count, then place (links are sorted by receiver).
+  const size_t nc = hierarchy_.cluster_count();
+  state_.cluster_first.assign(nc + 1, 0);
+  for (const Link& l : links_)
+    if (l.receiver.is_cluster()) ++state_.cluster_first[l.receiver.index() + 1];
+  for (size_t c = 0; c < nc; ++c) state_.cluster_first[c + 1] += state_.cluster_first[c];
+  state_.cluster_irradiance.resize(state_.cluster_first[nc]);
+  std::vector<uint32_t> fill(state_.cluster_first.begin(), state_.cluster_first.end() - 1);
+  for (const Link& l : links_) {
+    const glm::vec3 b = NodeRadiosity(l.emitter);
+    if (!l.receiver.is_cluster()) {
+      state_.element_irradiance[l.receiver.index()] += l.coefficient * b;
+    } else {
+      glm::vec3 d = hierarchy_.Center(l.emitter) - hierarchy_.Center(l.receiver);
+      const float len = glm::length(d);
+      state_.cluster_irradiance[fill[l.receiver.index()]++] = {len > 0.f ? d / len : glm::vec3(0.f), l.coefficient * b};
+    }
+  }
+}
+
+glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 irradiance_above, double& max_delta) {
+  const glm::vec3 h = irradiance_above + state_.element_irradiance[e];
+  const ElementNode& el = hierarchy_.element(e);
+  if (el.first_child == kNoChild) {
+    const Material& m = scene_.MaterialOf(el.polygon);
+    const glm::vec3 b = m.emission + m.reflectance * h;
+    const glm::vec3 change = glm::abs(b - state_.element_radiosity[e]);
+    max_delta = std::max(max_delta, static_cast<double>(MaxChannel(change)));
+    state_.element_radiosity[e] = b;
+    return b;
+  }
+  const uint32_t first = el.first_child;
+  glm::vec3 sum(0.f);
+  float area = 0.f;
+  for (uint32_t k = 0; k < 4; ++k) {
+    const float a = hierarchy_.Area(first + k);
+    sum += a * PushPullElement(first + k, h, max_delta);
+    area += a;
+  }
+  const glm::vec3 b = area > 0.f ? sum / area : glm::vec3(0.f);
+  state_.element_radiosity[e] = b;
+  return b;
+}
+
+glm::vec3 HrcSolver::PushPullNode(NodeId node, std::vector<DirectionalIrradiance>& dirs, double& max_delta) {
+  if (!node.is_cluster()) {
+    // An input polygon: turn the clusters' directional irradiance into its own.
+    const glm::vec3 n = hierarchy_.Normal(node.index());
+    glm::vec3 h(0.f);
+    for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
+    return PushPullElement(node.index(), h, max_delta);
+  }
+  const uint32_t c = node.index();
+  const size_t mark = dirs.size();
+  for (uint32_t i = state_.cluster_first[c]; i < state_.cluster_first[c + 1]; ++i)
+    dirs.push_back(state_.cluster_irradiance[i]);
+  const ClusterNode& cl = hierarchy_.cluster(c);
+  glm::vec3 sum(0.f);
+  for (NodeId child : hierarchy_.children(cl)) sum += hierarchy_.NodeArea(child) * PushPullNode(child, dirs, max_delta);
+  dirs.resize(mark);
+  const glm::vec3 b = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
+  state_.cluster_radiosity[c] = b;
+  return b;
+}
+
+double HrcSolver::PushPull() {
+  std::vector<DirectionalIrradiance> dirs;
+  double max_delta = 0.0;
+  PushPullNode(hierarchy_.root(), dirs, max_delta);
+  return max_delta;
+}
+
+void HrcSolver::Pull() {
+  // A push-pull with nothing gathered and emission-only leaves.
+  state_.cluster_first.assign(hierarchy_.cluster_count() + 1, 0);
+  state_.cluster_irradiance.clear();
+  PushPull();
+}
+
+void HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
+  const auto start = std::chrono::steady_clock::now();
+  double previous_delta = 0.0;
+  for (int it = 1; it <= options_.max_iterations; ++it) {
+    const size_t links_before = links_.size();
+    const uint64_t refined = Refine();
+    Gather();
+    const double delta = PushPull();
+    // Largest leaf radiosity, the scale of the stopping test.
+    float b_max = 0.f;
+    for (size_t e = 0; e < hierarchy_.element_count(); ++e)
+      if (hierarchy_.IsLeaf(static_cast<uint32_t>(e))) b_max = std::max(b_max, MaxChannel(state_.element_radiosity[e]));
+    // Remaining change: the last one extrapolated as a geometric series.
+    const double ratio = previous_delta > 0.0 ? delta / previous_delta : 1.0;
+    const double remaining = ratio < 1.0 ? delta * ratio / (1.0 - ratio) : HUGE_VAL;
+    const double residual = b_max > 0.f ? std::max(delta, remaining) / static_cast<double>(b_max) : 0.0;
+    previous_delta = delta;
+    stats.iterations = it;
+    stats.residual = residual;
+    if (callbacks.on_iteration) {
+      IterationReport r;
+      r.iteration = it;
+      r.links = links_.size();
+      r.links_refined = refined;
+      r.residual = residual;
+      r.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      callbacks.on_iteration(r);
+    }
+    const bool refinement_settled = refined <= links_before / 1000;
+    if (it > 1 && refinement_settled && residual < options_.tolerance) {
+      stats.converged = true;
+      break;
+    }
+  }
+  stats.rays = rays_;
+  stats.links = links_.size();
+  stats.elements = hierarchy_.element_count();
+  stats.epsilon = options_.epsilon;
+}
+
+}  // namespace hrad

@@ -1,0 +1,36 @@
+// The solver's per-node state, indexed like the hierarchy's pools.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace hrad {
+
+// Irradiance gathered by a cluster from one link: it reaches each contained
+// surface scaled by that surface's cosine to `direction` (towards the emitter).
+struct DirectionalIrradiance {
+  glm::vec3 direction;
+  glm::vec3 irradiance;  // W/m^2 on a surface facing the emitter
+};
+
+struct RadiosityState {
+  std::vector<glm::vec3> element_radiosity;   // B, W/m^2
+  std::vector<glm::vec3> element_irradiance;  // H gathered by links at this element, this iteration
+  std::vector<glm::vec3> cluster_radiosity;   // area-weighted mean B of the contents
+  // Irradiance gathered by clusters this iteration, grouped by cluster:
+  // entries [cluster_first[c], cluster_first[c + 1]).
+  std::vector<uint32_t> cluster_first;
+  std::vector<DirectionalIrradiance> cluster_irradiance;
+
+  size_t element_bytes() const {
+    return (element_radiosity.capacity() + element_irradiance.capacity()) * sizeof(glm::vec3);
+  }
+  size_t cluster_bytes() const {
+    return cluster_radiosity.capacity() * sizeof(glm::vec3) + cluster_first.capacity() * sizeof(uint32_t) +
+           cluster_irradiance.capacity() * sizeof(DirectionalIrradiance);
+  }
+};
+
+}  // namespace hrad

@@ -1,0 +1,104 @@
+// Solve(): builds visibility, runs the chosen algorithm, measures, and
+// wraps the result as a Solution.
+#include <sys/resource.h>
+
+#include <chrono>
+
+#include "hierarchy/hierarchy.h"
+#include "hrad/solver.h"
+#include "solver/hrc_solver.h"
+#include "solver/radiosity_state.h"
+#include "visibility/visibility.h"
+
+namespace hrad {
+
+namespace {
+
+uint64_t PeakRssBytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<uint64_t>(usage.ru_maxrss) * 1024;  // Linux: KiB
+}
+
+class HierarchySolution final : public Solution {
+ public:
+  HierarchySolution(Hierarchy hierarchy, RadiosityState state)
+      : hierarchy_(std::move(hierarchy)), state_(std::move(state)) {}
+
+  glm::vec3 RadiosityAt(uint32_t polygon, float u, float v) const override {
+    return state_.element_radiosity[hierarchy_.LeafAt(polygon, u, v)];
+  }
+  glm::vec3 RadiosityAtPoint(uint32_t polygon, glm::vec3 point) const override {
+    const glm::vec2 uv = hierarchy_.ParamAt(polygon, point);
+    return RadiosityAt(polygon, uv.x, uv.y);
+  }
+  void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const override {
+    const Scene& scene = hierarchy_.scene();
+    std::vector<uint32_t> stack;
+    LeafPatch patch;
+    for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
+      stack.assign(1, p);
+      while (!stack.empty()) {
+        const uint32_t e = stack.back();
+        stack.pop_back();
+        const ElementNode& el = hierarchy_.element(e);
+        if (el.first_child != kNoChild) {
+          for (uint32_t k = 4; k-- > 0;) stack.push_back(el.first_child + k);
+          continue;
+        }
+        std::array<glm::vec3, 4> c;
+        const int n = hierarchy_.Corners(e, c);
+        patch.polygon = p;
+        patch.corners.assign(c.begin(), c.begin() + n);
+        const float d = (el.flags & ElementNode::kFlipped) ? -el.s : el.s;
+        if (n == 4) {
+          patch.params = {{el.u, el.v}, {el.u + el.s, el.v}, {el.u + el.s, el.v + el.s}, {el.u, el.v + el.s}};
+        } else {
+          patch.params = {{el.u, el.v}, {el.u + d, el.v}, {el.u, el.v + d}};
+        }
+        patch.radiosity = state_.element_radiosity[e];
+        patch.area = hierarchy_.Area(e);
+        visit(patch);
+      }
+    }
+  }
+
+ private:
+  Hierarchy hierarchy_;
+  RadiosityState state_;
+};
+
+}  // namespace
+
+Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOptions& options, SolveStats* stats_out,
+                                          const SolveCallbacks& callbacks) {
+  if (!(options.epsilon > 0.0) || !std::isfinite(options.epsilon))
+    return Status::InvalidInput("epsilon must be a positive number");
+  if (options.visibility_samples < 0 || options.visibility_samples > 64)
+    return Status::InvalidInput("visibility samples must be in [0, 64]");
+  if (options.max_iterations < 1) return Status::InvalidInput("max iterations must be at least 1");
+  if (scene.polygon_count() == 0) return Status::InvalidInput("the scene has no polygons");
+  const auto start = std::chrono::steady_clock::now();
+  SolveStats stats;
+
+  auto visibility = Visibility::Build(scene);
+  if (!visibility.ok()) return visibility.status();
+  HrcSolver solver(scene, **visibility, options);
+  solver.Run(stats, callbacks);
+
+  // Memory, counted where it is allocated (pools know their sizes).
+  stats.input_polygons = scene.polygon_count();
+  stats.mem_init_bytes = scene.GeometryBytes() + scene.materials.capacity() * sizeof(Material);
+  stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.state().cluster_bytes();
+  stats.mem_hierarchy_bytes = solver.hierarchy().element_bytes() + solver.state().element_bytes();
+  stats.mem_links_bytes = solver.links().capacity() * sizeof(Link);
+  stats.mem_visibility_bytes = (*visibility)->bytes();
+  stats.mem_total_bytes = stats.mem_init_bytes + stats.mem_clusters_bytes + stats.mem_hierarchy_bytes +
+                          stats.mem_links_bytes + stats.mem_visibility_bytes;
+  stats.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.peak_rss_bytes = PeakRssBytes();
+  if (stats_out) *stats_out = stats;
+  return std::unique_ptr<Solution>(new HierarchySolution(solver.TakeHierarchy(), solver.TakeState()));
+}
+
+}  // namespace hrad

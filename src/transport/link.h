@@ -1,0 +1,26 @@
+// A link: light transport from an emitter node to a receiver node, stored
+// at the solver (16 bytes: two ids, the transfer coefficient and the
+// visibility estimate that went into it).
+#pragma once
+
+#include <cstdint>
+
+#include "hierarchy/hierarchy.h"
+
+namespace hrad {
+
+struct Link {
+  NodeId receiver;
+  NodeId emitter;
+  // Irradiance gathered per unit emitter radiosity, visibility included:
+  //  - surface receiver: the area-averaged form factor F_{R->E} times V,
+  //    so the receiver's irradiance gains coefficient * B_E;
+  //  - cluster receiver: the irradiance on a surface facing the emitter,
+  //    per unit B_E; pushed down to each contained surface with that
+  //    surface's own cosine to the emitter (Sillion 1995).
+  float coefficient;
+  float visibility;  // unoccluded fraction of the sample segments, in [0, 1]
+};
+static_assert(sizeof(Link) == 16, "links are the solver's bulk: keep them small");
+
+}  // namespace hrad

@@ -1,0 +1,117 @@
+#include "transport/transfer.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+#include "util/random.h"
+
+namespace hrad {
+
+namespace {
+
+constexpr int kMaxVisibilitySamples = 64;
+
+std::span<const glm::vec3> Span(const std::array<glm::vec3, 4>& c, int n) {
+  return {c.data(), static_cast<size_t>(n)};
+}
+
+uint64_t PairSeed(uint64_t seed, NodeId a, NodeId b) {
+  return Rng(seed ^ (static_cast<uint64_t>(a.raw()) << 32 | b.raw())).Next();
+}
+
+}  // namespace
+
+void TransferEvaluator::SamplePoints(NodeId node, uint64_t seed, std::span<glm::vec3> out) const {
+  if (node.is_cluster()) {
+    // The cluster's representative points, in a seed-dependent rotation so
+    // that pairs of clusters do not always pair the same points.
+    auto samples = hierarchy_.samples(hierarchy_.cluster(node.index()));
+    if (samples.empty()) {
+      std::fill(out.begin(), out.end(), hierarchy_.Center(node));
+      return;
+    }
+    const size_t start = Rng(seed).Below(static_cast<uint32_t>(samples.size()));
+    for (size_t i = 0; i < out.size(); ++i) out[i] = samples[(start + i) % samples.size()];
+    return;
+  }
+  std::array<glm::vec3, 4> c;
+  int n = hierarchy_.Corners(node.index(), c);
+  transport::StratifiedPoints(Span(c, n), seed, out);
+}
+
+float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const {
+  const int n = std::min(options_.visibility_samples, kMaxVisibilitySamples);
+  if (visibility_ == nullptr || n <= 0) return 1.f;
+  std::array<glm::vec3, kMaxVisibilitySamples> from, to;
+  const uint64_t seed = PairSeed(options_.seed, receiver, emitter);
+  SamplePoints(receiver, seed, std::span(from.data(), static_cast<size_t>(n)));
+  SamplePoints(emitter, seed + 1, std::span(to.data(), static_cast<size_t>(n)));
+  // Pair receiver sample i with a shuffled emitter sample so that strata
+  // are not correlated between the two ends.
+  Rng shuffle(seed + 2);
+  for (int i = n - 1; i > 0; --i) std::swap(to[static_cast<size_t>(i)], to[shuffle.Below(static_cast<uint32_t>(i + 1))]);
+  std::array<Segment, kMaxVisibilitySamples> segments;
+  for (int i = 0; i < n; ++i) segments[static_cast<size_t>(i)] = {from[static_cast<size_t>(i)], to[static_cast<size_t>(i)]};
+  std::array<uint8_t, kMaxVisibilitySamples> visible{};
+  visibility_->TestSegmentsSerial(std::span(segments.data(), static_cast<size_t>(n)),
+                                  std::span(visible.data(), static_cast<size_t>(n)));
+  *rays += static_cast<uint32_t>(n);
+  int count = 0;
+  for (int i = 0; i < n; ++i) count += visible[static_cast<size_t>(i)];
+  return static_cast<float>(count) / static_cast<float>(n);
+}
+
+Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
+  Transfer t;
+  const float area_r = hierarchy_.NodeArea(receiver);
+
+  // Surface to surface: the accurate kernel.
+  if (!receiver.is_cluster() && !emitter.is_cluster()) {
+    const uint32_t r = receiver.index(), e = emitter.index();
+    if (hierarchy_.element(r).polygon == hierarchy_.element(e).polygon) return t;  // planar: no self-transfer
+    std::array<glm::vec3, 4> cr, ce;
+    const int nr = hierarchy_.Corners(r, cr), ne = hierarchy_.Corners(e, ce);
+    const double ff = transport::FormFactor(Span(cr, nr), Span(ce, ne), options_.form_factor).value;
+    if (!(ff > 0.0)) return t;
+    t.visibility = Visibility(receiver, emitter, &t.rays);
+    t.coefficient = static_cast<float>(ff) * t.visibility;
+    t.coupling_area = area_r * t.coefficient;
+    return t;
+  }
+
+  // A cluster on either end: point-to-disk between the centres, the cluster
+  // seen as a disk of area A/4 facing every direction.
+  const glm::vec3 cr = hierarchy_.Center(receiver), ce = hierarchy_.Center(emitter);
+  const float rr = hierarchy_.Radius(receiver), re = hierarchy_.Radius(emitter);
+  const glm::vec3 d = ce - cr;
+  const float dist2 = glm::dot(d, d);
+  const float dist = std::sqrt(dist2);
+  if (dist <= rr + re) t.must_refine = true;  // the centre-to-centre model does not hold
+  const glm::vec3 w = dist > 0.f ? d / dist : glm::vec3(0.f, 0.f, 1.f);
+
+  float projected_emitter = 0.f;
+  if (emitter.is_cluster()) {
+    projected_emitter = 0.25f * hierarchy_.NodeArea(emitter);
+  } else {
+    const glm::vec3 ne = hierarchy_.Normal(emitter.index());
+    projected_emitter = hierarchy_.NodeArea(emitter) * std::max(0.f, -glm::dot(ne, w));
+    if (std::abs(glm::dot(ne, cr - ce)) < rr) t.must_refine = true;  // the receiver straddles the emitter's plane
+  }
+  float cos_r = 1.f;
+  if (!receiver.is_cluster()) {
+    const glm::vec3 nr = hierarchy_.Normal(receiver.index());
+    cos_r = std::max(0.f, glm::dot(nr, w));
+    if (std::abs(glm::dot(nr, ce - cr)) < re) t.must_refine = true;  // the emitter straddles the receiver's plane
+  }
+  const float k = cos_r * projected_emitter / (static_cast<float>(M_PI) * dist2 + projected_emitter);
+  if (!(k > 0.f) && !t.must_refine) return t;
+  t.visibility = k > 0.f ? Visibility(receiver, emitter, &t.rays) : 1.f;
+  t.coefficient = k * t.visibility;
+  t.coupling_area = (receiver.is_cluster() ? 0.25f * area_r : area_r) * t.coefficient;
+  return t;
+}
+
+}  // namespace hrad

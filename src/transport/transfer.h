@@ -1,0 +1,64 @@
+// Transfer coefficients between two nodes of the hierarchy, with visibility,
+// and the quantities the refinement oracle needs.
+//
+// Clusters follow Sillion's isotropic model (Sillion 1995, "A unified
+// hierarchical algorithm for global illumination with scattering volumes
+// and object clusters"): a cluster of total area A emits and receives as if
+// its projected area were A/4 in every direction (the mean projected area of
+// randomly oriented one-sided surfaces). We chose it over Smits et al. 1994's
+// alpha-links because it needs no per-link bounds of the cluster's contents
+// and costs the same for a cluster of one polygon and of a million; the
+// orientation that it discards on the receiving side is restored when the
+// irradiance is pushed down, using each surface's own cosine.
+//
+// Surface-to-surface links use transport::FormFactor (the exact Lambert
+// contour kernel integrated adaptively where the patches are close or touch,
+// the point-to-disk estimate far away).
+#pragma once
+
+#include <cstdint>
+
+#include "hierarchy/hierarchy.h"
+#include "transport/form_factor.h"
+#include "transport/link.h"
+#include "visibility/visibility.h"
+
+namespace hrad {
+
+struct TransferOptions {
+  int visibility_samples = 4;  // N segment samples per link; 0: no occlusion test
+  uint64_t seed = 1;
+  transport::FormFactorOptions form_factor;
+};
+
+struct Transfer {
+  float coefficient = 0.f;  // see Link::coefficient; 0: nothing can pass
+  float visibility = 1.f;
+  // The receiver's area times the unoccluded coupling: the BFA oracle is
+  // rho_R * B_E * coupling_area (watts per unit emitter radiosity).
+  float coupling_area = 0.f;
+  // The model is not valid at this distance (bounding spheres overlap or a
+  // cluster straddles a surface's plane): the link must be refined.
+  bool must_refine = false;
+  uint32_t rays = 0;  // occlusion rays cast
+};
+
+class TransferEvaluator {
+ public:
+  TransferEvaluator(const Hierarchy& hierarchy, const Visibility* visibility, const TransferOptions& options)
+      : hierarchy_(hierarchy), visibility_(visibility), options_(options) {}
+
+  // The transfer from `emitter` to `receiver`. REQUIRES: receiver != emitter.
+  // Thread-safe (reads the hierarchy, which must not change meanwhile).
+  Transfer Evaluate(NodeId receiver, NodeId emitter) const;
+
+ private:
+  float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const;
+  void SamplePoints(NodeId node, uint64_t seed, std::span<glm::vec3> out) const;
+
+  const Hierarchy& hierarchy_;
+  const class Visibility* visibility_;
+  TransferOptions options_;
+};
+
+}  // namespace hrad

@@ -1,0 +1,135 @@
+// hrad solve: radiosity of a scene, with its statistics, image and lit scene.
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "hrad/solver.h"
+#include "render/raycast.h"
+#include "util/progress.h"
+#include "visibility/visibility.h"
+
+namespace hrad::cli {
+
+namespace {
+
+struct SolveArgs {
+  std::string scene;
+  std::string algorithm = "hrc";
+  std::string gather = "jacobi";
+  std::optional<std::string> stats_path, image_path, camera;
+  SolverOptions options;
+  RenderOptions render;
+  float exposure = 1.f;
+};
+
+nlohmann::ordered_json StatsJson(const SolveStats& s) {
+  nlohmann::ordered_json j;
+  j["input_polygons"] = s.input_polygons;
+  j["mem_init_bytes"] = s.mem_init_bytes;
+  j["mem_clusters_bytes"] = s.mem_clusters_bytes;
+  j["links"] = s.links;
+  j["elements"] = s.elements;
+  j["mem_hierarchy_bytes"] = s.mem_hierarchy_bytes;
+  j["mem_links_bytes"] = s.mem_links_bytes;
+  j["mem_visibility_bytes"] = s.mem_visibility_bytes;
+  j["time_s"] = s.time_s;
+  j["mem_total_bytes"] = s.mem_total_bytes;
+  j["peak_rss_bytes"] = s.peak_rss_bytes;
+  j["iterations"] = s.iterations;
+  j["rays"] = s.rays;
+  j["epsilon"] = s.epsilon;
+  j["residual"] = s.residual;
+  j["converged"] = s.converged;
+  return j;
+}
+
+void PrintTable(const SolveStats& s) {
+  auto mb = [](uint64_t b) { return static_cast<double>(b) / (1024.0 * 1024.0); };
+  std::fprintf(stderr,
+               "input polys %llu | meminit %.1f MB | memclust %.1f MB | links %llu | polysub %llu | memhier %.1f MB | "
+               "memlink %.1f MB | time %.2f s | memtot %.1f MB | peak RSS %.1f MB | iterations %d | rays %llu\n",
+               static_cast<unsigned long long>(s.input_polygons), mb(s.mem_init_bytes), mb(s.mem_clusters_bytes),
+               static_cast<unsigned long long>(s.links), static_cast<unsigned long long>(s.elements),
+               mb(s.mem_hierarchy_bytes), mb(s.mem_links_bytes), s.time_s, mb(s.mem_total_bytes), mb(s.peak_rss_bytes),
+               s.iterations, static_cast<unsigned long long>(s.rays));
+}
+
+int RunSolve(SolveArgs& args, const GlobalOptions& global) {
+  Expected<Scene> scene = LoadSceneForCommand(args.scene, global);
+  if (!scene.ok()) return ReportError(scene.status());
+  args.options.gather = args.gather == "gauss-seidel" ? GatherMethod::kGaussSeidel : GatherMethod::kJacobi;
+
+  Progress progress("solving", static_cast<uint64_t>(args.options.max_iterations), global.ProgressEnabled());
+  SolveCallbacks callbacks;
+  callbacks.on_iteration = [&](const IterationReport& r) {
+    char detail[128];
+    std::snprintf(detail, sizeof detail, "it %d links %llu (+%llu refined) residual %.2e", r.iteration,
+                  static_cast<unsigned long long>(r.links), static_cast<unsigned long long>(r.links_refined),
+                  r.residual);
+    progress.Update(static_cast<uint64_t>(r.iteration), detail);
+  };
+  SolveStats stats;
+  auto solution = Solve(*scene, args.options, &stats, callbacks);
+  progress.Finish();
+  if (!solution.ok()) return ReportError(solution.status());
+  PrintTable(stats);
+
+  if (args.stats_path) {
+    std::ofstream out(*args.stats_path);
+    out << StatsJson(stats).dump(2) << "\n";
+    if (!out) return ReportError(Status::IoError(*args.stats_path + ": cannot write statistics"));
+  }
+  if (args.image_path) {
+    Expected<Camera> camera = ChooseCamera(*scene, args.scene, args.camera);
+    if (!camera.ok()) return ReportError(camera.status());
+    auto visibility = Visibility::Build(*scene);
+    if (!visibility.ok()) return ReportError(visibility.status());
+    const Solution& sol = **solution;
+    const Scene& sc = *scene;
+    Image image = RenderView(**visibility, *camera, args.render, [&](const Hit& hit, glm::vec3 dir) {
+      const glm::vec3 p = camera->eye + hit.t * dir;
+      (void)sc;
+      return sol.RadiosityAtPoint(hit.polygon, p) / static_cast<float>(M_PI);
+    });
+    if (Status st = WriteImage(image, *args.image_path, args.exposure); !st.ok()) return ReportError(st);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands) {
+  auto args = std::make_shared<SolveArgs>();
+  CLI::App* sub = app.add_subcommand("solve", "compute the radiosity of a scene");
+  sub->add_option("scene", args->scene, "scene file (.glb or .gltf)")->required();
+  sub->add_option("--algorithm", args->algorithm, "hrc: standard hierarchical radiosity with clustering")
+      ->check(CLI::IsMember({"hrc"}))
+      ->capture_default_str();
+  sub->add_option("--epsilon", args->options.epsilon,
+                  "BFA refinement threshold, relative to the emitted power")->capture_default_str();
+  sub->add_option("--min-area", args->options.min_element_area,
+                  "smallest element area in m^2 (0: 1e-4 x bounding diagonal^2)")->capture_default_str();
+  sub->add_option("--visibility-samples", args->options.visibility_samples, "occlusion rays per link")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 64));
+  sub->add_option("--gather", args->gather, "jacobi or gauss-seidel")
+      ->check(CLI::IsMember({"jacobi", "gauss-seidel"}))
+      ->capture_default_str();
+  sub->add_option("--tolerance", args->options.tolerance, "stop when the estimated remaining change is below this")
+      ->capture_default_str();
+  sub->add_option("--max-iterations", args->options.max_iterations, "iteration limit")->capture_default_str();
+  sub->add_option("--seed", args->options.seed, "seed of the visibility samples")->capture_default_str();
+  sub->add_option("--stats", args->stats_path, "write the statistics as JSON");
+  sub->add_option("--image", args->image_path, "render the solution (.png tone-mapped, .pfm linear)");
+  sub->add_option("--camera", args->camera, "camera for --image (see hrad render --help)");
+  sub->add_option("--width", args->render.width, "image width")->capture_default_str();
+  sub->add_option("--height", args->render.height, "image height")->capture_default_str();
+  sub->add_option("--exposure", args->exposure, "scale before tone mapping (PNG)")->capture_default_str();
+  commands.push_back({sub, [args, &global] { return RunSolve(*args, global); }});
+}
+
+}  // namespace hrad::cli
