@@ -10,4 +10,17 @@ hrad_module_tests(util_tests util hrad_util hrad_geometry)
 hrad_module_tests(scene_tests scene hrad_scene)
 hrad_module_tests(visibility_tests visibility hrad_visibility)
 hrad_module_tests(transport_tests transport hrad_transport)
-hrad_module_tests(cli_tests cli hrad_scene)
+hrad_module_tests(hierarchy_tests hierarchy hrad_hierarchy)
+hrad_module_tests(solver_tests solver hrad_solver hrad_scene)
+hrad_module_tests(render_tests render hrad_render)
+hrad_module_tests(cli_tests cli nlohmann_json::nlohmann_json)
+add_dependencies(cli_tests hrad)
+
+# Large presets: minutes and gigabytes, so labelled slow (not in the default suite).
+foreach(case "XL;5000000" "XXL;20000000")
+  list(GET case 0 preset)
+  list(GET case 1 target)
+  add_test(NAME hall_count_${preset}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hall_count.sh $<TARGET_FILE:hrad> ${preset} ${target})
+  set_tests_properties(hall_count_${preset} PROPERTIES LABELS slow TIMEOUT 3600)
+endforeach()
