@@ -36,8 +36,17 @@ inline glm::vec3 Centroid(std::span<const glm::vec3> c) {
 }
 
 // True if the four corners form a planar convex quad: every corner turns the
-// same way around the normal, and no corner is off the plane by more than
-// `rel_tol` times the quad's diameter.
+// same way around the normal, and no corner is off the mean plane by more than
+//   rel_tol * diameter + 8 * FLT_EPSILON * (largest |coordinate| of the corners).
+// The second term allows for float storage: a corner exactly on the plane in
+// exact arithmetic is moved by up to half an ulp of its coordinates once
+// rounded to float, which is an absolute error that grows with the distance
+// from the origin, not with the quad's size. Without it a small exactly planar
+// quad (a sphere's band cell, a few centimetres across) hundreds of metres
+// from the origin is refused and gets split into triangles. The term is a few
+// times that rounding (half an ulp is at most 0.5 * FLT_EPSILON * |x| per
+// coordinate, so at most ~0.9 * FLT_EPSILON * max|x| off the plane) and, at
+// 300 m, still under 0.3 mm.
 bool IsPlanarConvexQuad(std::span<const glm::vec3, 4> q, double rel_tol = 1e-4);
 
 }  // namespace hrad::geometry
