@@ -55,13 +55,20 @@ uint32_t BoxPolygonCount(uint32_t omit_faces) {
   return n;
 }
 
+namespace {
+// A cap of `segments` is a fan of quads (centre, p_k, p_k+1, p_k+2) when that
+// quad is convex and covers the cap exactly: segments even and >= 6 (its angle
+// at the centre, 4 pi / segments, is then under pi).
+bool QuadCap(uint32_t segments) { return segments % 2 == 0 && segments >= 6; }
+uint32_t CapPolygonCount(uint32_t segments) { return QuadCap(segments) ? segments / 2 : segments; }
+}  // namespace
+
 uint32_t CylinderPolygonCount(uint32_t segments, uint32_t caps) {
-  return segments * (1u + ((caps & kCapBottom) ? 1u : 0u) + ((caps & kCapTop) ? 1u : 0u));
+  const uint32_t ncaps = ((caps & kCapBottom) ? 1u : 0u) + ((caps & kCapTop) ? 1u : 0u);
+  return segments + ncaps * CapPolygonCount(segments);
 }
 
-uint32_t SpherePolygonCount(uint32_t segments, uint32_t rings, bool triangles_only) {
-  return triangles_only ? segments * (2 * rings - 2) : segments * rings;
-}
+uint32_t SpherePolygonCount(uint32_t segments, uint32_t rings) { return segments * rings; }
 
 uint32_t MeshBuilder::Vertex(glm::dvec3 local) { return scene_.AddVertex(glm::vec3(frame_.ToWorld(local))); }
 
@@ -120,6 +127,14 @@ glm::dvec3 RingPoint(uint32_t k, uint32_t n, double r, double y) {
   PortableSinCos(kTwoPi * static_cast<double>(k % n) / static_cast<double>(n), &s, &c);
   return {r * c, y, -r * s};
 }
+
+// The i-th triangle of a closed fan of n to emit: even k first, then odd k.
+// Fan triangles k and k + 1 share an edge; in this order two consecutive ones
+// never do (for n >= 5; a fan of 3 or 4 has no such order).
+uint32_t FanOrder(uint32_t i, uint32_t n) {
+  const uint32_t evens = (n + 1) / 2;
+  return i < evens ? 2 * i : 2 * (i - evens) + 1;
+}
 }  // namespace
 
 void MeshBuilder::Cylinder(glm::dvec3 base, double radius, double height, uint32_t segments, uint32_t material,
@@ -133,18 +148,34 @@ void MeshBuilder::Cylinder(glm::dvec3 base, double radius, double height, uint32
   auto top = [&](uint32_t k) { return first + 2 * (k % segments) + 1; };
   for (uint32_t k = 0; k < segments; ++k)
     scene_.AddQuad(bottom(k), bottom(k + 1), top(k + 1), top(k), material);
+  // Caps: quads when QuadCap, else triangles in FanOrder (no two consecutive
+  // ones share an edge, so a reader merging triangle pairs keeps them apart).
   if (caps & kCapTop) {
     const uint32_t centre = Vertex(base + glm::dvec3(0.0, height, 0.0));
-    for (uint32_t k = 0; k < segments; ++k) scene_.AddTriangle(centre, top(k), top(k + 1), material);
+    if (QuadCap(segments)) {
+      for (uint32_t k = 0; k < segments; k += 2) scene_.AddQuad(centre, top(k), top(k + 1), top(k + 2), material);
+    } else {
+      for (uint32_t i = 0; i < segments; ++i) {
+        const uint32_t k = FanOrder(i, segments);
+        scene_.AddTriangle(centre, top(k), top(k + 1), material);
+      }
+    }
   }
   if (caps & kCapBottom) {
     const uint32_t centre = Vertex(base);
-    for (uint32_t k = 0; k < segments; ++k) scene_.AddTriangle(centre, bottom(k + 1), bottom(k), material);
+    if (QuadCap(segments)) {
+      for (uint32_t k = 0; k < segments; k += 2)
+        scene_.AddQuad(centre, bottom(k + 2), bottom(k + 1), bottom(k), material);
+    } else {
+      for (uint32_t i = 0; i < segments; ++i) {
+        const uint32_t k = FanOrder(i, segments);
+        scene_.AddTriangle(centre, bottom(k + 1), bottom(k), material);
+      }
+    }
   }
 }
 
-void MeshBuilder::Sphere(glm::dvec3 centre, double radius, uint32_t segments, uint32_t rings, uint32_t material,
-                         bool triangles_only) {
+void MeshBuilder::Sphere(glm::dvec3 centre, double radius, uint32_t segments, uint32_t rings, uint32_t material) {
   // Ring j (1 .. rings-1) at polar angle pi j / rings from the top pole.
   const uint32_t north = Vertex(centre + glm::dvec3(0.0, radius, 0.0));
   const uint32_t first = static_cast<uint32_t>(scene_.positions.size());
@@ -155,20 +186,20 @@ void MeshBuilder::Sphere(glm::dvec3 centre, double radius, uint32_t segments, ui
   }
   const uint32_t south = Vertex(centre - glm::dvec3(0.0, radius, 0.0));
   auto at = [&](uint32_t j, uint32_t k) { return first + (j - 1) * segments + (k % segments); };
-  for (uint32_t k = 0; k < segments; ++k) scene_.AddTriangle(at(1, k), at(1, k + 1), north, material);
+  // Pole fans in FanOrder (adjacent fan triangles are never coplanar, so a
+  // reader would not merge them anyway; the order makes sure of it).
+  for (uint32_t i = 0; i < segments; ++i) {
+    const uint32_t k = FanOrder(i, segments);
+    scene_.AddTriangle(at(1, k), at(1, k + 1), north, material);
+  }
   // Quads between ring j (upper) and j + 1 (lower): lower pair first, as on a cylinder.
   for (uint32_t j = 1; j + 1 < rings; ++j)
-    for (uint32_t k = 0; k < segments; ++k) {
-      const uint32_t a = at(j + 1, k), b = at(j + 1, k + 1), c = at(j, k + 1), d = at(j, k);
-      if (triangles_only) {
-        scene_.AddTriangle(a, b, c, material);
-        scene_.AddTriangle(a, c, d, material);
-      } else {
-        scene_.AddQuad(a, b, c, d, material);
-      }
-    }
-  for (uint32_t k = 0; k < segments; ++k)
+    for (uint32_t k = 0; k < segments; ++k)
+      scene_.AddQuad(at(j + 1, k), at(j + 1, k + 1), at(j, k + 1), at(j, k), material);
+  for (uint32_t i = 0; i < segments; ++i) {
+    const uint32_t k = FanOrder(i, segments);
     scene_.AddTriangle(south, at(rings - 1, k + 1), at(rings - 1, k), material);
+  }
 }
 
 }  // namespace hrad

@@ -56,7 +56,7 @@ enum CylinderCap : uint32_t { kCapNone = 0, kCapBottom = 1u << 0, kCapTop = 1u <
 // Polygon counts of the shapes below (a generator sizes its output with these).
 uint32_t BoxPolygonCount(uint32_t omit_faces);
 uint32_t CylinderPolygonCount(uint32_t segments, uint32_t caps);
-uint32_t SpherePolygonCount(uint32_t segments, uint32_t rings, bool triangles_only = false);
+uint32_t SpherePolygonCount(uint32_t segments, uint32_t rings);
 
 class MeshBuilder {
  public:
@@ -76,16 +76,19 @@ class MeshBuilder {
   // The box [lo, hi] (local, axis-aligned), faces outward, less `omit_faces`.
   void Box(glm::dvec3 lo, glm::dvec3 hi, uint32_t material, uint32_t omit_faces = 0);
   // A vertical cylinder standing on `base` (the centre of its bottom), its
-  // side made of `segments` quads and each cap of `segments` triangles.
+  // side made of `segments` quads. Each cap is a fan of segments / 2 quads
+  // (centre, p_k, p_k+1, p_k+2) when `segments` is even and >= 6 (they are
+  // planar and convex), else of `segments` triangles, emitted so that no two
+  // consecutive ones share an edge (a glTF reader that merges consecutive
+  // coplanar triangle pairs into quads then keeps them as they are).
   void Cylinder(glm::dvec3 base, double radius, double height, uint32_t segments, uint32_t material,
                 uint32_t caps);
-  // A UV sphere: `segments` around, `rings` from pole to pole (quads, and
-  // triangles at the poles). Its quads are planar in exact arithmetic but
-  // not once rounded to float far from the origin (ValidateScene would split
-  // them there): `triangles_only` emits each as two triangles instead.
+  // A UV sphere: `segments` around, `rings` from pole to pole: quads (planar
+  // isosceles trapezoids, which IsPlanarConvexQuad accepts once rounded to
+  // float anywhere within hundreds of metres of the origin) and a fan of
+  // triangles at each pole, emitted as the caps' triangles are.
   // REQUIRES: segments >= 3, rings >= 2.
-  void Sphere(glm::dvec3 centre, double radius, uint32_t segments, uint32_t rings, uint32_t material,
-              bool triangles_only = false);
+  void Sphere(glm::dvec3 centre, double radius, uint32_t segments, uint32_t rings, uint32_t material);
 
  private:
   Scene& scene_;

@@ -116,10 +116,7 @@ struct Tessellation {
   uint32_t sphere_segments;    // balls: segments around, segments / 2 rings
 };
 
-// Balls are all triangles (see MeshBuilder::Sphere): halls reach hundreds of
-// metres from the origin, where float rounding bends small quads.
-constexpr bool kBallTrianglesOnly = true;
-uint32_t BallPolygonCount(uint32_t segments) { return SpherePolygonCount(segments, segments / 2, kBallTrianglesOnly); }
+uint32_t BallPolygonCount(uint32_t segments) { return SpherePolygonCount(segments, segments / 2); }
 
 uint32_t Vases(const RoomContent& c) { return (c.objects_per_table + 1) / 2; }
 uint32_t Balls(const RoomContent& c) { return c.objects_per_table / 2; }
@@ -154,7 +151,7 @@ uint64_t HallPolygons(const RoomContent& c, const Tessellation& t, uint32_t nx, 
 Tessellation FitTessellation(const Preset& p) {
   Tessellation best{16, 16};
   uint64_t best_err = UINT64_MAX, best_skew = UINT64_MAX;
-  for (uint32_t ns = 8; ns <= 32; ns += 2)
+  for (uint32_t ns = 8; ns <= 64; ns += 2)
     for (uint32_t nc = std::max(8u, ns / 2); nc <= 2 * ns; ++nc) {
       const Tessellation t{nc, ns};
       const uint64_t n = HallPolygons(p.content, t, p.rooms_x, p.rooms_z);
@@ -298,7 +295,7 @@ void BuildTableGroup(MeshBuilder& mb, Rng& rng, const RoomContent& c, const Tess
       const double h = Between(rng, kVaseHeightMin, kVaseHeightMax);
       mb.Cylinder({x, kTableHeight, z}, r, h, t.cylinder_segments, kCeramic, kCapTop);
     } else {
-      mb.Sphere({x, kTableHeight + r, z}, r, t.sphere_segments, t.sphere_segments / 2, kMetal, kBallTrianglesOnly);
+      mb.Sphere({x, kTableHeight + r, z}, r, t.sphere_segments, t.sphere_segments / 2, kMetal);
     }
   }
 }

@@ -87,8 +87,8 @@ TEST(MeshBuilderTest, ShapesAreClosedAndFaceOutward) {
        CylinderPolygonCount(12, kCapTop | kCapBottom), {1.f, 1.f, 1.f}},
       {"sphere", [](MeshBuilder& mb) { mb.Sphere({0, 1, 0}, 0.3, 10, 5, 0); }, SpherePolygonCount(10, 5),
        {0.f, 1.f, 0.f}},
-      {"triangle sphere", [](MeshBuilder& mb) { mb.Sphere({0, 1, 0}, 0.3, 10, 5, 0, true); },
-       SpherePolygonCount(10, 5, true), {0.f, 1.f, 0.f}},
+      {"odd cylinder", [](MeshBuilder& mb) { mb.Cylinder({1, 0, 1}, 0.5, 2.0, 9, 0, kCapTop | kCapBottom); },
+       CylinderPolygonCount(9, kCapTop | kCapBottom), {1.f, 1.f, 1.f}},
   };
   for (const Case& c : cases) {
     Scene s;
@@ -96,7 +96,7 @@ TEST(MeshBuilderTest, ShapesAreClosedAndFaceOutward) {
     MeshBuilder mb(s);
     c.build(mb);
     EXPECT_EQ(s.polygon_count(), c.polygons) << c.name;
-    if (std::string(c.name) != "cylinder") {
+    if (std::string(c.name).find("cylinder") == std::string::npos) {
       EXPECT_TRUE(IsClosedByIndex(s)) << c.name;
     }
     for (size_t p = 0; p < s.polygon_count(); ++p)
