@@ -27,6 +27,15 @@ struct SolverOptions {
   // epsilon times the scene's emitted power (largest channel). Relative, so
   // that one value means the same in a box and in a hall.
   double epsilon = 1e-4;
+  // Receiver-relative refinement, beside BFA: a link is also refined while
+  // the error of pushing its coefficient to the receiver's descendants,
+  // rho_R * B_E * (spread of F over R), exceeds variation_tolerance times the
+  // receiver's radiosity (at least this link's share of it), unless that
+  // error carries less than epsilon_floor * epsilon of power. It catches the
+  // contact edges and dim rooms that a power threshold leaves coarse; <= 0
+  // turns it off (pure BFA).
+  double variation_tolerance = 0.0;
+  double epsilon_floor = 0.01;
   // Elements are not subdivided below this area (m^2); <= 0 picks
   // 1e-4 x (bounding-box diagonal)^2.
   double min_element_area = 0.0;

@@ -58,7 +58,7 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
   state_.cluster_radiosity.assign(hierarchy_.cluster_count(), glm::vec3(0.f));
   Pull();
   // Everything starts as the root's self-link.
-  links_.push_back({hierarchy_.root(), hierarchy_.root(), 0.f, 1.f});
+  links_.push_back({hierarchy_.root(), hierarchy_.root(), 0.f, 1.f, 0.f});
 }
 
 bool HrcSolver::Splittable(NodeId node) const {
@@ -88,12 +88,23 @@ void HrcSolver::RefineLink(NodeId receiver, NodeId emitter, const Transfer& tran
   const float coupling = transfer.visibility > 0.f && transfer.visibility < 1.f
                              ? transfer.coupling_area / transfer.visibility
                              : (transfer.visibility == 0.f && transfer.coefficient == 0.f ? 0.f : transfer.coupling_area);
-  const double oracle = static_cast<double>(MaxChannel(hierarchy_.Reflectance(receiver)) *
-                                            MaxChannel(NodeRadiosity(emitter)) * coupling);
-  const bool want = transfer.must_refine || oracle > epsilon_watts_;
+  const float rho = MaxChannel(hierarchy_.Reflectance(receiver));
+  const float b_e = MaxChannel(NodeRadiosity(emitter));
+  const double bfa = static_cast<double>(rho * b_e * coupling);
+  bool want = transfer.must_refine || bfa > epsilon_watts_;
+  if (!want && options_.variation_tolerance > 0.0 && !receiver.is_cluster()) {
+    // Receiver-relative test on the coefficient's spread over the receiver.
+    const float error = rho * b_e * transfer.variation;
+    const float share = rho * b_e * transfer.coefficient;
+    const float b_r = std::max(MaxChannel(NodeRadiosity(receiver)), share);
+    const double error_power = static_cast<double>(error * hierarchy_.NodeArea(receiver));
+    want = error_power > options_.epsilon_floor * epsilon_watts_ &&
+           static_cast<double>(error) > options_.variation_tolerance * static_cast<double>(b_r);
+  }
   const bool split_r = Splittable(receiver), split_e = Splittable(emitter);
   if (!want || (!split_r && !split_e)) {
-    if (transfer.coefficient > 0.f) out.push_back({receiver, emitter, transfer.coefficient, transfer.visibility});
+    if (transfer.coefficient > 0.f)
+      out.push_back({receiver, emitter, transfer.coefficient, transfer.visibility, transfer.variation});
     return;
   }
   ++refined;
@@ -137,6 +148,7 @@ uint64_t HrcSolver::Refine() {
     Transfer t;
     t.coefficient = l.coefficient;
     t.visibility = l.visibility;
+    t.variation = l.variation;
     t.coupling_area = (l.receiver.is_cluster() ? 0.25f : 1.f) * hierarchy_.NodeArea(l.receiver) * l.coefficient;
     RefineLink(l.receiver, l.emitter, t, next, refined);
   }

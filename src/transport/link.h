@@ -1,6 +1,7 @@
 // A link: light transport from an emitter node to a receiver node, stored
-// at the solver (16 bytes: two ids, the transfer coefficient and the
-// visibility estimate that went into it).
+// at the solver (20 bytes: two ids, the transfer coefficient, the
+// visibility estimate that went into it, and how much the coefficient
+// varies over the receiver).
 #pragma once
 
 #include <cstdint>
@@ -20,7 +21,10 @@ struct Link {
   //    surface's own cosine to the emitter (Sillion 1995).
   float coefficient;
   float visibility;  // unoccluded fraction of the sample segments, in [0, 1]
+  // Spread (max - min) of the point coefficient over the receiver: the error
+  // made by giving every descendant of the receiver the same coefficient.
+  float variation;
 };
-static_assert(sizeof(Link) == 16, "links are the solver's bulk: keep them small");
+static_assert(sizeof(Link) == 20, "links are the solver's bulk: keep them small");
 
 }  // namespace hrad

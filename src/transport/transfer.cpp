@@ -6,6 +6,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "geometry/polygon.h"
 #include "util/random.h"
 
 namespace hrad {
@@ -20,6 +21,22 @@ std::span<const glm::vec3> Span(const std::array<glm::vec3, 4>& c, int n) {
 
 uint64_t PairSeed(uint64_t seed, NodeId a, NodeId b) {
   return Rng(seed ^ (static_cast<uint64_t>(a.raw()) << 32 | b.raw())).Next();
+}
+
+// Spread of the point form factor over the receiver: max - min over its
+// corners (moved a tenth of the way to the centroid, off shared edges where
+// the kernel is singular) and its centroid, and the area average `ff`.
+double PointSpread(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter, double ff) {
+  const glm::dvec3 n(geometry::Normal(receiver));
+  const glm::dvec3 c(geometry::Centroid(receiver));
+  double lo = ff, hi = ff;
+  auto sample = [&](const glm::dvec3& x) {
+    const double f = transport::PointToPolygonFormFactor(x, n, emitter);
+    lo = std::min(lo, f), hi = std::max(hi, f);
+  };
+  sample(c);
+  for (const glm::vec3& p : receiver) sample(c + 0.9 * (glm::dvec3(p) - c));
+  return hi - lo;
 }
 
 }  // namespace
@@ -79,6 +96,7 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
     t.visibility = Visibility(receiver, emitter, &t.rays);
     t.coefficient = static_cast<float>(ff) * t.visibility;
     t.coupling_area = area_r * t.coefficient;
+    t.variation = static_cast<float>(PointSpread(Span(cr, nr), Span(ce, ne), ff)) * t.visibility;
     return t;
   }
 
@@ -111,6 +129,8 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
   t.visibility = k > 0.f ? Visibility(receiver, emitter, &t.rays) : 1.f;
   t.coefficient = k * t.visibility;
   t.coupling_area = (receiver.is_cluster() ? 0.25f * area_r : area_r) * t.coefficient;
+  // No cheap bound of the spread over a cluster's contents: the whole value.
+  t.variation = t.coefficient;
   return t;
 }
 

@@ -37,6 +37,8 @@ struct Transfer {
   // The receiver's area times the unoccluded coupling: the BFA oracle is
   // rho_R * B_E * coupling_area (watts per unit emitter radiosity).
   float coupling_area = 0.f;
+  // See Link::variation (visibility included).
+  float variation = 0.f;
   // The model is not valid at this distance (bounding spheres overlap or a
   // cluster straddles a surface's plane): the link must be refined.
   bool must_refine = false;

@@ -1,0 +1,57 @@
+// Structural checks of the standard solver's links and hierarchy.
+#include <functional>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "scene/procedural.h"
+#include "solver/hrc_solver.h"
+
+namespace hrad {
+namespace {
+
+// In a closed enclosure every point sees the rest of the scene through the
+// links on its path to the root, so the area integral over each polygon of
+// the form factors on the paths, sum over links of A_R F_RS, equals the
+// polygon's area (to the quadrature's tolerance). A wrong coefficient, a link
+// lost or duplicated in refinement, or a bad push would break it.
+TEST(HrcInvariantsTest, LinksOfEachPolygonIntegrateToItsAreaInTheFurnace) {
+  Scene scene = MakeFurnace(0.9f, 1.f);
+  ASSERT_TRUE(ValidateScene(scene, "furnace").ok());
+  auto vis = Visibility::Build(scene);
+  ASSERT_TRUE(vis.ok());
+  SolverOptions options;
+  HrcSolver solver(scene, **vis, options);
+  for (int it = 0; it < 3; ++it) {
+    solver.Refine();
+    solver.Gather();
+    solver.PushPull();
+  }
+  const Hierarchy& h = solver.hierarchy();
+  std::map<uint32_t, double> sum_at;  // element -> sum of its own links' coefficients
+  for (const Link& l : solver.links()) {
+    ASSERT_FALSE(l.receiver.is_cluster());  // 6 polygons: one leaf cluster, all links between elements
+    ASSERT_FALSE(l.emitter.is_cluster());
+    ASSERT_NE(h.element(l.receiver.index()).polygon, h.element(l.emitter.index()).polygon);
+    sum_at[l.receiver.index()] += static_cast<double>(l.coefficient);
+  }
+  size_t leaves = 0;
+  for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
+    double integral = 0.0;
+    std::function<void(uint32_t, double)> walk = [&](uint32_t e, double above) {
+      const double total = above + sum_at[e];
+      if (h.IsLeaf(e)) {
+        ++leaves;
+        integral += total * static_cast<double>(h.Area(e));
+        return;
+      }
+      for (uint32_t k = 0; k < 4; ++k) walk(h.element(e).first_child + k, total);
+    };
+    walk(p, 0.0);
+    EXPECT_NEAR(integral, static_cast<double>(h.Area(p)), 2e-3) << "polygon " << p;
+  }
+  EXPECT_GT(leaves, 6u * 16u);  // refined well below the input polygons
+}
+
+}  // namespace
+}  // namespace hrad
