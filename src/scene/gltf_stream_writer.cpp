@@ -120,6 +120,21 @@ Status CheckChunk(const Scene& chunk) {
   return Status::Ok();
 }
 
+Status CheckAttributes(const Scene& chunk, const ChunkAttributes& attributes) {
+  for (const auto& [name, values] : {std::pair<const char*, const std::vector<glm::vec3>*>{
+                                         "_RADIOSITY", &attributes.radiosity},
+                                     {"COLOR_0", &attributes.color}}) {
+    if (values->empty()) continue;
+    if (values->size() != chunk.positions.size())
+      return Status::InvalidInput(std::string(name) + " has " + std::to_string(values->size()) +
+                                  " values for " + std::to_string(chunk.positions.size()) + " vertices");
+    for (size_t v = 0; v < values->size(); ++v)
+      if (!Finite((*values)[v]))
+        return Status::InvalidInput(std::string(name) + " of vertex " + std::to_string(v) + " is not finite");
+  }
+  return Status::Ok();
+}
+
 // Writes `bytes` of padding with value `pad`.
 bool WritePadding(std::FILE* f, size_t bytes, char pad) {
   for (size_t i = 0; i < bytes; ++i)
@@ -232,9 +247,14 @@ uint32_t GltfStreamWriter::MaterialIndex(const Material& m) {
 }
 
 Status GltfStreamWriter::AddChunk(const std::string& name, const Scene& chunk) {
+  return AddChunk(name, chunk, ChunkAttributes{});
+}
+
+Status GltfStreamWriter::AddChunk(const std::string& name, const Scene& chunk, const ChunkAttributes& attributes) {
   if (!error_.ok()) return error_;
   if (finished_) return Status::Internal(path_ + ": AddChunk after Finish");
   if (Status s = CheckChunk(chunk); !s.ok()) return Fail(s.WithPrefix("chunk '" + name + "'"));
+  if (Status s = CheckAttributes(chunk, attributes); !s.ok()) return Fail(s.WithPrefix("chunk '" + name + "'"));
 
   json node = {{"name", name}};
   if (!chunk.polygons.empty()) {
@@ -247,6 +267,17 @@ Status GltfStreamWriter::AddChunk(const std::string& name, const Scene& chunk) {
     if (!pos_offset.ok()) return Fail(pos_offset.status());
     const int pos_accessor = AddAccessor(*pos_offset, pos_bytes, chunk.positions.size(), kFloat, "VEC3",
                                          {{"min", Vec3Json(lo)}, {"max", Vec3Json(hi)}});
+    json attribute_accessors = {{"POSITION", pos_accessor}};
+    // Optional per-vertex attributes, after the positions.
+    for (const auto& [attr_name, values] : {std::pair<const char*, const std::vector<glm::vec3>*>{
+                                                "_RADIOSITY", &attributes.radiosity},
+                                            {"COLOR_0", &attributes.color}}) {
+      if (values->empty()) continue;
+      auto offset = WriteBinary(values->data(), pos_bytes);
+      if (!offset.ok()) return Fail(offset.status());
+      attribute_accessors[attr_name] =
+          AddAccessor(*offset, pos_bytes, values->size(), kFloat, "VEC3", json::object());
+    }
 
     // One primitive per material, in the chunk's material order.
     json primitives = json::array();
@@ -264,7 +295,7 @@ Status GltfStreamWriter::AddChunk(const std::string& name, const Scene& chunk) {
       auto offset = WriteBinary(indices.data(), bytes);
       if (!offset.ok()) return Fail(offset.status());
       const int idx_accessor = AddAccessor(*offset, bytes, indices.size(), kUnsignedInt, "SCALAR", json::object());
-      primitives.push_back({{"attributes", {{"POSITION", pos_accessor}}},
+      primitives.push_back({{"attributes", attribute_accessors},
                             {"indices", idx_accessor},
                             {"material", MaterialIndex(chunk.materials[m])},
                             {"mode", 4}});

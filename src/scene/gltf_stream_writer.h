@@ -4,7 +4,8 @@
 //
 // Layout of what it writes (doc/gltf.md):
 //  - one buffer; per chunk one bufferView + accessor of FLOAT VEC3 positions
-//    and, per material used in the chunk, one bufferView + accessor of
+//    (then, if given, of the _RADIOSITY and COLOR_0 attributes) and, per
+//    material used in the chunk, one bufferView + accessor of
 //    UNSIGNED_INT indices (one TRIANGLES primitive per material);
 //  - one mesh and one node per chunk, then one node per camera;
 //  - a quad (v0 v1 v2 v3) as the two consecutive triangles (v0 v1 v2),
@@ -17,6 +18,10 @@
 // error, or destruction) every temporary file is removed and `path` is left
 // as it was. Output is deterministic: the same calls give the same bytes.
 //
+// A chunk may carry per-vertex attributes (ChunkAttributes), written as
+// FLOAT VEC3 accessors on every primitive of that chunk; a chunk without them
+// is written exactly as before.
+//
 // The first error is sticky: every later call returns it.
 #pragma once
 
@@ -28,11 +33,19 @@
 #include <tuple>
 #include <vector>
 
+#include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
 
 #include "scene/scene_sink.h"
 
 namespace hrad {
+
+// Per-vertex attributes of a chunk, indexed like Scene::positions; each is
+// either empty (not written) or one value per position.
+struct ChunkAttributes {
+  std::vector<glm::vec3> radiosity;  // written as _RADIOSITY (W/m^2, linear RGB)
+  std::vector<glm::vec3> color;      // written as COLOR_0 (linear RGB in [0, 1])
+};
 
 class GltfStreamWriter final : public SceneSink {
  public:
@@ -47,6 +60,9 @@ class GltfStreamWriter final : public SceneSink {
   // indices < its materials); otherwise InvalidInput and nothing is written.
   // The chunk's cameras are recorded as by AddCamera.
   Status AddChunk(const std::string& name, const Scene& chunk) override;
+  // As above, with per-vertex attributes. REQUIRES: each attribute is empty
+  // or has chunk.positions.size() finite values; otherwise InvalidInput.
+  Status AddChunk(const std::string& name, const Scene& chunk, const ChunkAttributes& attributes);
   Status AddCamera(const Camera& camera) override;
   // Writes the JSON, assembles the file and renames it into place. Call once;
   // every call after it fails.

@@ -1,0 +1,36 @@
+// WriteLitScene: the solved (lit) scene as glTF (doc/gltf.md, "Lit scenes").
+//
+// Every input polygon is written as its leaf elements (one quad or triangle
+// each, with the input polygon's material, so LoadScene reads the file as the
+// same scene, finer meshed). Each vertex carries
+//  - _RADIOSITY (FLOAT VEC3): radiosity B in W/m^2, linear RGB, the
+//    area-weighted mean of the leaves of the same input polygon that touch
+//    the vertex (a corner of theirs, or a point inside one of their edges: a
+//    T-junction);
+//  - COLOR_0 (FLOAT VEC3): a display colour, linear RGB in [0, 1]: radiance
+//    B / pi times an exposure pi / B_white, where B_white is the largest
+//    channel of any non-emitter leaf's radiosity (of any leaf when every
+//    polygon emits; 1 when all are black), clamped to [0, 1].
+// Vertices are shared among the leaves of one input polygon (by their
+// parameter coordinates), not across polygons. Cameras are copied. The scene
+// is streamed through GltfStreamWriter in chunks, so memory stays at one chunk
+// (about `polygons_per_chunk` leaf polygons) plus one input polygon's leaves.
+// Output is deterministic.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "hrad/scene.h"
+#include "hrad/solver.h"
+#include "hrad/status.h"
+
+namespace hrad {
+
+// REQUIRES: `solution` was solved for `scene`. Errors: a path that cannot be
+// written (IoError, naming the path; no temporary file is left), a leaf that
+// does not fit the scene (InvalidInput).
+Status WriteLitScene(const Scene& scene, const Solution& solution, const std::string& path,
+                     uint32_t polygons_per_chunk = 65536);
+
+}  // namespace hrad
