@@ -8,6 +8,7 @@
 
 #include "commands.h"
 #include "hrad/solver.h"
+#include "output/lit_scene_writer.h"
 #include "render/raycast.h"
 #include "util/progress.h"
 #include "visibility/visibility.h"
@@ -20,7 +21,7 @@ struct SolveArgs {
   std::string scene;
   std::string algorithm = "hrc";
   std::string gather = "jacobi";
-  std::optional<std::string> stats_path, image_path, camera;
+  std::optional<std::string> stats_path, image_path, camera, output_path;
   SolverOptions options;
   RenderOptions render;
   float exposure = 1.f;
@@ -83,6 +84,9 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     out << StatsJson(stats).dump(2) << "\n";
     if (!out) return ReportError(Status::IoError(*args.stats_path + ": cannot write statistics"));
   }
+  if (args.output_path) {
+    if (Status st = WriteLitScene(*scene, **solution, *args.output_path); !st.ok()) return ReportError(st);
+  }
   if (args.image_path) {
     Expected<Camera> camera = ChooseCamera(*scene, args.scene, args.camera);
     if (!camera.ok()) return ReportError(camera.status());
@@ -126,6 +130,8 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
   sub->add_option("--max-iterations", args->options.max_iterations, "iteration limit")->capture_default_str();
   sub->add_option("--seed", args->options.seed, "seed of the visibility samples")->capture_default_str();
   sub->add_option("--stats", args->stats_path, "write the statistics as JSON");
+  sub->add_option("-o,--output", args->output_path,
+                  "write the lit scene (.glb or .gltf; per-vertex _RADIOSITY and COLOR_0, doc/gltf.md)");
   sub->add_option("--image", args->image_path, "render the solution (.png tone-mapped, .pfm linear)");
   sub->add_option("--camera", args->camera, "camera for --image (see hrad render --help)");
   sub->add_option("--width", args->render.width, "image width")->capture_default_str();
