@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Sets up and builds hrad (tools/setup.sh), then runs the main job on the
-# built-in default scene (the Cornell box) and writes its results to
-# ${1:-out}/: the scene, a rendered image and statistics.
+# built-in default scene, the Cornell box: generates it, solves it with the
+# standard solver, and writes to ${1:-out}/ the scene (cornell.glb), the
+# rendered solution (cornell.png, cornell.pfm linear) and the statistics
+# (stats.json).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
@@ -9,6 +11,6 @@ out="${1:-out}"
 mkdir -p "$out"
 hrad="${HRAD_BUILD_DIR:-build}/tools/hrad"
 "$hrad" generate cornell -o "$out/cornell.glb"
-"$hrad" render "$out/cornell.glb" -o "$out/cornell.png"
-"$hrad" info "$out/cornell.glb" --json > "$out/stats.json"
-echo "wrote $out/cornell.glb $out/cornell.png $out/stats.json"
+"$hrad" solve "$out/cornell.glb" --stats "$out/stats.json" --image "$out/cornell.png"
+"$hrad" render "$out/cornell.glb" -o "$out/cornell_preview.png"
+echo "wrote $out/cornell.glb $out/cornell.png $out/cornell_preview.png $out/stats.json"

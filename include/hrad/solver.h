@@ -95,6 +95,7 @@ struct LeafPatch {
   std::vector<glm::vec3> corners;  // 3 or 4, world space, the polygon's winding
   std::vector<glm::vec2> params;   // the corners in the polygon's parameter domain
   glm::vec3 radiosity;             // W/m^2, linear RGB
+  glm::vec3 irradiance;            // W/m^2 arriving (radiosity = emission + reflectance * irradiance)
   float area;
 };
 

@@ -42,6 +42,7 @@ Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options) : scen
   clusters_.shrink_to_fit();
   cluster_children_.shrink_to_fit();
   cluster_samples_.shrink_to_fit();
+  cluster_sample_normals_.shrink_to_fit();
 }
 
 // Builds the cluster for `polygons` (a range of the permuted polygon order)
@@ -86,6 +87,7 @@ uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vecto
       float a = 0.15f + 0.7f * rng.Uniform(), b = 0.15f + 0.7f * rng.Uniform();
       if (!scene.IsQuad(polygons[i]) && a + b > 0.9f) a *= 0.45f, b *= 0.45f;
       cluster_samples_.push_back(PointOnPolygon(polygons[i], a, b));
+      cluster_sample_normals_.push_back(Normal(polygons[i]));
     }
   }
 
@@ -273,7 +275,7 @@ uint32_t Hierarchy::LeafAt(uint32_t polygon, float u, float v) const {
 
 size_t Hierarchy::cluster_bytes() const {
   return clusters_.capacity() * sizeof(ClusterNode) + cluster_children_.capacity() * sizeof(NodeId) +
-         cluster_samples_.capacity() * sizeof(glm::vec3);
+         (cluster_samples_.capacity() + cluster_sample_normals_.capacity()) * sizeof(glm::vec3);
 }
 
 size_t Hierarchy::element_bytes() const {

@@ -91,6 +91,10 @@ class Hierarchy {
   std::span<const glm::vec3> samples(const ClusterNode& c) const {
     return {cluster_samples_.data() + c.first_sample, c.sample_count};
   }
+  // The front normal of the polygon each sample lies on.
+  std::span<const glm::vec3> sample_normals(const ClusterNode& c) const {
+    return {cluster_sample_normals_.data() + c.first_sample, c.sample_count};
+  }
 
   // Splits a leaf element into four; returns the first child's index.
   // Invalidates references into the element pool.
@@ -126,6 +130,7 @@ class Hierarchy {
   std::vector<ClusterNode> clusters_;
   std::vector<NodeId> cluster_children_;
   std::vector<glm::vec3> cluster_samples_;
+  std::vector<glm::vec3> cluster_sample_normals_;
   std::vector<ElementNode> elements_;
   std::vector<float> polygon_area_;  // area of each input polygon
 };

@@ -648,6 +648,11 @@ Expected<Scene> Extractor::Run() {
   ValidationReport validation;
   HRAD_RETURN_IF_ERROR(ValidateScene(scene_, path_, &validation));
   report_.warnings.insert(report_.warnings.end(), validation.warnings.begin(), validation.warnings.end());
+  // The arrays grew by doubling: give back the slack, which is up to half
+  // of the loaded scene's memory.
+  scene_.positions.shrink_to_fit();
+  scene_.polygons.shrink_to_fit();
+  scene_.polygon_material.shrink_to_fit();
   return std::move(scene_);
 }
 

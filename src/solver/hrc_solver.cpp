@@ -58,7 +58,7 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
   state_.cluster_radiosity.assign(hierarchy_.cluster_count(), glm::vec3(0.f));
   Pull();
   // Everything starts as the root's self-link.
-  links_.push_back({hierarchy_.root(), hierarchy_.root(), 0.f, 1.f, 0.f});
+  links_.push_back({hierarchy_.root(), hierarchy_.root(), 0.f, 1.f, 0.f});  // refined before use
 }
 
 bool HrcSolver::Splittable(NodeId node) const {
@@ -83,11 +83,7 @@ void HrcSolver::RefineLink(NodeId receiver, NodeId emitter, const Transfer& tran
       for (NodeId e : kids) RefineLink(r, e, r == e ? Transfer{} : transfer_.Evaluate(r, e), out, refined);
     return;
   }
-  // BFA oracle on the unoccluded coupling where visibility is partial: a
-  // shadow boundary under-sampled by a few rays must still be refined.
-  const float coupling = transfer.visibility > 0.f && transfer.visibility < 1.f
-                             ? transfer.coupling_area / transfer.visibility
-                             : (transfer.visibility == 0.f && transfer.coefficient == 0.f ? 0.f : transfer.coupling_area);
+  const float coupling = transfer.coupling_area;  // unoccluded: see Transfer::coupling_area
   const float rho = MaxChannel(hierarchy_.Reflectance(receiver));
   const float b_e = MaxChannel(NodeRadiosity(emitter));
   const double bfa = static_cast<double>(rho * b_e * coupling);
@@ -103,8 +99,8 @@ void HrcSolver::RefineLink(NodeId receiver, NodeId emitter, const Transfer& tran
   }
   const bool split_r = Splittable(receiver), split_e = Splittable(emitter);
   if (!want || (!split_r && !split_e)) {
-    if (transfer.coefficient > 0.f)
-      out.push_back({receiver, emitter, transfer.coefficient, transfer.visibility, transfer.variation});
+    if (transfer.unoccluded > 0.f)
+      out.push_back({receiver, emitter, transfer.unoccluded, transfer.visibility, transfer.variation});
     return;
   }
   ++refined;
@@ -146,10 +142,11 @@ uint64_t HrcSolver::Refine() {
   uint64_t refined = 0;
   for (const Link& l : links_) {
     Transfer t;
-    t.coefficient = l.coefficient;
+    t.coefficient = l.transfer();
+    t.unoccluded = l.unoccluded;
     t.visibility = l.visibility;
     t.variation = l.variation;
-    t.coupling_area = (l.receiver.is_cluster() ? 0.25f : 1.f) * hierarchy_.NodeArea(l.receiver) * l.coefficient;
+    t.coupling_area = (l.receiver.is_cluster() ? 0.25f : 1.f) * hierarchy_.NodeArea(l.receiver) * l.unoccluded;
     RefineLink(l.receiver, l.emitter, t, next, refined);
   }
   // Receivers together: the gather then writes each node's sums in one run.
@@ -161,28 +158,45 @@ uint64_t HrcSolver::Refine() {
 }
 
 void HrcSolver::Gather() {
+  const bool jacobi = options_.gather == GatherMethod::kJacobi;
   std::fill(state_.element_irradiance.begin(), state_.element_irradiance.end(), glm::vec3(0.f));
-  // Cluster receivers: count, then place (links are sorted by receiver).
-  const size_t nc = hierarchy_.cluster_count();
+  // Links are sorted by receiver id: elements first, then clusters. Index
+  // each element's run (Gauss-Seidel gathers it during the push).
+  const size_t ne = hierarchy_.element_count(), nc = hierarchy_.cluster_count();
+  element_link_first_.assign(ne + 1, 0);
   state_.cluster_first.assign(nc + 1, 0);
-  for (const Link& l : links_)
-    if (l.receiver.is_cluster()) ++state_.cluster_first[l.receiver.index() + 1];
+  for (const Link& l : links_) {
+    if (l.receiver.is_cluster()) {
+      ++state_.cluster_first[l.receiver.index() + 1];
+    } else {
+      ++element_link_first_[l.receiver.index() + 1];
+    }
+  }
+  for (size_t e = 0; e < ne; ++e) element_link_first_[e + 1] += element_link_first_[e];
   for (size_t c = 0; c < nc; ++c) state_.cluster_first[c + 1] += state_.cluster_first[c];
   state_.cluster_irradiance.resize(state_.cluster_first[nc]);
   std::vector<uint32_t> fill(state_.cluster_first.begin(), state_.cluster_first.end() - 1);
   for (const Link& l : links_) {
-    const glm::vec3 b = NodeRadiosity(l.emitter);
     if (!l.receiver.is_cluster()) {
-      state_.element_irradiance[l.receiver.index()] += l.coefficient * b;
-    } else {
-      glm::vec3 d = hierarchy_.Center(l.emitter) - hierarchy_.Center(l.receiver);
-      const float len = glm::length(d);
-      state_.cluster_irradiance[fill[l.receiver.index()]++] = {len > 0.f ? d / len : glm::vec3(0.f), l.coefficient * b};
+      if (jacobi) state_.element_irradiance[l.receiver.index()] += l.transfer() * NodeRadiosity(l.emitter);
+      continue;
     }
+    // Clusters gather from last iteration's radiosity in both methods.
+    glm::vec3 d = hierarchy_.Center(l.emitter) - hierarchy_.Center(l.receiver);
+    const float len = glm::length(d);
+    state_.cluster_irradiance[fill[l.receiver.index()]++] = {len > 0.f ? d / len : glm::vec3(0.f),
+                                                             l.transfer() * NodeRadiosity(l.emitter)};
   }
 }
 
 glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 irradiance_above, double& max_delta) {
+  if (options_.gather == GatherMethod::kGaussSeidel && !element_link_first_.empty()) {
+    // Gather now, from the radiosity as updated so far in this sweep.
+    glm::vec3 own(0.f);
+    for (uint32_t i = element_link_first_[e]; i < element_link_first_[e + 1]; ++i)
+      own += links_[i].transfer() * NodeRadiosity(links_[i].emitter);
+    state_.element_irradiance[e] = own;
+  }
   const glm::vec3 h = irradiance_above + state_.element_irradiance[e];
   const ElementNode& el = hierarchy_.element(e);
   if (el.first_child == kNoChild) {
@@ -191,6 +205,7 @@ glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 irradiance_above, dou
     const glm::vec3 change = glm::abs(b - state_.element_radiosity[e]);
     max_delta = std::max(max_delta, static_cast<double>(MaxChannel(change)));
     state_.element_radiosity[e] = b;
+    state_.element_irradiance[e] = h;  // a leaf keeps its total (see RadiosityState)
     return b;
   }
   const uint32_t first = el.first_child;
@@ -236,6 +251,7 @@ double HrcSolver::PushPull() {
 
 void HrcSolver::Pull() {
   // A push-pull with nothing gathered and emission-only leaves.
+  element_link_first_.clear();
   state_.cluster_first.assign(hierarchy_.cluster_count() + 1, 0);
   state_.cluster_irradiance.clear();
   PushPull();

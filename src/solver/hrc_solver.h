@@ -1,8 +1,10 @@
 // The standard solver: BFA hierarchical radiosity with clustering, gathering,
 // every link stored (the paper's reference, its Table 1). Each iteration runs
 // three traversals: refine the links against the current radiosity, gather
-// across them (Jacobi: every link reads last iteration's radiosity), and
-// push-pull the gathered irradiance through the hierarchy.
+// across them, and push-pull the gathered irradiance through the hierarchy.
+// Jacobi: every link reads last iteration's radiosity. Gauss-Seidel: links to
+// surfaces are gathered during the push, element by element, from the
+// radiosity already updated in this sweep (links to clusters stay Jacobi).
 #pragma once
 
 #include <memory>
@@ -51,7 +53,8 @@ class HrcSolver {
   Hierarchy hierarchy_;
   TransferEvaluator transfer_;
   RadiosityState state_;
-  std::vector<Link> links_;
+  std::vector<Link> links_;  // sorted by receiver id after Refine()
+  std::vector<uint32_t> element_link_first_;  // element e's links: [first[e], first[e + 1])
   double epsilon_watts_ = 0.0;  // absolute BFA threshold
   double min_area_ = 0.0;
   uint64_t rays_ = 0;

@@ -17,7 +17,9 @@ struct DirectionalIrradiance {
 
 struct RadiosityState {
   std::vector<glm::vec3> element_radiosity;   // B, W/m^2
-  std::vector<glm::vec3> element_irradiance;  // H gathered by links at this element, this iteration
+  // H gathered by links at this element this iteration; after push-pull a
+  // leaf's entry holds its total irradiance (its own and its ancestors').
+  std::vector<glm::vec3> element_irradiance;
   std::vector<glm::vec3> cluster_radiosity;   // area-weighted mean B of the contents
   // Irradiance gathered by clusters this iteration, grouped by cluster:
   // entries [cluster_first[c], cluster_first[c + 1]).

@@ -57,6 +57,7 @@ class HierarchySolution final : public Solution {
           patch.params = {{el.u, el.v}, {el.u + d, el.v}, {el.u, el.v + d}};
         }
         patch.radiosity = state_.element_radiosity[e];
+        patch.irradiance = state_.element_irradiance[e];
         patch.area = hierarchy_.Area(e);
         visit(patch);
       }

@@ -41,17 +41,27 @@ double PointSpread(std::span<const glm::vec3> receiver, std::span<const glm::vec
 
 }  // namespace
 
-void TransferEvaluator::SamplePoints(NodeId node, uint64_t seed, std::span<glm::vec3> out) const {
+void TransferEvaluator::SamplePoints(NodeId node, glm::vec3 toward, uint64_t seed, std::span<glm::vec3> out) const {
   if (node.is_cluster()) {
-    // The cluster's representative points, in a seed-dependent rotation so
-    // that pairs of clusters do not always pair the same points.
-    auto samples = hierarchy_.samples(hierarchy_.cluster(node.index()));
-    if (samples.empty()) {
+    // The cluster's representative points on surfaces that face `toward`:
+    // a back-facing surface receives nothing by its cosine already, and
+    // counting its self-shadowed samples as occluded would darken the
+    // front-facing ones (energy loss at every box-shaped cluster).
+    const ClusterNode& c = hierarchy_.cluster(node.index());
+    auto samples = hierarchy_.samples(c);
+    auto normals = hierarchy_.sample_normals(c);
+    std::array<uint32_t, 64> facing;
+    uint32_t n_facing = 0;
+    for (uint32_t i = 0; i < samples.size() && n_facing < facing.size(); ++i)
+      if (glm::dot(normals[i], toward - samples[i]) > 0.f) facing[n_facing++] = i;
+    if (n_facing == 0) {
       std::fill(out.begin(), out.end(), hierarchy_.Center(node));
       return;
     }
-    const size_t start = Rng(seed).Below(static_cast<uint32_t>(samples.size()));
-    for (size_t i = 0; i < out.size(); ++i) out[i] = samples[(start + i) % samples.size()];
+    // A seed-dependent rotation, so that pairs of clusters do not always
+    // pair the same points.
+    const uint32_t start = Rng(seed).Below(n_facing);
+    for (size_t i = 0; i < out.size(); ++i) out[i] = samples[facing[(start + i) % n_facing]];
     return;
   }
   std::array<glm::vec3, 4> c;
@@ -64,8 +74,9 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
   if (visibility_ == nullptr || n <= 0) return 1.f;
   std::array<glm::vec3, kMaxVisibilitySamples> from, to;
   const uint64_t seed = PairSeed(options_.seed, receiver, emitter);
-  SamplePoints(receiver, seed, std::span(from.data(), static_cast<size_t>(n)));
-  SamplePoints(emitter, seed + 1, std::span(to.data(), static_cast<size_t>(n)));
+  const glm::vec3 center_r = hierarchy_.Center(receiver), center_e = hierarchy_.Center(emitter);
+  SamplePoints(receiver, center_e, seed, std::span(from.data(), static_cast<size_t>(n)));
+  SamplePoints(emitter, center_r, seed + 1, std::span(to.data(), static_cast<size_t>(n)));
   // Pair receiver sample i with a shuffled emitter sample so that strata
   // are not correlated between the two ends.
   Rng shuffle(seed + 2);
@@ -94,8 +105,9 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
     const double ff = transport::FormFactor(Span(cr, nr), Span(ce, ne), options_.form_factor).value;
     if (!(ff > 0.0)) return t;
     t.visibility = Visibility(receiver, emitter, &t.rays);
-    t.coefficient = static_cast<float>(ff) * t.visibility;
-    t.coupling_area = area_r * t.coefficient;
+    t.unoccluded = static_cast<float>(ff);
+    t.coefficient = t.unoccluded * t.visibility;
+    t.coupling_area = area_r * static_cast<float>(ff);
     t.variation = static_cast<float>(PointSpread(Span(cr, nr), Span(ce, ne), ff)) * t.visibility;
     return t;
   }
@@ -127,8 +139,9 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
   const float k = cos_r * projected_emitter / (static_cast<float>(M_PI) * dist2 + projected_emitter);
   if (!(k > 0.f) && !t.must_refine) return t;
   t.visibility = k > 0.f ? Visibility(receiver, emitter, &t.rays) : 1.f;
+  t.unoccluded = k;
   t.coefficient = k * t.visibility;
-  t.coupling_area = (receiver.is_cluster() ? 0.25f * area_r : area_r) * t.coefficient;
+  t.coupling_area = (receiver.is_cluster() ? 0.25f * area_r : area_r) * k;
   // No cheap bound of the spread over a cluster's contents: the whole value.
   t.variation = t.coefficient;
   return t;

@@ -32,10 +32,15 @@ struct TransferOptions {
 };
 
 struct Transfer {
-  float coefficient = 0.f;  // see Link::coefficient; 0: nothing can pass
+  float coefficient = 0.f;  // unoccluded * visibility; see Link
+  float unoccluded = 0.f;   // see Link::unoccluded; 0: nothing can pass
   float visibility = 1.f;
-  // The receiver's area times the unoccluded coupling: the BFA oracle is
-  // rho_R * B_E * coupling_area (watts per unit emitter radiosity).
+  // The receiver's area times the coefficient *without* visibility: the BFA
+  // oracle is rho_R * B_E * coupling_area (watts per unit emitter radiosity).
+  // Unoccluded on purpose: if the decision to refine depended on the few
+  // visibility rays, links whose rays all missed would be dropped while lucky
+  // ones were refined and re-estimated, a bias towards shadow (measured: 9%
+  // of the Cornell box's direct light lost with one ray per link).
   float coupling_area = 0.f;
   // See Link::variation (visibility included).
   float variation = 0.f;
@@ -56,7 +61,7 @@ class TransferEvaluator {
 
  private:
   float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const;
-  void SamplePoints(NodeId node, uint64_t seed, std::span<glm::vec3> out) const;
+  void SamplePoints(NodeId node, glm::vec3 toward, uint64_t seed, std::span<glm::vec3> out) const;
 
   const Hierarchy& hierarchy_;
   const class Visibility* visibility_;

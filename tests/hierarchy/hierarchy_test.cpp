@@ -126,7 +126,7 @@ TEST(HierarchyTest, PoolBytesMatchAnIndependentCount) {
   size_t children = 0, samples = 0;
   for (uint32_t c = 0; c < h.cluster_count(); ++c) children += h.cluster(c).child_count, samples += h.cluster(c).sample_count;
   EXPECT_EQ(h.cluster_bytes(),
-            h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + samples * sizeof(glm::vec3));
+            h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + 2 * samples * sizeof(glm::vec3));
 }
 
 }  // namespace

@@ -33,7 +33,7 @@ TEST(HrcInvariantsTest, LinksOfEachPolygonIntegrateToItsAreaInTheFurnace) {
     ASSERT_FALSE(l.receiver.is_cluster());  // 6 polygons: one leaf cluster, all links between elements
     ASSERT_FALSE(l.emitter.is_cluster());
     ASSERT_NE(h.element(l.receiver.index()).polygon, h.element(l.emitter.index()).polygon);
-    sum_at[l.receiver.index()] += static_cast<double>(l.coefficient);
+    sum_at[l.receiver.index()] += static_cast<double>(l.transfer());
   }
   size_t leaves = 0;
   for (uint32_t p = 0; p < scene.polygon_count(); ++p) {

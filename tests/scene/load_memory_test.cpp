@@ -1,0 +1,32 @@
+// The loaded scene holds its geometry in exactly sized arrays, so that
+// GeometryBytes (the figure `hrad info` and the solver's meminit report) is
+// the memory the input needs, not the doubling slack of the reader.
+#include <gtest/gtest.h>
+
+#include "gltf_fixture.h"
+#include "hrad/scene_io.h"
+#include "scene/procedural.h"
+#include "scene/scene_sink.h"
+
+namespace hrad {
+namespace {
+
+class LoadMemoryTest : public GltfTest {};
+
+TEST_F(LoadMemoryTest, LoadedArraysCarryNoSlack) {
+  SceneCollector collector;
+  HallParams params;
+  params.rooms_x = 2;
+  params.rooms_z = 1;
+  ASSERT_TRUE(GenerateHall(params, collector).ok());
+  ASSERT_TRUE(SaveScene(collector.scene(), Path("h.glb")).ok());
+  Expected<Scene> scene = LoadScene(Path("h.glb"));
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  const size_t exact = scene->positions.size() * sizeof(glm::vec3) + scene->polygons.size() * sizeof(PolygonIndices) +
+                       scene->polygon_material.size() * sizeof(uint32_t);
+  EXPECT_GT(scene->polygon_count(), 1000u);
+  EXPECT_EQ(scene->GeometryBytes(), exact);
+}
+
+}  // namespace
+}  // namespace hrad

@@ -1,0 +1,186 @@
+// Energy checks of the standard solver: balance in a closed Cornell box,
+// no gain in the hard cases, reciprocity of surface links, and the
+// statistics' memory figures.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "geometry/polygon.h"
+#include "hrad/solver.h"
+#include "scene/procedural.h"
+#include "solver/hrc_solver.h"
+
+namespace hrad {
+namespace {
+
+struct Power {
+  glm::dvec3 emitted{0.0}, absorbed{0.0};
+};
+
+Power Balance(const Scene& scene, const Solution& solution) {
+  Power p;
+  solution.ForEachLeaf([&](const LeafPatch& leaf) {
+    const Material& m = scene.MaterialOf(leaf.polygon);
+    const double a = static_cast<double>(leaf.area);
+    p.emitted += glm::dvec3(m.emission) * a;
+    p.absorbed += (glm::dvec3(1.0) - glm::dvec3(m.reflectance)) * glm::dvec3(leaf.irradiance) * a;
+  });
+  return p;
+}
+
+void ExpectSane(const Solution& solution) {
+  solution.ForEachLeaf([&](const LeafPatch& leaf) {
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_TRUE(std::isfinite(leaf.radiosity[c])) << "polygon " << leaf.polygon;
+      ASSERT_GE(leaf.radiosity[c], 0.f) << "polygon " << leaf.polygon;
+      ASSERT_GE(leaf.irradiance[c], 0.f) << "polygon " << leaf.polygon;
+    }
+  });
+}
+
+// The Cornell box with its open front closed by a black (absorbing) quad:
+// everything emitted is absorbed somewhere, and what the black quad absorbs
+// is what would have left through the opening. `with_boxes` false drops the
+// two boxes (the last ten polygons).
+Scene ClosedCornellBox(bool with_boxes) {
+  Scene s = MakeCornellBox();
+  if (!with_boxes) {
+    s.polygons.resize(s.polygons.size() - 10);
+    s.polygon_material.resize(s.polygons.size());
+  }
+  const uint32_t black = s.AddMaterial({"opening", glm::vec3(0.f), glm::vec3(0.f)});
+  const uint32_t a = s.AddVertex({0.f, 0.f, 0.f}), b = s.AddVertex({0.556f, 0.f, 0.f}),
+                 c = s.AddVertex({0.556f, 0.5488f, 0.f}), d = s.AddVertex({0.f, 0.5488f, 0.f});
+  s.AddQuad(a, b, c, d, black);  // faces +z, into the box
+  return s;
+}
+
+class EnergyTest : public ::testing::TestWithParam<GatherMethod> {};
+
+TEST_P(EnergyTest, EmptyClosedCornellBoxAbsorbsWhatItEmits) {
+  Scene scene = ClosedCornellBox(false);
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolverOptions options;
+  options.gather = GetParam();
+  options.tolerance = 1e-4;
+  SolveStats stats;
+  auto solution = Solve(scene, options, &stats);
+  ASSERT_TRUE(solution.ok()) << solution.status().message();
+  EXPECT_TRUE(stats.converged);
+  ExpectSane(**solution);
+  const Power p = Balance(scene, **solution);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(p.absorbed[c] / p.emitted[c], 1.0, 0.01) << "channel " << c;
+}
+
+INSTANTIATE_TEST_SUITE_P(Gathers, EnergyTest, ::testing::Values(GatherMethod::kJacobi, GatherMethod::kGaussSeidel));
+
+// Direct light only (one iteration), with the boxes: what arrives on all
+// surfaces is what the light emits, whatever the number of visibility rays.
+// Refinement decided on a few rays would drop unlucky occluded links and
+// keep the lucky ones (9% lost with one ray per link, 3% with four).
+TEST(EnergyTest, DirectLightIsNotBiasedBySparseVisibility) {
+  Scene scene = ClosedCornellBox(true);
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  auto vis = Visibility::Build(scene);
+  ASSERT_TRUE(vis.ok());
+  for (int rays : {1, 4}) {
+    SolverOptions options;
+    options.visibility_samples = rays;
+    HrcSolver solver(scene, **vis, options);
+    solver.Refine();
+    solver.Gather();
+    solver.PushPull();
+    const Hierarchy& h = solver.hierarchy();
+    double emitted = 0.0, incident = 0.0;
+    for (uint32_t e = 0; e < h.element_count(); ++e) {
+      if (!h.IsLeaf(e)) continue;
+      const double a = static_cast<double>(h.Area(e));
+      emitted += static_cast<double>(scene.MaterialOf(h.element(e).polygon).emission.x) * a;
+      incident += static_cast<double>(solver.state().element_irradiance[e].x) * a;
+    }
+    EXPECT_NEAR(incident / emitted, 1.0, 0.01) << rays << " rays per link";
+  }
+}
+
+TEST(EnergyTest, JacobiAndGaussSeidelAgree) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolverOptions jacobi, gs;
+  jacobi.tolerance = gs.tolerance = 1e-4;
+  gs.gather = GatherMethod::kGaussSeidel;
+  SolveStats sj, sg;
+  auto a = Solve(scene, jacobi, &sj), b = Solve(scene, gs, &sg);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_LE(sg.iterations, sj.iterations);  // Gauss-Seidel converges at least as fast
+  // Same radiosity at the centre of every input polygon, within 2% of the brightest value.
+  float b_max = 0.f;
+  (*a)->ForEachLeaf([&](const LeafPatch& l) { b_max = std::max(b_max, l.radiosity.x); });
+  for (uint32_t p = 0; p < scene.polygon_count(); ++p)
+    for (float u : {0.3f, 0.7f})
+      EXPECT_NEAR((*a)->RadiosityAt(p, u, 0.25f).x, (*b)->RadiosityAt(p, u, 0.25f).x, 0.02f * b_max) << p;
+}
+
+TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
+  for (HardCase which : {HardCase::kSharedEdge, HardCase::kTinyBrightLight, HardCase::kCoplanarOverlap,
+                         HardCase::kPiercingPolygon}) {
+    Scene scene = MakeHardCase(which);
+    ASSERT_TRUE(ValidateScene(scene, "hard case").ok());
+    auto solution = Solve(scene, SolverOptions{});
+    ASSERT_TRUE(solution.ok()) << solution.status().message();
+    ExpectSane(**solution);
+    const Power p = Balance(scene, **solution);
+    for (int c = 0; c < 3; ++c)
+      if (p.emitted[c] > 0.0) {
+        EXPECT_LE(p.absorbed[c], 1.01 * p.emitted[c]) << static_cast<int>(which);
+      }
+  }
+}
+
+TEST(TransferTest, SurfaceLinksAreReciprocal) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  auto vis = Visibility::Build(scene);
+  ASSERT_TRUE(vis.ok());
+  HrcSolver solver(scene, **vis, SolverOptions{});
+  for (int i = 0; i < 2; ++i) solver.Refine(), solver.Gather(), solver.PushPull();
+  TransferOptions no_occlusion;
+  no_occlusion.visibility_samples = 0;
+  TransferEvaluator evaluator(solver.hierarchy(), nullptr, no_occlusion);
+  const Hierarchy& h = solver.hierarchy();
+  int checked = 0;
+  for (size_t i = 0; i < solver.links().size() && checked < 300; i += 37) {
+    const Link& l = solver.links()[i];
+    if (l.receiver.is_cluster() || l.emitter.is_cluster()) continue;
+    const double forward = static_cast<double>(h.NodeArea(l.receiver) * evaluator.Evaluate(l.receiver, l.emitter).coefficient);
+    const double backward = static_cast<double>(h.NodeArea(l.emitter) * evaluator.Evaluate(l.emitter, l.receiver).coefficient);
+    EXPECT_NEAR(forward, backward, 0.02 * std::max(forward, backward)) << "link " << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, 100);
+}
+
+TEST(StatsTest, MemoryFiguresMatchAnIndependentCountAndStayBelowPeakRss) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolveStats s;
+  auto solution = Solve(scene, SolverOptions{}, &s);
+  ASSERT_TRUE(solution.ok());
+  // Links: 20 bytes each, at most the growth slack on top.
+  EXPECT_GE(s.mem_links_bytes, s.links * sizeof(Link));
+  EXPECT_LE(s.mem_links_bytes, 2 * s.links * sizeof(Link));
+  // Elements: node record + radiosity + irradiance, plus the per-polygon area.
+  const uint64_t per_element = sizeof(ElementNode) + 2 * sizeof(glm::vec3);
+  EXPECT_GE(s.mem_hierarchy_bytes, s.elements * per_element);
+  EXPECT_LE(s.mem_hierarchy_bytes, 2 * s.elements * per_element + scene.polygon_count() * sizeof(float) + 4096);
+  EXPECT_EQ(s.mem_total_bytes, s.mem_init_bytes + s.mem_clusters_bytes + s.mem_hierarchy_bytes + s.mem_links_bytes +
+                                   s.mem_visibility_bytes);
+  EXPECT_LT(s.mem_total_bytes, s.peak_rss_bytes);
+  size_t leaves = 0;
+  (*solution)->ForEachLeaf([&](const LeafPatch&) { ++leaves; });
+  EXPECT_LE(leaves, s.elements);
+  EXPECT_EQ((s.elements - scene.polygon_count()) % 4, 0u);  // subdivision adds four at a time
+  EXPECT_GT(s.rays, 0u);
+}
+
+}  // namespace
+}  // namespace hrad
