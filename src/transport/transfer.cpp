@@ -41,7 +41,8 @@ double PointSpread(std::span<const glm::vec3> receiver, std::span<const glm::vec
 
 }  // namespace
 
-void TransferEvaluator::SamplePoints(NodeId node, glm::vec3 toward, uint64_t seed, std::span<glm::vec3> out) const {
+void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out) const {
+  const glm::vec3 toward = hierarchy_.Center(other);
   if (node.is_cluster()) {
     // The cluster's representative points on surfaces that face `toward`:
     // a back-facing surface receives nothing by its cosine already, and
@@ -66,6 +67,22 @@ void TransferEvaluator::SamplePoints(NodeId node, glm::vec3 toward, uint64_t see
   }
   std::array<glm::vec3, 4> c;
   int n = hierarchy_.Corners(node.index(), c);
+  if (!other.is_cluster()) {
+    // Only the part in front of the other surface exchanges light (the form
+    // factor clips the rest away): sample there, or the rays from a floor
+    // element reaching under a box would count as occlusion what the form
+    // factor already left out, and energy would be lost twice.
+    std::array<glm::vec3, 4> oc;
+    hierarchy_.Corners(other.index(), oc);
+    const glm::vec3 on = hierarchy_.Normal(other.index());
+    // Stratified points, with each one behind the other's plane redrawn
+    // (a few tries) anywhere on the polygon.
+    transport::StratifiedPoints(Span(c, n), seed, out);
+    for (size_t i = 0; i < out.size(); ++i)
+      for (uint64_t attempt = 1; attempt <= 8 && !(glm::dot(on, out[i] - oc[0]) > 0.f); ++attempt)
+        transport::StratifiedPoints(Span(c, n), seed + 0x9E3779B97F4A7C15ull * (i * 8 + attempt), out.subspan(i, 1));
+    return;
+  }
   transport::StratifiedPoints(Span(c, n), seed, out);
 }
 
@@ -74,9 +91,8 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
   if (visibility_ == nullptr || n <= 0) return 1.f;
   std::array<glm::vec3, kMaxVisibilitySamples> from, to;
   const uint64_t seed = PairSeed(options_.seed, receiver, emitter);
-  const glm::vec3 center_r = hierarchy_.Center(receiver), center_e = hierarchy_.Center(emitter);
-  SamplePoints(receiver, center_e, seed, std::span(from.data(), static_cast<size_t>(n)));
-  SamplePoints(emitter, center_r, seed + 1, std::span(to.data(), static_cast<size_t>(n)));
+  SamplePoints(receiver, emitter, seed, std::span(from.data(), static_cast<size_t>(n)));
+  SamplePoints(emitter, receiver, seed + 1, std::span(to.data(), static_cast<size_t>(n)));
   // Pair receiver sample i with a shuffled emitter sample so that strata
   // are not correlated between the two ends.
   Rng shuffle(seed + 2);
@@ -87,8 +103,31 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
   visibility_->TestSegmentsSerial(std::span(segments.data(), static_cast<size_t>(n)),
                                   std::span(visible.data(), static_cast<size_t>(n)));
   *rays += static_cast<uint32_t>(n);
+  // Kernel-weighted visibility: each segment counts by its point-to-point
+  // kernel cos_r cos_e / r^2 (regularised by the sample spacing), so that
+  // the estimate approximates the integral of G V over G rather than the
+  // fraction of uniformly drawn pairs. The uniform fraction under-weights
+  // near, visible pairs against far, occluded ones and loses energy in
+  // every partly occluded link (measured: 6% of the closed Cornell box).
+  const bool r_surface = !receiver.is_cluster(), e_surface = !emitter.is_cluster();
+  const glm::vec3 nr = r_surface ? hierarchy_.Normal(receiver.index()) : glm::vec3(0.f);
+  const glm::vec3 ne = e_surface ? hierarchy_.Normal(emitter.index()) : glm::vec3(0.f);
+  const float spacing = (hierarchy_.NodeArea(receiver) + hierarchy_.NodeArea(emitter)) / (4.f * static_cast<float>(n));
+  double weight_sum = 0.0, visible_sum = 0.0;
   int count = 0;
-  for (int i = 0; i < n; ++i) count += visible[static_cast<size_t>(i)];
+  for (int i = 0; i < n; ++i) {
+    const size_t k = static_cast<size_t>(i);
+    const glm::vec3 d = to[k] - from[k];
+    const float r2 = glm::dot(d, d);
+    const float inv_r = r2 > 0.f ? 1.f / std::sqrt(r2) : 0.f;
+    const float cr = r_surface ? std::max(0.f, glm::dot(nr, d) * inv_r) : 1.f;
+    const float ce = e_surface ? std::max(0.f, -glm::dot(ne, d) * inv_r) : 1.f;
+    const double w = static_cast<double>(cr * ce / (r2 + spacing));
+    weight_sum += w;
+    visible_sum += w * visible[k];
+    count += visible[k];
+  }
+  if (weight_sum > 0.0) return static_cast<float>(visible_sum / weight_sum);
   return static_cast<float>(count) / static_cast<float>(n);
 }
 

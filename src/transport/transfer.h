@@ -61,7 +61,8 @@ class TransferEvaluator {
 
  private:
   float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const;
-  void SamplePoints(NodeId node, glm::vec3 toward, uint64_t seed, std::span<glm::vec3> out) const;
+  // Visibility sample points on `node` that can exchange light with `other`.
+  void SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out) const;
 
   const Hierarchy& hierarchy_;
   const class Visibility* visibility_;

@@ -11,7 +11,7 @@
 namespace hrad {
 namespace {
 
-class LoadMemoryTest : public GltfTest {};
+class LoadMemoryTest : public gltf_test::GltfTest {};
 
 TEST_F(LoadMemoryTest, LoadedArraysCarryNoSlack) {
   SceneCollector collector;
