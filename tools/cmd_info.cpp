@@ -1,6 +1,4 @@
 // hrad info: what a scene holds (polygons, area, bounds, emitters, memory).
-#include <sys/resource.h>
-
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -10,6 +8,7 @@
 #include "commands.h"
 #include "geometry/polygon.h"
 #include "hrad/scene.h"
+#include "util/memory.h"
 
 namespace hrad::cli {
 
@@ -54,12 +53,6 @@ SceneSummary Summarise(const Scene& scene) {
   return s;
 }
 
-size_t PeakRssBytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<size_t>(usage.ru_maxrss) * 1024;  // Linux reports KiB
-}
-
 int RunInfo(const InfoArgs& args, const GlobalOptions& global) {
   const auto t0 = std::chrono::steady_clock::now();
   Expected<Scene> scene = LoadSceneForCommand(args.scene, global);
@@ -101,7 +94,7 @@ int RunInfo(const InfoArgs& args, const GlobalOptions& global) {
               s.emitted_power.x, s.emitted_power.y, s.emitted_power.z);
   std::printf("input geometry     %zu bytes (%.1f bytes per polygon)\n", s.geometry_bytes, per_poly);
   std::printf("load time          %.3f s\n", load_s);
-  std::printf("peak RSS           %zu bytes\n", PeakRssBytes());
+  std::printf("peak RSS           %llu bytes\n", static_cast<unsigned long long>(PeakRssBytes()));
   return kExitOk;
 }
 

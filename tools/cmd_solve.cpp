@@ -93,11 +93,9 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     auto visibility = Visibility::Build(*scene);
     if (!visibility.ok()) return ReportError(visibility.status());
     const Solution& sol = **solution;
-    const Scene& sc = *scene;
+    // Lambertian: the radiance seen is B / pi.
     Image image = RenderView(**visibility, *camera, args.render, [&](const Hit& hit, glm::vec3 dir) {
-      const glm::vec3 p = camera->eye + hit.t * dir;
-      (void)sc;
-      return sol.RadiosityAtPoint(hit.polygon, p) / static_cast<float>(M_PI);
+      return sol.RadiosityAtPoint(hit.polygon, camera->eye + hit.t * dir) / static_cast<float>(M_PI);
     });
     if (Status st = WriteImage(image, *args.image_path, args.exposure); !st.ok()) return ReportError(st);
   }

@@ -1,24 +1,17 @@
 // Solve(): builds visibility, runs the chosen algorithm, measures, and
 // wraps the result as a Solution.
-#include <sys/resource.h>
-
 #include <chrono>
 
 #include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
 #include "solver/hrc_solver.h"
 #include "solver/radiosity_state.h"
+#include "util/memory.h"
 #include "visibility/visibility.h"
 
 namespace hrad {
 
 namespace {
-
-uint64_t PeakRssBytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<uint64_t>(usage.ru_maxrss) * 1024;  // Linux: KiB
-}
 
 class HierarchySolution final : public Solution {
  public:
