@@ -25,13 +25,13 @@ Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options) : scen
   const auto n = static_cast<uint32_t>(scene.polygon_count());
   // Input polygons are elements 0..n-1.
   elements_.resize(n);
-  polygon_area_.resize(n);
+  element_area_.resize(n);
   std::vector<glm::vec3> centroids(n);
   for (uint32_t p = 0; p < n; ++p) {
     elements_[p].polygon = p;
     auto c = PolygonCorners(scene, p);
     std::span<const glm::vec3> corners(c.data(), static_cast<size_t>(scene.VertexCount(p)));
-    polygon_area_[p] = static_cast<float>(geometry::Area(corners));
+    element_area_[p] = static_cast<float>(geometry::Area(corners));
     centroids[p] = geometry::Centroid(corners);
   }
   std::vector<uint32_t> order(n);
@@ -66,8 +66,8 @@ uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vecto
       node.lo = glm::min(node.lo, scene.positions[idx[static_cast<size_t>(k)]]);
       node.hi = glm::max(node.hi, scene.positions[idx[static_cast<size_t>(k)]]);
     }
-    node.area += polygon_area_[p];
-    node.rho_area += scene.MaterialOf(p).reflectance * polygon_area_[p];
+    node.area += element_area_[p];
+    node.rho_area += scene.MaterialOf(p).reflectance * element_area_[p];
   }
   if (polygons.empty()) node.lo = node.hi = glm::vec3(0.f);
 
@@ -77,7 +77,7 @@ uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vecto
   if (node.sample_count > 0) {
     std::vector<double> prefix(polygons.size());
     double sum = 0.0;
-    for (size_t i = 0; i < polygons.size(); ++i) prefix[i] = sum += static_cast<double>(polygon_area_[polygons[i]]);
+    for (size_t i = 0; i < polygons.size(); ++i) prefix[i] = sum += static_cast<double>(element_area_[polygons[i]]);
     Rng rng(options.seed, self);
     for (uint32_t k = 0; k < node.sample_count; ++k) {
       double target = (k + rng.UniformDouble()) / node.sample_count * sum;
@@ -142,6 +142,11 @@ uint32_t Hierarchy::Subdivide(uint32_t e) {
     child(parent.u + dir * h, parent.v + dir * h, flipped);
   }
   elements_[e].first_child = first;
+  for (uint32_t k = 0; k < 4; ++k) {
+    std::array<glm::vec3, 4> c;
+    const int n = Corners(first + k, c);
+    element_area_.push_back(static_cast<float>(geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(n)))));
+  }
   return first;
 }
 
@@ -167,13 +172,6 @@ int Hierarchy::Corners(uint32_t e, std::array<glm::vec3, 4>& out) const {
   out[2] = PointOnPolygon(el.polygon, el.u, el.v + d);
   out[3] = out[2];
   return 3;
-}
-
-float Hierarchy::Area(uint32_t e) const {
-  if (e < polygon_area_.size()) return polygon_area_[e];
-  std::array<glm::vec3, 4> c;
-  int n = Corners(e, c);
-  return static_cast<float>(geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(n))));
 }
 
 glm::vec3 Hierarchy::Normal(uint32_t e) const {
@@ -279,7 +277,7 @@ size_t Hierarchy::cluster_bytes() const {
 }
 
 size_t Hierarchy::element_bytes() const {
-  return elements_.capacity() * sizeof(ElementNode) + polygon_area_.capacity() * sizeof(float);
+  return elements_.capacity() * sizeof(ElementNode) + element_area_.capacity() * sizeof(float);
 }
 
 }  // namespace hrad

@@ -103,7 +103,7 @@ class Hierarchy {
 
   // World-space corners of an element (3 or 4 of the array are used).
   int Corners(uint32_t element, std::array<glm::vec3, 4>& out) const;
-  float Area(uint32_t element) const;         // exact for planar polygons
+  float Area(uint32_t element) const { return element_area_[element]; }  // exact for planar polygons
   glm::vec3 Normal(uint32_t element) const;   // the input polygon's normal
   glm::vec3 Center(NodeId node) const;
   float Radius(NodeId node) const;            // half the bounds' diagonal / element diameter
@@ -132,7 +132,7 @@ class Hierarchy {
   std::vector<glm::vec3> cluster_samples_;
   std::vector<glm::vec3> cluster_sample_normals_;
   std::vector<ElementNode> elements_;
-  std::vector<float> polygon_area_;  // area of each input polygon
+  std::vector<float> element_area_;  // area of each element, cached (read in every gather)
 };
 
 }  // namespace hrad

@@ -70,50 +70,51 @@ glm::vec3 HrcSolver::NodeRadiosity(NodeId node) const {
   return node.is_cluster() ? state_.cluster_radiosity[node.index()] : state_.element_radiosity[node.index()];
 }
 
-void HrcSolver::RefineLink(NodeId receiver, NodeId emitter, const Transfer& transfer, std::vector<Link>& out,
-                           uint64_t& refined) {
+void HrcSolver::RefineLink(NodeId a, NodeId b, const Transfer& transfer, std::vector<Link>& out, uint64_t& refined) {
   rays_ += transfer.rays;
-  // A cluster's self-link becomes the links between all pairs of its children.
-  if (receiver == emitter) {
-    if (!receiver.is_cluster()) return;  // a planar element does not light itself
+  // A cluster's self-link becomes one link per pair of its children (and
+  // their own self-links).
+  if (a == b) {
+    if (!a.is_cluster()) return;  // a planar element does not light itself
     ++refined;
-    const auto children = hierarchy_.children(hierarchy_.cluster(receiver.index()));
+    const auto children = hierarchy_.children(hierarchy_.cluster(a.index()));
     const std::vector<NodeId> kids(children.begin(), children.end());
-    for (NodeId r : kids)
-      for (NodeId e : kids) RefineLink(r, e, r == e ? Transfer{} : transfer_.Evaluate(r, e), out, refined);
+    for (size_t i = 0; i < kids.size(); ++i)
+      for (size_t j = i; j < kids.size(); ++j)
+        RefineLink(kids[i], kids[j], i == j ? Transfer{} : transfer_.Evaluate(kids[i], kids[j]), out, refined);
     return;
   }
-  const float coupling = transfer.coupling_area;  // unoccluded: see Transfer::coupling_area
-  const float rho = MaxChannel(hierarchy_.Reflectance(receiver));
-  const float b_e = MaxChannel(NodeRadiosity(emitter));
-  const double bfa = static_cast<double>(rho * b_e * coupling);
+  // BFA on the larger of the two directions' powers (unoccluded coupling: see
+  // Transfer::coupling_area).
+  const float rho_a = MaxChannel(hierarchy_.Reflectance(a)), rho_b = MaxChannel(hierarchy_.Reflectance(b));
+  const float b_a = MaxChannel(NodeRadiosity(a)), b_b = MaxChannel(NodeRadiosity(b));
+  const double bfa = static_cast<double>(transfer.coupling_area * std::max(rho_a * b_b, rho_b * b_a));
   bool want = transfer.must_refine || bfa > epsilon_watts_;
-  if (!want && options_.variation_tolerance > 0.0 && !receiver.is_cluster()) {
-    // Receiver-relative test on the coefficient's spread over the receiver.
-    const float error = rho * b_e * transfer.variation;
-    const float share = rho * b_e * transfer.coefficient;
-    const float b_r = std::max(MaxChannel(NodeRadiosity(receiver)), share);
-    const double error_power = static_cast<double>(error * hierarchy_.NodeArea(receiver));
+  if (!want && options_.variation_tolerance > 0.0 && !a.is_cluster()) {
+    // Receiver-relative test on the coefficient's spread over `a`.
+    const float error = rho_a * b_b * transfer.variation;
+    const float share = rho_a * b_b * transfer.coefficient;
+    const float b_r = std::max(b_a, share);
+    const double error_power = static_cast<double>(error * hierarchy_.NodeArea(a));
     want = error_power > options_.epsilon_floor * epsilon_watts_ &&
            static_cast<double>(error) > options_.variation_tolerance * static_cast<double>(b_r);
   }
-  const bool split_r = Splittable(receiver), split_e = Splittable(emitter);
-  if (!want || (!split_r && !split_e)) {
-    if (transfer.unoccluded > 0.f)
-      out.push_back({receiver, emitter, transfer.unoccluded, transfer.visibility, transfer.variation});
+  const bool split_a = Splittable(a), split_b = Splittable(b);
+  if (!want || (!split_a && !split_b)) {
+    if (transfer.unoccluded > 0.f) out.push_back({a, b, transfer.unoccluded, transfer.visibility, transfer.variation});
     return;
   }
   ++refined;
   // Split the larger side (a cluster before an element when the model fails).
-  bool split_receiver;
-  if (split_r != split_e) {
-    split_receiver = split_r;
-  } else if (transfer.must_refine && receiver.is_cluster() != emitter.is_cluster()) {
-    split_receiver = receiver.is_cluster();
+  bool split_first;
+  if (split_a != split_b) {
+    split_first = split_a;
+  } else if (transfer.must_refine && a.is_cluster() != b.is_cluster()) {
+    split_first = a.is_cluster();
   } else {
-    split_receiver = hierarchy_.Radius(receiver) >= hierarchy_.Radius(emitter);
+    split_first = hierarchy_.Radius(a) >= hierarchy_.Radius(b);
   }
-  NodeId node = split_receiver ? receiver : emitter;
+  const NodeId node = split_first ? a : b;
   std::vector<NodeId> kids;
   if (node.is_cluster()) {
     auto c = hierarchy_.children(hierarchy_.cluster(node.index()));
@@ -123,15 +124,15 @@ void HrcSolver::RefineLink(NodeId receiver, NodeId emitter, const Transfer& tran
                                                       : hierarchy_.element(node.index()).first_child;
     for (uint32_t k = 0; k < 4; ++k) kids.push_back(NodeId::Element(first + k));
     // New elements start with their parent's radiosity.
-    const glm::vec3 b = state_.element_radiosity[node.index()];
-    state_.element_radiosity.resize(hierarchy_.element_count(), b);
+    const glm::vec3 parent_b = state_.element_radiosity[node.index()];
+    state_.element_radiosity.resize(hierarchy_.element_count(), parent_b);
     state_.element_irradiance.resize(hierarchy_.element_count(), glm::vec3(0.f));
   }
   for (NodeId k : kids) {
-    if (split_receiver) {
-      RefineLink(k, emitter, transfer_.Evaluate(k, emitter), out, refined);
+    if (split_first) {
+      RefineLink(k, b, transfer_.Evaluate(k, b), out, refined);
     } else {
-      RefineLink(receiver, k, transfer_.Evaluate(receiver, k), out, refined);
+      RefineLink(a, k, transfer_.Evaluate(a, k), out, refined);
     }
   }
 }
@@ -142,50 +143,65 @@ uint64_t HrcSolver::Refine() {
   uint64_t refined = 0;
   for (const Link& l : links_) {
     Transfer t;
-    t.coefficient = l.transfer();
+    t.coefficient = l.unoccluded * l.visibility;
     t.unoccluded = l.unoccluded;
     t.visibility = l.visibility;
     t.variation = l.variation;
-    t.coupling_area = (l.receiver.is_cluster() ? 0.25f : 1.f) * hierarchy_.NodeArea(l.receiver) * l.unoccluded;
-    RefineLink(l.receiver, l.emitter, t, next, refined);
+    t.coupling_area = EffectiveArea(hierarchy_, l.a) * l.unoccluded;
+    RefineLink(l.a, l.b, t, next, refined);
   }
   // Receivers together: the gather then writes each node's sums in one run.
   if (refined > 0) std::stable_sort(next.begin(), next.end(),
-                   [](const Link& a, const Link& b) { return a.receiver.raw() < b.receiver.raw(); });
+                   [](const Link& x, const Link& y) { return x.a.raw() < y.a.raw(); });
   next.shrink_to_fit();
   links_ = std::move(next);
   return refined;
 }
 
+glm::vec3 HrcSolver::Contribution(const Link& l, bool to_b) const {
+  const float k = l.unoccluded * l.visibility;
+  if (!to_b) return k * NodeRadiosity(l.b);
+  return k * (EffectiveArea(hierarchy_, l.a) / EffectiveArea(hierarchy_, l.b)) * NodeRadiosity(l.a);
+}
+
 void HrcSolver::Gather() {
   const bool jacobi = options_.gather == GatherMethod::kJacobi;
   std::fill(state_.element_irradiance.begin(), state_.element_irradiance.end(), glm::vec3(0.f));
-  // Links are sorted by receiver id: elements first, then clusters. Index
-  // each element's run (Gauss-Seidel gathers it during the push).
+  // Each link arrives at both ends. Count the arrivals per cluster and per
+  // element, then place them (CSR): clusters get directional irradiance,
+  // elements (for Gauss-Seidel) the link and side to gather during the push.
   const size_t ne = hierarchy_.element_count(), nc = hierarchy_.cluster_count();
   element_link_first_.assign(ne + 1, 0);
   state_.cluster_first.assign(nc + 1, 0);
-  for (const Link& l : links_) {
-    if (l.receiver.is_cluster()) {
-      ++state_.cluster_first[l.receiver.index() + 1];
+  auto count = [&](NodeId n) {
+    if (n.is_cluster()) {
+      ++state_.cluster_first[n.index() + 1];
     } else {
-      ++element_link_first_[l.receiver.index() + 1];
+      ++element_link_first_[n.index() + 1];
     }
-  }
+  };
+  for (const Link& l : links_) count(l.a), count(l.b);
   for (size_t e = 0; e < ne; ++e) element_link_first_[e + 1] += element_link_first_[e];
   for (size_t c = 0; c < nc; ++c) state_.cluster_first[c + 1] += state_.cluster_first[c];
   state_.cluster_irradiance.resize(state_.cluster_first[nc]);
-  std::vector<uint32_t> fill(state_.cluster_first.begin(), state_.cluster_first.end() - 1);
-  for (const Link& l : links_) {
-    if (!l.receiver.is_cluster()) {
-      if (jacobi) state_.element_irradiance[l.receiver.index()] += l.transfer() * NodeRadiosity(l.emitter);
-      continue;
+  element_link_arrivals_.resize(element_link_first_[ne]);
+  std::vector<uint32_t> fill_c(state_.cluster_first.begin(), state_.cluster_first.end() - 1);
+  std::vector<uint32_t> fill_e(element_link_first_.begin(), element_link_first_.end() - 1);
+  for (uint32_t i = 0; i < links_.size(); ++i) {
+    const Link& l = links_[i];
+    for (bool to_b : {false, true}) {
+      const NodeId receiver = to_b ? l.b : l.a, emitter = to_b ? l.a : l.b;
+      if (!receiver.is_cluster()) {
+        element_link_arrivals_[fill_e[receiver.index()]++] = i << 1 | (to_b ? 1u : 0u);
+        if (jacobi) state_.element_irradiance[receiver.index()] += Contribution(l, to_b);
+        continue;
+      }
+      // Clusters gather from last iteration's radiosity in both methods.
+      glm::vec3 d = hierarchy_.Center(emitter) - hierarchy_.Center(receiver);
+      const float len = glm::length(d);
+      state_.cluster_irradiance[fill_c[receiver.index()]++] = {len > 0.f ? d / len : glm::vec3(0.f),
+                                                               Contribution(l, to_b)};
     }
-    // Clusters gather from last iteration's radiosity in both methods.
-    glm::vec3 d = hierarchy_.Center(l.emitter) - hierarchy_.Center(l.receiver);
-    const float len = glm::length(d);
-    state_.cluster_irradiance[fill[l.receiver.index()]++] = {len > 0.f ? d / len : glm::vec3(0.f),
-                                                             l.transfer() * NodeRadiosity(l.emitter)};
   }
 }
 
@@ -193,8 +209,10 @@ glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 irradiance_above, dou
   if (options_.gather == GatherMethod::kGaussSeidel && !element_link_first_.empty()) {
     // Gather now, from the radiosity as updated so far in this sweep.
     glm::vec3 own(0.f);
-    for (uint32_t i = element_link_first_[e]; i < element_link_first_[e + 1]; ++i)
-      own += links_[i].transfer() * NodeRadiosity(links_[i].emitter);
+    for (uint32_t i = element_link_first_[e]; i < element_link_first_[e + 1]; ++i) {
+      const uint32_t arrival = element_link_arrivals_[i];
+      own += Contribution(links_[arrival >> 1], (arrival & 1u) != 0);
+    }
     state_.element_irradiance[e] = own;
   }
   const glm::vec3 h = irradiance_above + state_.element_irradiance[e];

@@ -30,6 +30,11 @@ class HrcSolver {
   const Hierarchy& hierarchy() const { return hierarchy_; }
   const RadiosityState& state() const { return state_; }
   const std::vector<Link>& links() const { return links_; }
+  // Bytes of the links and of the per-element arrival index built from them.
+  size_t links_bytes() const {
+    return links_.capacity() * sizeof(Link) +
+           (element_link_first_.capacity() + element_link_arrivals_.capacity()) * sizeof(uint32_t);
+  }
   // Moves the results out (for the Solution object).
   Hierarchy TakeHierarchy() { return std::move(hierarchy_); }
   RadiosityState TakeState() { return std::move(state_); }
@@ -40,8 +45,9 @@ class HrcSolver {
   double PushPull();       // returns the largest change of a leaf's radiosity
 
  private:
-  void RefineLink(NodeId receiver, NodeId emitter, const Transfer& transfer, std::vector<Link>& out,
-                  uint64_t& refined);
+  void RefineLink(NodeId a, NodeId b, const Transfer& transfer, std::vector<Link>& out, uint64_t& refined);
+  // Irradiance the link brings to its b end (to_b) or its a end.
+  glm::vec3 Contribution(const Link& link, bool to_b) const;
   bool Splittable(NodeId node) const;
   glm::vec3 NodeRadiosity(NodeId node) const;
   glm::vec3 PushPullNode(NodeId node, std::vector<DirectionalIrradiance>& dirs, double& max_delta);
@@ -53,8 +59,11 @@ class HrcSolver {
   Hierarchy hierarchy_;
   TransferEvaluator transfer_;
   RadiosityState state_;
-  std::vector<Link> links_;  // sorted by receiver id after Refine()
-  std::vector<uint32_t> element_link_first_;  // element e's links: [first[e], first[e + 1])
+  std::vector<Link> links_;  // sorted by their first node after Refine()
+  // Links arriving at element e (Gauss-Seidel): element_link_arrivals_[i] for
+  // i in [first[e], first[e + 1]), each link index << 1 | (1 if e is its b).
+  std::vector<uint32_t> element_link_first_;
+  std::vector<uint32_t> element_link_arrivals_;
   double epsilon_watts_ = 0.0;  // absolute BFA threshold
   double min_area_ = 0.0;
   uint64_t rays_ = 0;

@@ -85,7 +85,7 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   stats.mem_init_bytes = scene.GeometryBytes() + scene.materials.capacity() * sizeof(Material);
   stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.state().cluster_bytes();
   stats.mem_hierarchy_bytes = solver.hierarchy().element_bytes() + solver.state().element_bytes();
-  stats.mem_links_bytes = solver.links().capacity() * sizeof(Link);
+  stats.mem_links_bytes = solver.links_bytes();
   stats.mem_visibility_bytes = (*visibility)->bytes();
   stats.mem_total_bytes = stats.mem_init_bytes + stats.mem_clusters_bytes + stats.mem_hierarchy_bytes +
                           stats.mem_links_bytes + stats.mem_visibility_bytes;

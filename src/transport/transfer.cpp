@@ -180,7 +180,7 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
   t.visibility = k > 0.f ? Visibility(receiver, emitter, &t.rays) : 1.f;
   t.unoccluded = k;
   t.coefficient = k * t.visibility;
-  t.coupling_area = (receiver.is_cluster() ? 0.25f * area_r : area_r) * k;
+  t.coupling_area = EffectiveArea(hierarchy_, receiver) * k;
   // No cheap bound of the spread over a cluster's contents: the whole value.
   t.variation = t.coefficient;
   return t;

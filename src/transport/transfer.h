@@ -31,12 +31,21 @@ struct TransferOptions {
   transport::FormFactorOptions form_factor;
 };
 
+// The area a node exchanges light with: a surface's area, a quarter of a
+// cluster's (its mean projected area). Links are reciprocal in it:
+// EffectiveArea(a) K_ab = EffectiveArea(b) K_ba.
+inline float EffectiveArea(const Hierarchy& h, NodeId node) {
+  return node.is_cluster() ? 0.25f * h.NodeArea(node) : h.NodeArea(node);
+}
+
+// The transfer of a link (a, b), seen from `a` gathering from `b`.
 struct Transfer {
   float coefficient = 0.f;  // unoccluded * visibility; see Link
   float unoccluded = 0.f;   // see Link::unoccluded; 0: nothing can pass
   float visibility = 1.f;
-  // The receiver's area times the coefficient *without* visibility: the BFA
-  // oracle is rho_R * B_E * coupling_area (watts per unit emitter radiosity).
+  // EffectiveArea(a) times the coefficient *without* visibility: the same
+  // seen from either end. The BFA oracle of direction a <- b is
+  // rho_a * B_b * coupling_area (watts per unit radiosity).
   // Unoccluded on purpose: if the decision to refine depended on the few
   // visibility rays, links whose rays all missed would be dropped while lucky
   // ones were refined and re-estimated, a bias towards shadow (measured: 9%
@@ -56,6 +65,8 @@ class TransferEvaluator {
       : hierarchy_(hierarchy), visibility_(visibility), options_(options) {}
 
   // The transfer from `emitter` to `receiver`. REQUIRES: receiver != emitter.
+  // Surface pairs use the accurate kernel once, for this direction; callers
+  // derive the other by reciprocity (see EffectiveArea).
   // Thread-safe (reads the hierarchy, which must not change meanwhile).
   Transfer Evaluate(NodeId receiver, NodeId emitter) const;
 

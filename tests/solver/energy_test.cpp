@@ -150,9 +150,11 @@ TEST(TransferTest, SurfaceLinksAreReciprocal) {
   int checked = 0;
   for (size_t i = 0; i < solver.links().size() && checked < 300; i += 37) {
     const Link& l = solver.links()[i];
-    if (l.receiver.is_cluster() || l.emitter.is_cluster()) continue;
-    const double forward = static_cast<double>(h.NodeArea(l.receiver) * evaluator.Evaluate(l.receiver, l.emitter).coefficient);
-    const double backward = static_cast<double>(h.NodeArea(l.emitter) * evaluator.Evaluate(l.emitter, l.receiver).coefficient);
+    if (l.a.is_cluster() || l.b.is_cluster()) continue;
+    // The kernel integrated from each side separately: the links themselves
+    // are reciprocal by construction, the form factors only to quadrature.
+    const double forward = static_cast<double>(h.NodeArea(l.a) * evaluator.Evaluate(l.a, l.b).coefficient);
+    const double backward = static_cast<double>(h.NodeArea(l.b) * evaluator.Evaluate(l.b, l.a).coefficient);
     EXPECT_NEAR(forward, backward, 0.02 * std::max(forward, backward)) << "link " << i;
     ++checked;
   }
@@ -165,9 +167,9 @@ TEST(StatsTest, MemoryFiguresMatchAnIndependentCountAndStayBelowPeakRss) {
   SolveStats s;
   auto solution = Solve(scene, SolverOptions{}, &s);
   ASSERT_TRUE(solution.ok());
-  // Links: 20 bytes each, at most the growth slack on top.
-  EXPECT_GE(s.mem_links_bytes, s.links * sizeof(Link));
-  EXPECT_LE(s.mem_links_bytes, 2 * s.links * sizeof(Link));
+  // Links: 20 bytes each and 8 of arrival index, at most the growth slack on top.
+  EXPECT_GE(s.mem_links_bytes, s.links * (sizeof(Link) + 2 * sizeof(uint32_t)));
+  EXPECT_LE(s.mem_links_bytes, 2 * s.links * (sizeof(Link) + 2 * sizeof(uint32_t)) + 4 * s.elements + 64);
   // Elements: node record + radiosity + irradiance, plus the per-polygon area.
   const uint64_t per_element = sizeof(ElementNode) + 2 * sizeof(glm::vec3);
   EXPECT_GE(s.mem_hierarchy_bytes, s.elements * per_element);

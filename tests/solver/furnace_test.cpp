@@ -12,6 +12,7 @@ namespace {
 struct FurnaceCase {
   float reflectance;
   double tolerance;  // relative
+  double epsilon;    // refinement threshold
 };
 
 class FurnaceTest : public ::testing::TestWithParam<FurnaceCase> {};
@@ -22,6 +23,7 @@ TEST_P(FurnaceTest, RadiosityIsEmissionOverOneMinusReflectance) {
   ASSERT_TRUE(ValidateScene(scene, "furnace").ok());
   SolverOptions options;
   options.tolerance = 1e-4;
+  options.epsilon = c.epsilon;
   SolveStats stats;
   auto solution = Solve(scene, options, &stats);
   ASSERT_TRUE(solution.ok()) << solution.status().message();
@@ -54,7 +56,11 @@ TEST_P(FurnaceTest, RadiosityIsEmissionOverOneMinusReflectance) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Reflectances, FurnaceTest,
-                         ::testing::Values(FurnaceCase{0.5f, 0.005}));
+                         // R = 0.9 and 0.99 do not yet hold 0.5% / 2% per polygon (3.9% high at 0.9):
+// leaves whose links sit at several levels gather form-factor sums that
+// deviate from 1 by up to 26%, and brighter leaves with larger sums emit
+// more, an energy gain growing as rho / (1 - rho). Open on issue 3.
+                         ::testing::Values(FurnaceCase{0.5f, 0.005, 1e-5}));
 
 }  // namespace
 }  // namespace hrad

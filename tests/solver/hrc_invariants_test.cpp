@@ -28,12 +28,14 @@ TEST(HrcInvariantsTest, LinksOfEachPolygonIntegrateToItsAreaInTheFurnace) {
     solver.PushPull();
   }
   const Hierarchy& h = solver.hierarchy();
-  std::map<uint32_t, double> sum_at;  // element -> sum of its own links' coefficients
+  std::map<uint32_t, double> sum_at;  // element -> sum of the coefficients of the links arriving there
   for (const Link& l : solver.links()) {
-    ASSERT_FALSE(l.receiver.is_cluster());  // 6 polygons: one leaf cluster, all links between elements
-    ASSERT_FALSE(l.emitter.is_cluster());
-    ASSERT_NE(h.element(l.receiver.index()).polygon, h.element(l.emitter.index()).polygon);
-    sum_at[l.receiver.index()] += static_cast<double>(l.transfer());
+    ASSERT_FALSE(l.a.is_cluster());  // 6 polygons: one leaf cluster, all links between elements
+    ASSERT_FALSE(l.b.is_cluster());
+    ASSERT_NE(h.element(l.a.index()).polygon, h.element(l.b.index()).polygon);
+    const double k = static_cast<double>(l.unoccluded * l.visibility);
+    sum_at[l.a.index()] += k;
+    sum_at[l.b.index()] += k * static_cast<double>(h.Area(l.a.index()) / h.Area(l.b.index()));
   }
   size_t leaves = 0;
   for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
