@@ -41,6 +41,7 @@ Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions
   Progress progress("loading " + path, 0, global.ProgressEnabled());
   LoadOptions options;
   options.progress = &progress;
+  options.merge_quads = !global.no_merge_quads;
   LoadReport report;
   Expected<Scene> scene = LoadScene(path, options, &report);
   progress.Finish();

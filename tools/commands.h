@@ -18,6 +18,7 @@ constexpr int kExitInternal = 2;  // a bug
 
 struct GlobalOptions {
   bool quiet = false;
+  bool no_merge_quads = false;  // LoadOptions::merge_quads off
   // Progress bars: on unless --quiet or stderr is not a terminal.
   bool ProgressEnabled() const;
 };

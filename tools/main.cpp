@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   hrad::cli::GlobalOptions global;
   app.add_flag("-q,--quiet", global.quiet, "no progress bars");
+  app.add_flag("--no-merge-quads", global.no_merge_quads,
+               "read triangle pairs of a glTF scene as triangles, not as the quads they form");
   hrad::cli::RegisterCommands(app, global);
   try {
     app.parse(argc, argv);

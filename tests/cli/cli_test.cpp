@@ -113,6 +113,16 @@ TEST_F(CliTest, RenderWithExplicitCameraAndBadCamera) {
   EXPECT_NE(r.err.find("expected 10 numbers"), std::string::npos) << r.err;
 }
 
+TEST_F(CliTest, QuadMergingCanBeTurnedOff) {
+  ASSERT_EQ(Run("generate furnace --reflectance 0.5 -o " + Path("f.glb")).exit_code, 0);
+  RunResult r = Run("--no-merge-quads info --json " + Path("f.glb"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json info = nlohmann::json::parse(r.out);
+  EXPECT_EQ(info["input_polygons"].get<int>(), 12);  // each face as its two triangles
+  EXPECT_EQ(info["quads"].get<int>(), 0);
+  EXPECT_EQ(Info(Path("f.glb"))["input_polygons"].get<int>(), 6);
+}
+
 TEST_F(CliTest, FurnaceAndHardCasesGenerate) {
   ASSERT_EQ(Run("generate furnace --reflectance 0.9 -o " + Path("f.gltf")).exit_code, 0);
   nlohmann::json info = Info(Path("f.gltf"));
