@@ -8,6 +8,7 @@
 
 #include "geometry/polygon.h"
 #include "util/check.h"
+#include "util/parallel.h"
 
 namespace hrad {
 
@@ -43,6 +44,8 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
       options_(options),
       hierarchy_(scene, HierarchyOptions{.seed = options.seed}),
       transfer_(hierarchy_, &visibility, MakeTransferOptions(options)) {
+  if (options.threads > 0) own_pool_ = std::make_unique<ThreadPool>(options.threads);
+  pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
   epsilon_watts_ = options.epsilon * EmittedPower(scene);
   min_area_ = options.min_element_area;
   if (min_area_ <= 0.0) {
@@ -70,20 +73,11 @@ glm::vec3 HrcSolver::NodeRadiosity(NodeId node) const {
   return node.is_cluster() ? state_.cluster_radiosity[node.index()] : state_.element_radiosity[node.index()];
 }
 
-void HrcSolver::RefineLink(NodeId a, NodeId b, const Transfer& transfer, std::vector<Link>& out, uint64_t& refined) {
-  rays_ += transfer.rays;
-  // A cluster's self-link becomes one link per pair of its children (and
-  // their own self-links).
-  if (a == b) {
-    if (!a.is_cluster()) return;  // a planar element does not light itself
-    ++refined;
-    const auto children = hierarchy_.children(hierarchy_.cluster(a.index()));
-    const std::vector<NodeId> kids(children.begin(), children.end());
-    for (size_t i = 0; i < kids.size(); ++i)
-      for (size_t j = i; j < kids.size(); ++j)
-        RefineLink(kids[i], kids[j], i == j ? Transfer{} : transfer_.Evaluate(kids[i], kids[j]), out, refined);
-    return;
-  }
+// What refinement does with one candidate link.
+enum class HrcSolver::Step { kKeep, kSplitSelf, kSplitA, kSplitB };
+
+HrcSolver::Step HrcSolver::Decide(NodeId a, NodeId b, const Transfer& transfer) const {
+  if (a == b) return a.is_cluster() ? Step::kSplitSelf : Step::kKeep;  // a planar element does not light itself
   // BFA on the larger of the two directions' powers (unoccluded coupling: see
   // Transfer::coupling_area).
   const float rho_a = MaxChannel(hierarchy_.Reflectance(a)), rho_b = MaxChannel(hierarchy_.Reflectance(b));
@@ -100,47 +94,40 @@ void HrcSolver::RefineLink(NodeId a, NodeId b, const Transfer& transfer, std::ve
            static_cast<double>(error) > options_.variation_tolerance * static_cast<double>(b_r);
   }
   const bool split_a = Splittable(a), split_b = Splittable(b);
-  if (!want || (!split_a && !split_b)) {
-    if (transfer.unoccluded > 0.f) out.push_back({a, b, transfer.unoccluded, transfer.visibility, transfer.variation});
-    return;
-  }
-  ++refined;
+  if (!want || (!split_a && !split_b)) return Step::kKeep;
   // Split the larger side (a cluster before an element when the model fails).
-  bool split_first;
-  if (split_a != split_b) {
-    split_first = split_a;
-  } else if (transfer.must_refine && a.is_cluster() != b.is_cluster()) {
-    split_first = a.is_cluster();
-  } else {
-    split_first = hierarchy_.Radius(a) >= hierarchy_.Radius(b);
-  }
-  const NodeId node = split_first ? a : b;
-  std::vector<NodeId> kids;
+  if (split_a != split_b) return split_a ? Step::kSplitA : Step::kSplitB;
+  if (transfer.must_refine && a.is_cluster() != b.is_cluster()) return a.is_cluster() ? Step::kSplitA : Step::kSplitB;
+  return hierarchy_.Radius(a) >= hierarchy_.Radius(b) ? Step::kSplitA : Step::kSplitB;
+}
+
+void HrcSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
+  kids.clear();
   if (node.is_cluster()) {
     auto c = hierarchy_.children(hierarchy_.cluster(node.index()));
     kids.assign(c.begin(), c.end());
-  } else {
-    uint32_t first = hierarchy_.IsLeaf(node.index()) ? hierarchy_.Subdivide(node.index())
-                                                      : hierarchy_.element(node.index()).first_child;
-    for (uint32_t k = 0; k < 4; ++k) kids.push_back(NodeId::Element(first + k));
-    // New elements start with their parent's radiosity.
-    const glm::vec3 parent_b = state_.element_radiosity[node.index()];
-    state_.element_radiosity.resize(hierarchy_.element_count(), parent_b);
-    state_.element_irradiance.resize(hierarchy_.element_count(), glm::vec3(0.f));
+    return;
   }
-  for (NodeId k : kids) {
-    if (split_first) {
-      RefineLink(k, b, transfer_.Evaluate(k, b), out, refined);
-    } else {
-      RefineLink(a, k, transfer_.Evaluate(a, k), out, refined);
-    }
-  }
+  const uint32_t first = hierarchy_.IsLeaf(node.index()) ? hierarchy_.Subdivide(node.index())
+                                                         : hierarchy_.element(node.index()).first_child;
+  for (uint32_t k = 0; k < 4; ++k) kids.push_back(NodeId::Element(first + k));
+  // New elements start with their parent's radiosity.
+  const glm::vec3 parent_b = state_.element_radiosity[node.index()];
+  state_.element_radiosity.resize(hierarchy_.element_count(), parent_b);
+  state_.element_irradiance.resize(hierarchy_.element_count(), glm::vec3(0.f));
 }
 
 uint64_t HrcSolver::Refine() {
-  std::vector<Link> next;
-  next.reserve(links_.size() + links_.size() / 4);
-  uint64_t refined = 0;
+  // Breadth first: decide every candidate and subdivide (serial, cheap), then
+  // evaluate all the new pairs' transfers at once (parallel, where the form
+  // factors and rays cost), and repeat with those pairs as candidates. The
+  // hierarchy changes only in the serial half, so evaluation reads it safely.
+  struct Candidate {
+    NodeId a, b;
+    Transfer transfer;
+  };
+  std::vector<Candidate> work;
+  work.reserve(links_.size());
   for (const Link& l : links_) {
     Transfer t;
     t.coefficient = l.unoccluded * l.visibility;
@@ -148,11 +135,49 @@ uint64_t HrcSolver::Refine() {
     t.visibility = l.visibility;
     t.variation = l.variation;
     t.coupling_area = EffectiveArea(hierarchy_, l.a) * l.unoccluded;
-    RefineLink(l.a, l.b, t, next, refined);
+    work.push_back({l.a, l.b, t});
   }
-  // Receivers together: the gather then writes each node's sums in one run.
-  if (refined > 0) std::stable_sort(next.begin(), next.end(),
-                   [](const Link& x, const Link& y) { return x.a.raw() < y.a.raw(); });
+  std::vector<Link> next;
+  next.reserve(links_.size() + links_.size() / 4);
+  std::vector<Candidate> pairs;
+  std::vector<NodeId> kids;
+  uint64_t refined = 0;
+  while (!work.empty()) {
+    pairs.clear();
+    for (const Candidate& c : work) {
+      rays_ += c.transfer.rays;
+      switch (Decide(c.a, c.b, c.transfer)) {
+        case Step::kKeep:
+          if (c.a != c.b && c.transfer.unoccluded > 0.f)
+            next.push_back({c.a, c.b, c.transfer.unoccluded, c.transfer.visibility, c.transfer.variation});
+          break;
+        case Step::kSplitSelf:  // one link per pair of children, and their self-links
+          ++refined;
+          ChildrenOf(c.a, kids);
+          for (size_t i = 0; i < kids.size(); ++i)
+            for (size_t j = i; j < kids.size(); ++j) pairs.push_back({kids[i], kids[j], {}});
+          break;
+        case Step::kSplitA:
+          ++refined;
+          ChildrenOf(c.a, kids);
+          for (NodeId k : kids) pairs.push_back({k, c.b, {}});
+          break;
+        case Step::kSplitB:
+          ++refined;
+          ChildrenOf(c.b, kids);
+          for (NodeId k : kids) pairs.push_back({c.a, k, {}});
+          break;
+      }
+    }
+    pool_->ParallelFor(pairs.size(), 16, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i)
+        if (pairs[i].a != pairs[i].b) pairs[i].transfer = transfer_.Evaluate(pairs[i].a, pairs[i].b);
+    });
+    std::swap(work, pairs);
+  }
+  // Links of one node together: the gather then writes its sums in one run.
+  if (refined > 0)
+    std::stable_sort(next.begin(), next.end(), [](const Link& x, const Link& y) { return x.a.raw() < y.a.raw(); });
   next.shrink_to_fit();
   links_ = std::move(next);
   return refined;

@@ -15,6 +15,7 @@
 #include "solver/radiosity_state.h"
 #include "transport/link.h"
 #include "transport/transfer.h"
+#include "util/parallel.h"
 #include "visibility/visibility.h"
 
 namespace hrad {
@@ -45,7 +46,10 @@ class HrcSolver {
   double PushPull();       // returns the largest change of a leaf's radiosity
 
  private:
-  void RefineLink(NodeId a, NodeId b, const Transfer& transfer, std::vector<Link>& out, uint64_t& refined);
+  enum class Step;
+  Step Decide(NodeId a, NodeId b, const Transfer& transfer) const;
+  // The children of `node`, subdividing a leaf element first.
+  void ChildrenOf(NodeId node, std::vector<NodeId>& kids);
   // Irradiance the link brings to its b end (to_b) or its a end.
   glm::vec3 Contribution(const Link& link, bool to_b) const;
   bool Splittable(NodeId node) const;
@@ -56,6 +60,8 @@ class HrcSolver {
 
   const Scene& scene_;
   SolverOptions options_;
+  std::unique_ptr<ThreadPool> own_pool_;  // when options.threads asks for a size of its own
+  ThreadPool* pool_;
   Hierarchy hierarchy_;
   TransferEvaluator transfer_;
   RadiosityState state_;
