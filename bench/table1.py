@@ -20,6 +20,7 @@ import os
 import platform
 import re
 import shlex
+import shutil
 import signal
 import subprocess
 import sys
@@ -283,7 +284,7 @@ def report(results, args, solve_args):
         "",
         paper,
         "",
-        f"MB = 2^20 bytes. hrad: `{hrad_version(args.hrad)}` ({binary}); machine: {machine()}. "
+        f"MB = 2^20 bytes. hrad: `{hrad_version(args.hrad)}`, copied from {args.hrad_source} ({binary}); machine: {machine()}. "
         f"Extra solver arguments: {extra}. time is the solver's own clock (BVH build + solution, "
         "not scene loading); memtot = meminit + memclust + memhier + memlink + memvis, counted by hrad's pools; "
         "peak RSS is the kernel's, for the whole `hrad solve` process.",
@@ -302,7 +303,8 @@ def main():
     ap.add_argument("--presets", default="SH,MH", help="comma-separated hall presets (SH, MH, CH; default SH,MH)")
     ap.add_argument("--hrad", default=os.path.join(REPO_ROOT, "build", "tools", "hrad"),
                     help="the hrad binary (default: build/tools/hrad in the repository)")
-    ap.add_argument("--out", help="folder for scenes, stats and time logs (default: a new temporary folder, kept)")
+    ap.add_argument("--out", help="folder for scenes, stats, time logs and the copy of hrad that is run "
+                    "(default: a new temporary folder, kept)")
     ap.add_argument("--timeout", type=float, default=3600.0, help="seconds per solve (default 3600)")
     ap.add_argument("--json", help="also write all figures, commands and raw stats to this JSON file")
     ap.add_argument("--solve-args", default="", help='extra arguments passed to hrad solve, e.g. "--epsilon 1e-3"')
@@ -323,6 +325,17 @@ def main():
     out_dir = os.path.abspath(args.out) if args.out else tempfile.mkdtemp(prefix="hrad-table1-")
     os.makedirs(out_dir, exist_ok=True)
     log(f"output folder {out_dir}")
+    # Solve with a private copy of the binary: a rebuild of the tree during a
+    # long run would otherwise give presets different binaries.
+    args.hrad_source = args.hrad
+    pinned = os.path.join(out_dir, "hrad")
+    if os.path.abspath(args.hrad) != pinned:
+        shutil.copy2(args.hrad, pinned)
+        if subprocess.run([pinned, "--version"], capture_output=True).returncode == 0:
+            args.hrad = pinned
+            log(f"using a copy of {args.hrad_source}: {pinned}")
+        else:
+            log(f"a copy of {args.hrad_source} does not run; using it in place")
 
     results = [run_preset(p, args, out_dir, solve_args) for p in presets]
     text = report(results, args, solve_args)
@@ -332,6 +345,7 @@ def main():
         doc = {
             "date": datetime.datetime.now().isoformat(timespec="seconds"),
             "hrad": args.hrad,
+            "hrad_source": args.hrad_source,
             "hrad_version": hrad_version(args.hrad),
             "machine": machine(),
             "solve_args": solve_args,
