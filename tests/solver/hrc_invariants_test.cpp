@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "hrad/solver.h"
 #include "scene/procedural.h"
 #include "solver/hrc_solver.h"
 
@@ -53,6 +54,33 @@ TEST(HrcInvariantsTest, LinksOfEachPolygonIntegrateToItsAreaInTheFurnace) {
     EXPECT_NEAR(integral, static_cast<double>(h.Area(p)), 2e-3) << "polygon " << p;
   }
   EXPECT_GT(leaves, 6u * 16u);  // refined well below the input polygons
+}
+
+}  // namespace
+}  // namespace hrad
+
+namespace hrad {
+namespace {
+
+// Refinement evaluates transfers in parallel: the answer must not depend on
+// how many threads did it.
+TEST(HrcInvariantsTest, SolutionDoesNotDependOnThreadCount) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolverOptions one, three;
+  one.threads = 1;
+  three.threads = 3;
+  SolveStats s1, s3;
+  auto a = Solve(scene, one, &s1), b = Solve(scene, three, &s3);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(s1.links, s3.links);
+  EXPECT_EQ(s1.elements, s3.elements);
+  EXPECT_EQ(s1.rays, s3.rays);
+  std::vector<glm::vec3> ra, rb;
+  (*a)->ForEachLeaf([&](const LeafPatch& l) { ra.push_back(l.radiosity); });
+  (*b)->ForEachLeaf([&](const LeafPatch& l) { rb.push_back(l.radiosity); });
+  ASSERT_EQ(ra.size(), rb.size());
+  for (size_t i = 0; i < ra.size(); ++i) ASSERT_EQ(ra[i], rb[i]) << "leaf " << i;
 }
 
 }  // namespace
