@@ -25,3 +25,7 @@ foreach(case "XL;5000000" "XXL;20000000")
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hall_count.sh $<TARGET_FILE:hrad> ${preset} ${target})
   set_tests_properties(hall_count_${preset} PROPERTIES LABELS slow TIMEOUT 3600)
 endforeach()
+
+# The README's main-job command on a fresh clone of the committed tree.
+add_test(NAME fresh_clone_main_job COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fresh_clone.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(fresh_clone_main_job PROPERTIES LABELS slow TIMEOUT 1800)

@@ -39,6 +39,7 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["mem_visibility_bytes"] = s.mem_visibility_bytes;
   j["time_s"] = s.time_s;
   j["mem_total_bytes"] = s.mem_total_bytes;
+  j["mem_refine_peak_bytes"] = s.mem_refine_peak_bytes;
   j["peak_rss_bytes"] = s.peak_rss_bytes;
   j["iterations"] = s.iterations;
   j["rays"] = s.rays;

@@ -60,6 +60,10 @@ struct SolveStats {
   uint64_t mem_links_bytes = 0;
   uint64_t mem_visibility_bytes = 0; // Embree BVH and buffers
   uint64_t mem_total_bytes = 0;      // all of the above
+  // Largest transient memory of a refinement pass (its work lists, the links
+  // being built and the previous ones): not resident between passes, so not
+  // in mem_total_bytes, but part of the peak RSS.
+  uint64_t mem_refine_peak_bytes = 0;
   uint64_t peak_rss_bytes = 0;       // getrusage at the end
   int iterations = 0;
   uint64_t rays = 0;

@@ -173,6 +173,10 @@ uint64_t HrcSolver::Refine() {
       for (size_t i = begin; i < end; ++i)
         if (pairs[i].a != pairs[i].b) pairs[i].transfer = transfer_.Evaluate(pairs[i].a, pairs[i].b);
     });
+    // Transient memory: both work lists, the links being built and the old ones.
+    const size_t transient = (work.capacity() + pairs.capacity()) * sizeof(Candidate) +
+                             (next.capacity() + links_.capacity()) * sizeof(Link);
+    refine_peak_bytes_ = std::max(refine_peak_bytes_, transient);
     std::swap(work, pairs);
   }
   // Links of one node together: the gather then writes its sums in one run.
@@ -335,6 +339,7 @@ void HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
     }
   }
   stats.rays = rays_;
+  stats.mem_refine_peak_bytes = refine_peak_bytes_;
   stats.links = links_.size();
   stats.elements = hierarchy_.element_count();
   stats.epsilon = options_.epsilon;

@@ -73,6 +73,7 @@ class HrcSolver {
   double epsilon_watts_ = 0.0;  // absolute BFA threshold
   double min_area_ = 0.0;
   uint64_t rays_ = 0;
+  size_t refine_peak_bytes_ = 0;  // largest transient memory of one Refine()
 };
 
 }  // namespace hrad

@@ -177,6 +177,9 @@ TEST(StatsTest, MemoryFiguresMatchAnIndependentCountAndStayBelowPeakRss) {
   EXPECT_EQ(s.mem_total_bytes, s.mem_init_bytes + s.mem_clusters_bytes + s.mem_hierarchy_bytes + s.mem_links_bytes +
                                    s.mem_visibility_bytes);
   EXPECT_LT(s.mem_total_bytes, s.peak_rss_bytes);
+  // A refinement pass holds at least the final links twice (old and new arrays).
+  EXPECT_GE(s.mem_refine_peak_bytes, s.links * sizeof(Link));
+  EXPECT_LT(s.mem_refine_peak_bytes, s.peak_rss_bytes);
   size_t leaves = 0;
   (*solution)->ForEachLeaf([&](const LeafPatch&) { ++leaves; });
   EXPECT_LE(leaves, s.elements);
