@@ -74,6 +74,36 @@ TEST_P(EnergyTest, EmptyClosedCornellBoxAbsorbsWhatItEmits) {
 
 INSTANTIATE_TEST_SUITE_P(Gathers, EnergyTest, ::testing::Values(GatherMethod::kJacobi, GatherMethod::kGaussSeidel));
 
+// An occluder that touches nothing: a closed cube floating in the closed,
+// empty Cornell box. Occlusion moves light from the walls to the cube and
+// must not lose any. (A cube resting on the floor loses 3.5% at 4 rays per
+// link, 1% at 16: irradiance pushed onto the hidden floor under it is
+// re-emitted into blocked rays. Open on issue 3.)
+TEST(EnergyTest, FloatingOccluderKeepsTheBalance) {
+  Scene scene = ClosedCornellBox(false);
+  const uint32_t white = scene.polygon_material[0];
+  const float lo = 0.18f, hi = 0.36f, y0 = 0.15f, y1 = 0.33f;
+  const glm::vec3 p[8] = {{lo, y0, lo}, {hi, y0, lo}, {hi, y0, hi}, {lo, y0, hi},
+                          {lo, y1, lo}, {hi, y1, lo}, {hi, y1, hi}, {lo, y1, hi}};
+  uint32_t v[8];
+  for (int i = 0; i < 8; ++i) v[i] = scene.AddVertex(p[i]);
+  scene.AddQuad(v[0], v[1], v[2], v[3], white);  // bottom, facing -y
+  scene.AddQuad(v[4], v[7], v[6], v[5], white);  // top, facing +y
+  scene.AddQuad(v[0], v[4], v[5], v[1], white);
+  scene.AddQuad(v[1], v[5], v[6], v[2], white);
+  scene.AddQuad(v[2], v[6], v[7], v[3], white);
+  scene.AddQuad(v[3], v[7], v[4], v[0], white);
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolverOptions options;
+  options.tolerance = 1e-4;
+  options.visibility_samples = 16;
+  auto solution = Solve(scene, options);
+  ASSERT_TRUE(solution.ok()) << solution.status().message();
+  ExpectSane(**solution);
+  const Power p_out = Balance(scene, **solution);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(p_out.absorbed[c] / p_out.emitted[c], 1.0, 0.01) << "channel " << c;
+}
+
 // Direct light only (one iteration), with the boxes: what arrives on all
 // surfaces is what the light emits, whatever the number of visibility rays.
 // Refinement decided on a few rays would drop unlucky occluded links and
