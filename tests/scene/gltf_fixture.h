@@ -68,12 +68,16 @@ class GltfTest : public ::testing::Test {
 
   // Loads `path` expecting failure: the message names the file and contains
   // `phrase`.
-  void ExpectLoadFails(const std::string& path, const std::string& phrase) const {
+  // Success when LoadScene(path) fails with a message that starts with the
+  // path and contains `phrase`. Use as EXPECT_TRUE(LoadFailsWith(...)).
+  ::testing::AssertionResult LoadFailsWith(const std::string& path, const std::string& phrase) const {
     auto scene = LoadScene(path);
-    ASSERT_FALSE(scene.ok()) << path << " loaded, expected: " << phrase;
+    if (scene.ok()) return ::testing::AssertionFailure() << path << " loaded, expected: " << phrase;
     const std::string& msg = scene.status().message();
-    EXPECT_EQ(msg.rfind(path, 0), 0u) << "message does not start with the path: " << msg;
-    EXPECT_NE(msg.find(phrase), std::string::npos) << "expected '" << phrase << "' in: " << msg;
+    if (msg.rfind(path, 0) != 0) return ::testing::AssertionFailure() << "message does not start with the path: " << msg;
+    if (msg.find(phrase) == std::string::npos)
+      return ::testing::AssertionFailure() << "expected '" << phrase << "' in: " << msg;
+    return ::testing::AssertionSuccess();
   }
 
   std::filesystem::path dir_;

@@ -30,51 +30,51 @@ class GltfMalformedTest : public GltfTest {
   std::string Case(const MiniModel& m) { return WriteGltf("case", m.j, m.bin); }
 };
 
-TEST_F(GltfMalformedTest, MissingFile) { ExpectLoadFails(Path("nothing.glb"), "does not exist"); }
+TEST_F(GltfMalformedTest, MissingFile) { EXPECT_TRUE(LoadFailsWith(Path("nothing.glb"), "does not exist")); }
 
 TEST_F(GltfMalformedTest, EmptyFile) {
   Write("empty.glb", Bytes{});
-  ExpectLoadFails(Path("empty.glb"), "file is empty");
+  EXPECT_TRUE(LoadFailsWith(Path("empty.glb"), "file is empty"));
   Write("empty.gltf", Bytes{});
-  ExpectLoadFails(Path("empty.gltf"), "file is empty");
+  EXPECT_TRUE(LoadFailsWith(Path("empty.gltf"), "file is empty"));
 }
 
 TEST_F(GltfMalformedTest, UnknownExtension) {
   Write("scene.obj", std::string("v 0 0 0\n"));
-  ExpectLoadFails(Path("scene.obj"), "unknown extension");
+  EXPECT_TRUE(LoadFailsWith(Path("scene.obj"), "unknown extension"));
 }
 
 TEST_F(GltfMalformedTest, GlbWithBadMagic) {
   uint32_t json_length;
   Bytes b = ValidGlb(&json_length);
   b[0] = 'x';
-  ExpectLoadFails(WriteGlb("magic.glb", b), "bad magic");
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("magic.glb", b), "bad magic"));
 }
 
 TEST_F(GltfMalformedTest, GlbTruncatedInJsonChunk) {
   uint32_t json_length;
   Bytes b = ValidGlb(&json_length);
   b.resize(20 + json_length / 2);
-  ExpectLoadFails(WriteGlb("cut.glb", b), "truncated .glb");
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("cut.glb", b), "truncated .glb"));
 }
 
 TEST_F(GltfMalformedTest, GlbTruncatedInBinChunk) {
   uint32_t json_length;
   Bytes b = ValidGlb(&json_length);
   b.resize(b.size() - 10);
-  ExpectLoadFails(WriteGlb("cut.glb", b), "truncated .glb");
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("cut.glb", b), "truncated .glb"));
 }
 
 TEST_F(GltfMalformedTest, GlbShorterThanItsHeader) {
   Write("tiny.glb", std::string("glTF\2\0\0"));
-  ExpectLoadFails(Path("tiny.glb"), "truncated .glb");
+  EXPECT_TRUE(LoadFailsWith(Path("tiny.glb"), "truncated .glb"));
 }
 
 TEST_F(GltfMalformedTest, GlbJsonChunkLongerThanFile) {
   uint32_t json_length;
   Bytes b = ValidGlb(&json_length);
   Poke(b, 12, 0x7FFFFFF0u);
-  ExpectLoadFails(WriteGlb("long.glb", b), "extends past the end of the file");
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("long.glb", b), "extends past the end of the file"));
 }
 
 // tinygltf 2.7 itself accepts a BIN chunk up to 8 bytes too long (and reads
@@ -86,14 +86,14 @@ TEST_F(GltfMalformedTest, GlbBinChunkSlightlyLongerThanFile) {
   uint32_t bin_length;
   std::memcpy(&bin_length, &b[bin_header], 4);
   Poke(b, bin_header, bin_length + 4);
-  ExpectLoadFails(WriteGlb("long.glb", b), "extends past the end of the file");
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("long.glb", b), "extends past the end of the file"));
 }
 
 TEST_F(GltfMalformedTest, GlbWithTrailingBytes) {
   uint32_t json_length;
   Bytes b = ValidGlb(&json_length);
   b.insert(b.end(), {0, 0, 0, 0});
-  ExpectLoadFails(WriteGlb("trailing.glb", b), "trailing bytes");
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("trailing.glb", b), "trailing bytes"));
 }
 
 // tinygltf 2.7 throws std::out_of_range on an embedded buffer of length 0.
@@ -105,71 +105,71 @@ TEST_F(GltfMalformedTest, GlbWithEmptyEmbeddedBuffer) {
   std::string text = j.dump();
   text.resize(json_length, ' ');  // shorter than before: same chunk length
   std::copy(text.begin(), text.end(), b.begin() + 20);
-  ExpectLoadFails(WriteGlb("zero.glb", b), "malformed glTF");
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("zero.glb", b), "malformed glTF"));
 }
 
 TEST_F(GltfMalformedTest, BadJson) {
   Write("bad.gltf", std::string(R"({"asset": {"version": "2.0"}, "nodes": [)"));
-  ExpectLoadFails(Path("bad.gltf"), "malformed glTF: tinygltf:");
+  EXPECT_TRUE(LoadFailsWith(Path("bad.gltf"), "malformed glTF: tinygltf:"));
 }
 
 TEST_F(GltfMalformedTest, MissingVersion) {
   Write("noversion.gltf", std::string(R"({"asset": {}})"));
-  ExpectLoadFails(Path("noversion.gltf"), "malformed glTF");
+  EXPECT_TRUE(LoadFailsWith(Path("noversion.gltf"), "malformed glTF"));
 }
 
 TEST_F(GltfMalformedTest, MissingExternalBuffer) {
   MiniModel m = MakeMiniModel("case");
-  ExpectLoadFails(WriteGltf("case", m.j, {}), "case.bin");
+  EXPECT_TRUE(LoadFailsWith(WriteGltf("case", m.j, {}), "case.bin"));
 }
 
 TEST_F(GltfMalformedTest, ExternalBufferShorterThanDeclared) {
   MiniModel m = MakeMiniModel("case");
   m.bin.resize(40);
-  ExpectLoadFails(Case(m), "malformed glTF");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "malformed glTF"));
 }
 
 TEST_F(GltfMalformedTest, PositionOfTypeVec2) {
   MiniModel m = MakeMiniModel("case");
   m.j["accessors"][0]["type"] = "VEC2";
-  ExpectLoadFails(Case(m), "accessor 0 (POSITION of mesh 0 primitive 0): is FLOAT VEC2, POSITION must be FLOAT VEC3");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "accessor 0 (POSITION of mesh 0 primitive 0): is FLOAT VEC2, POSITION must be FLOAT VEC3"));
 }
 
 TEST_F(GltfMalformedTest, AccessorBeyondItsBufferView) {
   MiniModel m = MakeMiniModel("case");
   m.j["accessors"][0]["count"] = 5;
-  ExpectLoadFails(Case(m), "accessor 0 (POSITION of mesh 0 primitive 0): byte range 0..60 exceeds buffer view 0 (length 48)");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "accessor 0 (POSITION of mesh 0 primitive 0): byte range 0..60 exceeds buffer view 0 (length 48)"));
 }
 
 TEST_F(GltfMalformedTest, AccessorWithHugeCount) {
   MiniModel m = MakeMiniModel("case");
   m.j["accessors"][1]["count"] = std::numeric_limits<int64_t>::max();
-  ExpectLoadFails(Case(m), "exceeds buffer view 1");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "exceeds buffer view 1"));
 }
 
 TEST_F(GltfMalformedTest, AccessorOffsetBeyondItsBufferView) {
   MiniModel m = MakeMiniModel("case");
   m.j["accessors"][1]["byteOffset"] = 100;
-  ExpectLoadFails(Case(m), "exceeds buffer view 1 (length 24)");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "exceeds buffer view 1 (length 24)"));
 }
 
 TEST_F(GltfMalformedTest, BufferViewBeyondItsBuffer) {
   MiniModel m = MakeMiniModel("case");
   m.j["bufferViews"][1]["byteLength"] = 240;
-  ExpectLoadFails(Case(m), "buffer view 1 byte range 48..288 exceeds buffer 0 (length 72)");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "buffer view 1 byte range 48..288 exceeds buffer 0 (length 72)"));
 }
 
 TEST_F(GltfMalformedTest, AccessorWithMissingBufferView) {
   MiniModel m = MakeMiniModel("case");
   m.j["accessors"][0]["bufferView"] = 7;
-  ExpectLoadFails(Case(m), "buffer view 7 does not exist");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "buffer view 7 does not exist"));
 }
 
 TEST_F(GltfMalformedTest, IndicesOfFloatComponentType) {
   MiniModel m = MakeMiniModel("case");
   m.j["accessors"][1]["componentType"] = 5126;
-  ExpectLoadFails(Case(m), "accessor 1 (indices of mesh 0 primitive 0): is FLOAT SCALAR");
-  ExpectLoadFails(Case(m), "bad component type");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "accessor 1 (indices of mesh 0 primitive 0): is FLOAT SCALAR"));
+  EXPECT_TRUE(LoadFailsWith(Case(m), "bad component type"));
 }
 
 TEST_F(GltfMalformedTest, SparseAccessor) {
@@ -177,49 +177,49 @@ TEST_F(GltfMalformedTest, SparseAccessor) {
   m.j["accessors"][0]["sparse"] = {{"count", 1},
                                    {"indices", {{"bufferView", 1}, {"componentType", 5125}}},
                                    {"values", {{"bufferView", 0}}}};
-  ExpectLoadFails(Case(m), "sparse accessors are not supported");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "sparse accessors are not supported"));
 }
 
 TEST_F(GltfMalformedTest, VertexIndexOutOfRange) {
   MiniModel m = MakeMiniModel("case");
   Poke(m.bin, 48 + 5 * 4, 9);
-  ExpectLoadFails(Case(m), "vertex index 9 at position 5 is out of range (POSITION has 4 vertices)");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "vertex index 9 at position 5 is out of range (POSITION has 4 vertices)"));
 }
 
 TEST_F(GltfMalformedTest, TriangleCountNotMultipleOfThree) {
   MiniModel m = MakeMiniModel("case");
   m.j["accessors"][1]["count"] = 5;
-  ExpectLoadFails(Case(m), "not a multiple of 3");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "not a multiple of 3"));
 }
 
 TEST_F(GltfMalformedTest, NanInPositions) {
   MiniModel m = MakeMiniModel("case");
   PokeFloat(m.bin, 4 * 4, std::numeric_limits<float>::quiet_NaN());
-  ExpectLoadFails(Case(m), "has a non-finite coordinate");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "has a non-finite coordinate"));
 }
 
 TEST_F(GltfMalformedTest, BaseColorOfOne) {
   MiniModel m = MakeMiniModel("case");
   m.j["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = {1.0, 0.5, 0.5, 1.0};
-  ExpectLoadFails(Case(m), "material 0 'grey': reflectance (1, 0.5, 0.5) outside [0, 1)");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "material 0 'grey': reflectance (1, 0.5, 0.5) outside [0, 1)"));
 }
 
 TEST_F(GltfMalformedTest, MaterialWithoutBaseColorIsWhite) {
   MiniModel m = MakeMiniModel("case");
   m.j["materials"][0].erase("pbrMetallicRoughness");  // glTF's default base colour is 1
-  ExpectLoadFails(Case(m), "reflectance (1, 1, 1) outside [0, 1)");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "reflectance (1, 1, 1) outside [0, 1)"));
 }
 
 TEST_F(GltfMalformedTest, NegativeEmission) {
   MiniModel m = MakeMiniModel("case");
   m.j["materials"][0]["emissiveFactor"] = {-1.0, 0.0, 0.0};
-  ExpectLoadFails(Case(m), "is negative or not finite");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "is negative or not finite"));
 }
 
 TEST_F(GltfMalformedTest, MissingMaterial) {
   MiniModel m = MakeMiniModel("case");
   m.j["meshes"][0]["primitives"][0]["material"] = 3;
-  ExpectLoadFails(Case(m), "material 3 does not exist");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "material 3 does not exist"));
 }
 
 // JSON cannot hold inf; nlohmann (inside tinygltf) refuses a number that
@@ -231,7 +231,7 @@ TEST_F(GltfMalformedTest, NodeWithOverflowingMatrix) {
   text.replace(text.find("12345"), 5, "1e999");
   Write("case.bin", m.bin);
   Write("case.gltf", text);
-  ExpectLoadFails(Path("case.gltf"), "number overflow");
+  EXPECT_TRUE(LoadFailsWith(Path("case.gltf"), "number overflow"));
 }
 
 // Finite matrices whose product through the hierarchy is not.
@@ -239,37 +239,37 @@ TEST_F(GltfMalformedTest, NodeWithNonFiniteWorldMatrix) {
   MiniModel m = MakeMiniModel("case");
   const json huge = {1e300, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   m.j["nodes"] = json::array({{{"matrix", huge}, {"children", {1}}}, {{"matrix", huge}, {"mesh", 0}}});
-  ExpectLoadFails(Case(m), "node 1: non-finite world matrix");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "node 1: non-finite world matrix"));
 }
 
 TEST_F(GltfMalformedTest, NodeWithShortMatrix) {
   MiniModel m = MakeMiniModel("case");
   m.j["nodes"][0]["matrix"] = {1, 0, 0};
-  ExpectLoadFails(Case(m), "matrix");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "matrix"));
 }
 
 TEST_F(GltfMalformedTest, NodeCycle) {
   MiniModel m = MakeMiniModel("case");
   m.j["nodes"] = json::array({{{"mesh", 0}, {"children", {1}}}, {{"children", {0}}}});
-  ExpectLoadFails(Case(m), "reached twice");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "reached twice"));
 }
 
 TEST_F(GltfMalformedTest, NodeWithMissingMesh) {
   MiniModel m = MakeMiniModel("case");
   m.j["nodes"][0]["mesh"] = 4;
-  ExpectLoadFails(Case(m), "mesh 4 does not exist");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "mesh 4 does not exist"));
 }
 
 TEST_F(GltfMalformedTest, SceneWithMissingNode) {
   MiniModel m = MakeMiniModel("case");
   m.j["scenes"][0]["nodes"] = {0, 9};
-  ExpectLoadFails(Case(m), "node 9 does not exist");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "node 9 does not exist"));
 }
 
 TEST_F(GltfMalformedTest, PrimitiveWithoutPosition) {
   MiniModel m = MakeMiniModel("case");
   m.j["meshes"][0]["primitives"][0]["attributes"] = {{"NORMAL", 0}};
-  ExpectLoadFails(Case(m), "has no POSITION attribute");
+  EXPECT_TRUE(LoadFailsWith(Case(m), "has no POSITION attribute"));
 }
 
 // Every single-byte change to the JSON or header of a .glb loads or fails
