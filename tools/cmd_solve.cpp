@@ -65,7 +65,9 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (!scene.ok()) return ReportError(scene.status());
   args.options.gather = args.gather == "gauss-seidel" ? GatherMethod::kGaussSeidel : GatherMethod::kJacobi;
 
-  Progress progress("solving", static_cast<uint64_t>(args.options.max_iterations), global.ProgressEnabled());
+  // The number of iterations is not known in advance: a counter with the
+  // iteration's links and residual, not a percentage.
+  Progress progress("solving", 0, global.ProgressEnabled());
   SolveCallbacks callbacks;
   callbacks.on_iteration = [&](const IterationReport& r) {
     char detail[128];
