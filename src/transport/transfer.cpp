@@ -69,9 +69,9 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
   int n = hierarchy_.Corners(node.index(), c);
   if (!other.is_cluster()) {
     // Only the part in front of the other surface exchanges light (the form
-    // factor clips the rest away): sample there, or the rays from a floor
-    // element reaching under a box would count as occlusion what the form
-    // factor already left out, and energy would be lost twice.
+    // factor clips the rest away): sample there, or rays from the part of a
+    // floor element behind a box face would count as occlusion what the
+    // form factor already left out.
     std::array<glm::vec3, 4> oc;
     hierarchy_.Corners(other.index(), oc);
     const glm::vec3 on = hierarchy_.Normal(other.index());
@@ -105,10 +105,9 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
   *rays += static_cast<uint32_t>(n);
   // Kernel-weighted visibility: each segment counts by its point-to-point
   // kernel cos_r cos_e / r^2 (regularised by the sample spacing), so that
-  // the estimate approximates the integral of G V over G rather than the
-  // fraction of uniformly drawn pairs. The uniform fraction under-weights
-  // near, visible pairs against far, occluded ones and loses energy in
-  // every partly occluded link (measured: 6% of the closed Cornell box).
+  // the estimate tends to the integral of G V over G, the visibility the
+  // form factor needs, rather than the fraction of uniformly drawn pairs
+  // (Cornell box, opening to back wall, 10^4 pairs: 0.545 against 0.517).
   const bool r_surface = !receiver.is_cluster(), e_surface = !emitter.is_cluster();
   const glm::vec3 nr = r_surface ? hierarchy_.Normal(receiver.index()) : glm::vec3(0.f);
   const glm::vec3 ne = e_surface ? hierarchy_.Normal(emitter.index()) : glm::vec3(0.f);
