@@ -1,5 +1,7 @@
 // hrad solve: radiosity of a scene, with its statistics, image and lit scene.
 #include <cstdio>
+#include <filesystem>
+#include <initializer_list>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -60,7 +62,33 @@ void PrintTable(const SolveStats& s) {
                s.iterations, static_cast<unsigned long long>(s.rays));
 }
 
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// Refuses outputs that could only fail after the solve (which may take
+// hours): a missing folder, an extension no writer knows.
+Status CheckOutputs(const SolveArgs& args) {
+  auto check = [](const std::optional<std::string>& path, std::initializer_list<const char*> extensions) {
+    if (!path) return Status::Ok();
+    bool known = extensions.size() == 0;
+    for (const char* e : extensions) known |= EndsWith(*path, e);
+    if (!known) return Status::InvalidInput(*path + ": unknown output format");
+    std::filesystem::path folder = std::filesystem::path(*path).parent_path();
+    if (folder.empty()) folder = ".";
+    std::error_code ec;
+    if (!std::filesystem::is_directory(folder, ec))
+      return Status::InvalidInput(*path + ": the folder " + folder.string() + " does not exist");
+    return Status::Ok();
+  };
+  HRAD_RETURN_IF_ERROR(check(args.output_path, {".glb", ".gltf"}));
+  HRAD_RETURN_IF_ERROR(check(args.image_path, {".png", ".pfm"}));
+  HRAD_RETURN_IF_ERROR(check(args.stats_path, {}));
+  return Status::Ok();
+}
+
 int RunSolve(SolveArgs& args, const GlobalOptions& global) {
+  if (Status st = CheckOutputs(args); !st.ok()) return ReportError(st);
   Expected<Scene> scene = LoadSceneForCommand(args.scene, global);
   if (!scene.ok()) return ReportError(scene.status());
   args.options.gather = args.gather == "gauss-seidel" ? GatherMethod::kGaussSeidel : GatherMethod::kJacobi;

@@ -113,6 +113,32 @@ TEST_F(CliTest, RenderWithExplicitCameraAndBadCamera) {
   EXPECT_NE(r.err.find("expected 10 numbers"), std::string::npos) << r.err;
 }
 
+TEST_F(CliTest, SolveRefusesBadOutputsBeforeSolving) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  RunResult r = Run("solve " + Path("c.glb") + " -o " + Path("missing/lit.glb"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("missing/lit.glb: the folder"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("input polys"), std::string::npos) << "solved before refusing: " << r.err;
+  r = Run("solve " + Path("c.glb") + " --image " + Path("view.bmp"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("view.bmp: unknown output format"), std::string::npos) << r.err;
+  r = Run("solve " + Path("c.glb") + " --stats " + Path("no/stats.json"));
+  EXPECT_EQ(r.exit_code, 1);
+}
+
+TEST_F(CliTest, SolveWritesLitSceneImageAndStats) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  RunResult r = Run("solve " + Path("c.glb") + " -o " + Path("lit.glb") + " --stats " + Path("s.json") +
+                    " --image " + Path("v.png") + " --width 32 --height 32");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json stats = nlohmann::json::parse(ReadFile(Path("s.json")));
+  EXPECT_EQ(stats["input_polygons"].get<int>(), 17);
+  EXPECT_GT(stats["links"].get<int>(), 0);
+  EXPECT_LT(stats["mem_total_bytes"].get<double>(), stats["peak_rss_bytes"].get<double>());
+  EXPECT_GT(std::filesystem::file_size(Path("v.png")), 100u);
+  EXPECT_GT(Info(Path("lit.glb"))["input_polygons"].get<int>(), 17);  // the leaves
+}
+
 TEST_F(CliTest, QuadMergingCanBeTurnedOff) {
   ASSERT_EQ(Run("generate furnace --reflectance 0.5 -o " + Path("f.glb")).exit_code, 0);
   RunResult r = Run("--no-merge-quads info --json " + Path("f.glb"));
