@@ -1,0 +1,1 @@
+hrad_module(hrad_reference hrad_visibility hrad_scene hrad_geometry hrad_util)
