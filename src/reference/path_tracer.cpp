@@ -149,10 +149,7 @@ RadiosityEstimate ReferenceTracer::Estimate(uint32_t polygon, glm::vec3 point, u
       const glm::vec3 dir = CosineDirection(n, rng);
       const Ray ray{x + n * ray_offset_, dir};
       Hit hit;
-      // One ray per call: Intersect then runs on the calling thread
-      // (ParallelFor runs a range within one grain inline), which is what
-      // lets EstimateBatch call it from its workers.
-      visibility_.Intersect(std::span<const Ray>(&ray, 1), std::span<Hit>(&hit, 1));
+      visibility_.IntersectSerial(std::span<const Ray>(&ray, 1), std::span<Hit>(&hit, 1));
       if (!hit.hit()) break;
       const glm::vec3 ny = normals_[hit.polygon];
       if (!(glm::dot(ny, dir) < 0.f)) break;  // back face (or degenerate): one-sided, no light

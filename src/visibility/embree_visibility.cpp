@@ -86,6 +86,8 @@ class EmbreeVisibility final : public Visibility {
 
   void TestSegmentsSerial(std::span<const Segment> segments, std::span<uint8_t> visible) const override;
 
+  void IntersectSerial(std::span<const Ray> rays, std::span<Hit> hits) const override;
+
   void Intersect(std::span<const Ray> rays, std::span<Hit> hits) const override {
     HRAD_CHECK(hits.size() == rays.size());
     pool_->ParallelFor(rays.size(), kGrain, [&](size_t begin, size_t end) {
@@ -103,7 +105,6 @@ class EmbreeVisibility final : public Visibility {
   RTCScene scene() const { return scene_; }
 
  private:
-  void IntersectSerial(std::span<const Ray> rays, std::span<Hit> hits) const;
   // Turns Embree's first reported error (or `what` if none) into a Status.
   Status EmbreeError(const std::string& what) {
     std::lock_guard<std::mutex> lock(state_.mutex);

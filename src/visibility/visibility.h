@@ -101,6 +101,8 @@ class Visibility {
   // origin or direction, or a NaN tmax, gets no hit and is counted.
   // REQUIRES: hits.size() == rays.size().
   virtual void Intersect(std::span<const Ray> rays, std::span<Hit> hits) const = 0;
+  // The same on the calling thread only (for callers that parallelise themselves).
+  virtual void IntersectSerial(std::span<const Ray> rays, std::span<Hit> hits) const = 0;
 
   // The absolute offset applied to segment ends (metres).
   virtual float offset() const = 0;
