@@ -4,3 +4,7 @@ foreach(src ${_benches})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE hrad_warnings hrad_visibility hrad_scene benchmark::benchmark)
 endforeach()
+
+# Speed against error of the standard solver on the Cornell box (not Google Benchmark).
+add_executable(accuracy_cornell ${CMAKE_CURRENT_SOURCE_DIR}/accuracy_cornell.cpp)
+target_link_libraries(accuracy_cornell PRIVATE hrad_warnings hrad_solver hrad_reference hrad_scene)
