@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "util/path.h"
 #include "hrad/solver.h"
 #include "output/lit_scene_writer.h"
 #include "render/raycast.h"
@@ -62,17 +63,13 @@ void PrintTable(const SolveStats& s) {
                s.iterations, static_cast<unsigned long long>(s.rays));
 }
 
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 // Refuses outputs that could only fail after the solve (which may take
 // hours): a missing folder, an extension no writer knows.
 Status CheckOutputs(const SolveArgs& args) {
   auto check = [](const std::optional<std::string>& path, std::initializer_list<const char*> extensions) {
     if (!path) return Status::Ok();
     bool known = extensions.size() == 0;
-    for (const char* e : extensions) known |= EndsWith(*path, e);
+    for (const char* e : extensions) known |= HasExtension(*path, e);
     if (!known) return Status::InvalidInput(*path + ": unknown output format");
     std::filesystem::path folder = std::filesystem::path(*path).parent_path();
     if (folder.empty()) folder = ".";

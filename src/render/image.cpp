@@ -1,4 +1,5 @@
 #include "render/image.h"
+#include "util/path.h"
 
 #include <algorithm>
 #include <bit>
@@ -35,10 +36,6 @@ uint8_t ToSrgb8(float linear) {
   return static_cast<uint8_t>(std::lround(s * 255.f));
 }
 
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 Status WritePng(const Image& image, const std::string& tmp, float exposure) {
   std::vector<uint8_t> rgb(image.pixels.size() * 3);
   for (size_t i = 0; i < image.pixels.size(); ++i)
@@ -71,9 +68,9 @@ Status WritePfm(const Image& image, const std::string& tmp) {
 Status WriteImage(const Image& image, const std::string& path, float exposure) {
   const std::string tmp = path + ".tmp";
   Status st;
-  if (EndsWith(path, ".png")) {
+  if (HasExtension(path, ".png")) {
     st = WritePng(image, tmp, exposure);
-  } else if (EndsWith(path, ".pfm")) {
+  } else if (HasExtension(path, ".pfm")) {
     st = WritePfm(image, tmp);
   } else {
     return Status::InvalidInput(path + ": unknown image format (use .png or .pfm)");

@@ -28,6 +28,7 @@
 #include <glm/gtc/quaternion.hpp>
 
 #include "geometry/polygon.h"
+#include "util/path.h"
 #include "hrad/scene_io.h"
 #include "util/progress.h"
 
@@ -40,12 +41,6 @@ namespace fs = std::filesystem;
 constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
 constexpr uint32_t kChunkJson = 0x4E4F534A;
 constexpr uint32_t kChunkBin = 0x004E4942;
-
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         std::equal(suffix.rbegin(), suffix.rend(), s.rbegin(),
-                    [](unsigned char a, unsigned char b) { return std::tolower(a) == std::tolower(b); });
-}
 
 std::string Trim(std::string s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
@@ -115,7 +110,7 @@ Status CheckGlbContainer(const std::string& path, const std::vector<unsigned cha
 }
 
 Expected<tinygltf::Model> ParseWithTinyGltf(const std::string& path, LoadReport& report) {
-  const bool binary = EndsWith(path, ".glb");
+  const bool binary = HasExtension(path, ".glb");
   auto bytes = ReadFile(path);
   if (!bytes.ok()) return bytes.status();
   if (binary) HRAD_RETURN_IF_ERROR(CheckGlbContainer(path, *bytes));
@@ -661,7 +656,7 @@ Expected<Scene> Extractor::Run() {
 Expected<Scene> LoadScene(const std::string& path, const LoadOptions& options, LoadReport* report) {
   LoadReport local;
   LoadReport& rep = report ? *report : local;
-  if (!EndsWith(path, ".glb") && !EndsWith(path, ".gltf"))
+  if (!HasExtension(path, ".glb") && !HasExtension(path, ".gltf"))
     return Status::InvalidInput(path + ": unknown extension (expected .glb or .gltf)");
   auto model = ParseWithTinyGltf(path, rep);
   if (!model.ok()) return model.status();

@@ -1,4 +1,5 @@
 #include "scene/gltf_stream_writer.h"
+#include "util/path.h"
 
 #include <algorithm>
 #include <array>
@@ -34,12 +35,6 @@ constexpr uint64_t kMaxBinaryBytes = 0xF0000000ull;
 constexpr char kEmissiveStrength[] = "KHR_materials_emissive_strength";
 
 std::string ErrnoText() { return std::strerror(errno); }
-
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         std::equal(suffix.rbegin(), suffix.rend(), s.rbegin(),
-                    [](unsigned char a, unsigned char b) { return std::tolower(a) == std::tolower(b); });
-}
 
 bool Finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
@@ -168,9 +163,9 @@ Status RenameInto(const std::string& from, const std::string& to) {
 
 Expected<std::unique_ptr<GltfStreamWriter>> GltfStreamWriter::Create(const std::string& path) {
   Format format;
-  if (EndsWith(path, ".glb")) {
+  if (HasExtension(path, ".glb")) {
     format = Format::kGlb;
-  } else if (EndsWith(path, ".gltf")) {
+  } else if (HasExtension(path, ".gltf")) {
     format = Format::kGltf;
   } else {
     return Status::InvalidInput(path + ": unknown extension (expected .glb or .gltf)");
