@@ -28,9 +28,7 @@ int main(int argc, char** argv) {
   std::vector<ReferencePoint> points;
   for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
     if (scene.MaterialOf(p).IsEmitter()) continue;
-    const auto& idx = scene.polygons[p];
-    const std::array<glm::vec3, 4> c{scene.positions[idx[0]], scene.positions[idx[1]], scene.positions[idx[2]],
-                                     scene.positions[idx[3]]};
+    const std::array<glm::vec3, 4> c = scene.Corners(p);
     const size_t n = static_cast<size_t>(scene.VertexCount(p));
     const glm::vec3 centre = geometry::Centroid(std::span<const glm::vec3>(c.data(), n));
     points.push_back({p, centre});

@@ -37,9 +37,7 @@ SceneSummary Summarise(const Scene& scene) {
   s.geometry_bytes = scene.GeometryBytes();
   for (const auto& p : scene.positions) s.lo = glm::min(s.lo, p), s.hi = glm::max(s.hi, p);
   for (size_t p = 0; p < scene.polygon_count(); ++p) {
-    const auto& idx = scene.polygons[p];
-    std::array<glm::vec3, 4> c{scene.positions[idx[0]], scene.positions[idx[1]], scene.positions[idx[2]],
-                               scene.positions[idx[3]]};
+    const std::array<glm::vec3, 4> c = scene.Corners(p);
     const int n = scene.VertexCount(p);
     (n == 4 ? s.quads : s.triangles)++;
     const double a = geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(n)));

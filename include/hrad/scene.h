@@ -58,6 +58,12 @@ struct Scene {
   bool IsQuad(size_t p) const { return polygons[p][3] != polygons[p][2]; }
   int VertexCount(size_t p) const { return IsQuad(p) ? 4 : 3; }
   const Material& MaterialOf(size_t p) const { return materials[polygon_material[p]]; }
+  // The four corner positions of polygon p (a triangle repeats its third);
+  // the first VertexCount(p) of them are the polygon.
+  std::array<glm::vec3, 4> Corners(size_t p) const {
+    const PolygonIndices& i = polygons[p];
+    return {positions[i[0]], positions[i[1]], positions[i[2]], positions[i[3]]};
+  }
 
   uint32_t AddVertex(glm::vec3 p) {
     positions.push_back(p);

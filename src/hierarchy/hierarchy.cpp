@@ -12,15 +12,6 @@
 
 namespace hrad {
 
-namespace {
-
-std::array<glm::vec3, 4> PolygonCorners(const Scene& scene, uint32_t p) {
-  const auto& idx = scene.polygons[p];
-  return {scene.positions[idx[0]], scene.positions[idx[1]], scene.positions[idx[2]], scene.positions[idx[3]]};
-}
-
-}  // namespace
-
 Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options) : scene_(&scene) {
   const auto n = static_cast<uint32_t>(scene.polygon_count());
   // Input polygons are elements 0..n-1.
@@ -29,7 +20,7 @@ Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options) : scen
   std::vector<glm::vec3> centroids(n);
   for (uint32_t p = 0; p < n; ++p) {
     elements_[p].polygon = p;
-    auto c = PolygonCorners(scene, p);
+    auto c = scene.Corners(p);
     std::span<const glm::vec3> corners(c.data(), static_cast<size_t>(scene.VertexCount(p)));
     element_area_[p] = static_cast<float>(geometry::Area(corners));
     centroids[p] = geometry::Centroid(corners);
@@ -151,7 +142,7 @@ uint32_t Hierarchy::Subdivide(uint32_t e) {
 }
 
 glm::vec3 Hierarchy::PointOnPolygon(uint32_t polygon, float u, float v) const {
-  auto p = PolygonCorners(*scene_, polygon);
+  auto p = scene_->Corners(polygon);
   if (scene_->IsQuad(polygon))
     return (1.f - u) * (1.f - v) * p[0] + u * (1.f - v) * p[1] + u * v * p[2] + (1.f - u) * v * p[3];
   return p[0] + u * (p[1] - p[0]) + v * (p[2] - p[0]);
@@ -175,7 +166,7 @@ int Hierarchy::Corners(uint32_t e, std::array<glm::vec3, 4>& out) const {
 }
 
 glm::vec3 Hierarchy::Normal(uint32_t e) const {
-  auto c = PolygonCorners(*scene_, elements_[e].polygon);
+  auto c = scene_->Corners(elements_[e].polygon);
   return geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene_->VertexCount(elements_[e].polygon))));
 }
 
@@ -215,7 +206,7 @@ glm::vec3 Hierarchy::Reflectance(NodeId node) const {
 }
 
 glm::vec2 Hierarchy::ParamAt(uint32_t polygon, glm::vec3 point) const {
-  auto p = PolygonCorners(*scene_, polygon);
+  auto p = scene_->Corners(polygon);
   const glm::dvec3 x(point), p0(p[0]), p1(p[1]), p2(p[2]), p3(p[3]);
   if (!scene_->IsQuad(polygon)) {
     // Least squares in the triangle's plane: x - p0 = u e1 + v e2.

@@ -52,9 +52,7 @@ Image RenderView(const Visibility& visibility, const Camera& camera, const Rende
 Shader PreviewShader(const Scene& scene) {
   return [&scene](const Hit& hit, glm::vec3 view_dir) {
     const Material& m = scene.MaterialOf(hit.polygon);
-    const auto& idx = scene.polygons[hit.polygon];
-    std::array<glm::vec3, 4> c{scene.positions[idx[0]], scene.positions[idx[1]], scene.positions[idx[2]],
-                               scene.positions[idx[3]]};
+    const std::array<glm::vec3, 4> c = scene.Corners(hit.polygon);
     glm::vec3 n = geometry::Normal(std::span<const glm::vec3>(c.data(), scene.IsQuad(hit.polygon) ? 4 : 3));
     float cos_view = -glm::dot(n, view_dir);
     if (cos_view <= 0.f) return glm::vec3(0.f);  // back faces neither emit nor reflect

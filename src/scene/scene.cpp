@@ -79,8 +79,7 @@ Status ValidateScene(Scene& scene, const std::string& source, ValidationReport* 
   for (size_t p = 0; p < scene.polygons.size(); ++p) {
     PolygonIndices idx = scene.polygons[p];
     const uint32_t mat = scene.polygon_material[p];
-    std::array<glm::vec3, 4> c{scene.positions[idx[0]], scene.positions[idx[1]], scene.positions[idx[2]],
-                               scene.positions[idx[3]]};
+    std::array<glm::vec3, 4> c = scene.Corners(p);
     const bool quad = idx[3] != idx[2];
     const double area = geometry::Area(std::span<const glm::vec3>(c.data(), quad ? 4 : 3));
     if (!(area > min_area) || area == 0.0) {

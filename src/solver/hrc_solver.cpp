@@ -29,9 +29,7 @@ double EmittedPower(const Scene& scene) {
   for (size_t p = 0; p < scene.polygon_count(); ++p) {
     const Material& m = scene.MaterialOf(p);
     if (!m.IsEmitter()) continue;
-    const auto& idx = scene.polygons[p];
-    std::array<glm::vec3, 4> c{scene.positions[idx[0]], scene.positions[idx[1]], scene.positions[idx[2]],
-                               scene.positions[idx[3]]};
+    const std::array<glm::vec3, 4> c = scene.Corners(p);
     power += glm::dvec3(m.emission) * geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
   }
   return std::max(power.x, std::max(power.y, power.z));
