@@ -20,6 +20,7 @@ TransferOptions MakeTransferOptions(const SolverOptions& o) {
   TransferOptions t;
   t.visibility_samples = o.visibility_samples;
   t.seed = o.seed;
+  t.compute_variation = o.variation_tolerance > 0.0;
   return t;
 }
 

@@ -146,7 +146,8 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
     t.unoccluded = static_cast<float>(ff);
     t.coefficient = t.unoccluded * t.visibility;
     t.coupling_area = area_r * static_cast<float>(ff);
-    t.variation = static_cast<float>(PointSpread(Span(cr, nr), Span(ce, ne), ff)) * t.visibility;
+    if (options_.compute_variation)
+      t.variation = static_cast<float>(PointSpread(Span(cr, nr), Span(ce, ne), ff)) * t.visibility;
     return t;
   }
 

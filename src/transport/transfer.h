@@ -29,6 +29,9 @@ struct TransferOptions {
   int visibility_samples = 4;  // N segment samples per link; 0: no occlusion test
   uint64_t seed = 1;
   transport::FormFactorOptions form_factor;
+  // Fill Transfer::variation for surface pairs (five point-kernel
+  // evaluations each); only the receiver-relative oracle reads it.
+  bool compute_variation = false;
 };
 
 // The area a node exchanges light with: a surface's area, a quarter of a

@@ -1,4 +1,5 @@
 // Structural checks of the standard solver's links and hierarchy.
+#include <cmath>
 #include <functional>
 #include <map>
 
@@ -81,6 +82,28 @@ TEST(HrcInvariantsTest, SolutionDoesNotDependOnThreadCount) {
   (*b)->ForEachLeaf([&](const LeafPatch& l) { rb.push_back(l.radiosity); });
   ASSERT_EQ(ra.size(), rb.size());
   for (size_t i = 0; i < ra.size(); ++i) ASSERT_EQ(ra[i], rb[i]) << "leaf " << i;
+}
+
+}  // namespace
+}  // namespace hrad
+
+namespace hrad {
+namespace {
+
+// The optional receiver-relative oracle refines beyond BFA, and only adds.
+TEST(HrcInvariantsTest, VariationToleranceRefinesFurther) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolverOptions bfa, relative;
+  relative.variation_tolerance = 0.02;
+  SolveStats sb, sr;
+  auto a = Solve(scene, bfa, &sb), b = Solve(scene, relative, &sr);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_GT(sr.links, sb.links);
+  EXPECT_GE(sr.elements, sb.elements);
+  (*b)->ForEachLeaf([](const LeafPatch& l) {
+    for (int c = 0; c < 3; ++c) ASSERT_TRUE(std::isfinite(l.radiosity[c]) && l.radiosity[c] >= 0.f);
+  });
 }
 
 }  // namespace
