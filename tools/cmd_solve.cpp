@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "util/byte_size.h"
 #include "util/path.h"
 #include "hrad/solver.h"
 #include "output/lit_scene_writer.h"
@@ -24,6 +25,7 @@ struct SolveArgs {
   std::string scene;
   std::string algorithm = "hrc";
   std::string gather = "jacobi";
+  std::optional<std::string> memory;
   std::optional<std::string> stats_path, image_path, camera, output_path;
   SolverOptions options;
   RenderOptions render;
@@ -42,6 +44,11 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["mem_visibility_bytes"] = s.mem_visibility_bytes;
   j["time_s"] = s.time_s;
   j["mem_total_bytes"] = s.mem_total_bytes;
+  j["texture_nodes"] = s.texture_nodes;
+  j["mem_textures_bytes"] = s.mem_textures_bytes;
+  j["mem_budget_bytes"] = s.mem_budget_bytes;
+  j["mem_resident_peak_bytes"] = s.mem_resident_peak_bytes;
+  j["cutoff_depth"] = s.cutoff_depth;
   j["mem_refine_peak_bytes"] = s.mem_refine_peak_bytes;
   j["peak_rss_bytes"] = s.peak_rss_bytes;
   j["iterations"] = s.iterations;
@@ -89,6 +96,14 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   Expected<Scene> scene = LoadSceneForCommand(args.scene, global);
   if (!scene.ok()) return ReportError(scene.status());
   args.options.gather = args.gather == "gauss-seidel" ? GatherMethod::kGaussSeidel : GatherMethod::kJacobi;
+  args.options.algorithm = args.algorithm == "shoot" ? Algorithm::kShoot : Algorithm::kHrc;
+  if (args.memory) {
+    if (args.options.algorithm != Algorithm::kShoot)
+      return ReportError(Status::InvalidInput("--memory needs --algorithm shoot (the standard solver stores every link)"));
+    Expected<uint64_t> bytes = ParseByteSize(*args.memory);
+    if (!bytes.ok()) return ReportError(bytes.status());
+    args.options.memory_budget_bytes = *bytes;
+  }
 
   // The number of iterations is not known in advance: a counter with the
   // iteration's links and residual, not a percentage.
@@ -136,9 +151,15 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
   auto args = std::make_shared<SolveArgs>();
   CLI::App* sub = app.add_subcommand("solve", "compute the radiosity of a scene");
   sub->add_option("scene", args->scene, "scene file (.glb, .gltf or .mgf)")->required();
-  sub->add_option("--algorithm", args->algorithm, "hrc: standard hierarchical radiosity with clustering")
-      ->check(CLI::IsMember({"hrc"}))
+  sub->add_option("--algorithm", args->algorithm,
+                  "hrc: standard hierarchical radiosity with clustering; shoot: memory-controlled shooting with a "
+                  "link hierarchy and radiosity textures (doc/shooting.md)")
+      ->check(CLI::IsMember({"hrc", "shoot"}))
       ->capture_default_str();
+  sub->add_option("--memory", args->memory,
+                  "shoot: budget for links, elements and textures, e.g. 512MiB, 2GiB (default: none)");
+  sub->add_flag("--keep-subdivision", [args](int64_t) { args->options.texture_replacement = false; },
+                "shoot: keep polygons' subdivision instead of replacing it by radiosity textures");
   sub->add_option("--epsilon", args->options.epsilon,
                   "BFA refinement threshold, relative to the emitted power")->capture_default_str();
   sub->add_option("--variation-tolerance", args->options.variation_tolerance,

@@ -17,6 +17,7 @@ namespace hrad {
 
 enum class Algorithm {
   kHrc,    // standard BFA hierarchical radiosity with clustering, gathering, all links stored
+  kShoot,  // memory-controlled shooting with a link hierarchy and radiosity textures (doc/shooting.md)
 };
 
 enum class GatherMethod { kJacobi, kGaussSeidel };
@@ -52,6 +53,14 @@ struct SolverOptions {
   // 3-5x the solve time of the Cornell box (see doc/solver.md).
   bool leaf_correction = false;
   GatherMethod gather = GatherMethod::kJacobi;
+  // Shooting only: the budget (bytes) for links, elements and radiosity
+  // textures; 0: none. Links are stored down to a cut-off depth of the link
+  // hierarchy estimated from it (used on the fly below), no link is stored
+  // and no element made while the resident bytes exceed it.
+  uint64_t memory_budget_bytes = 0;
+  // Shooting only: replace a polygon's subdivision by its radiosity texture
+  // once no link refers to it (off: the subdivision stays, for tests).
+  bool texture_replacement = true;
   // Stop when the estimated remaining change of radiosity (the last change
   // extrapolated geometrically) is below tolerance x the largest radiosity...
   double tolerance = 1e-3;
@@ -76,6 +85,15 @@ struct SolveStats {
   // in mem_total_bytes, but part of the peak RSS.
   uint64_t mem_refine_peak_bytes = 0;
   uint64_t peak_rss_bytes = 0;       // getrusage at the end
+  // Shooting: radiosity texture nodes and their bytes (in mem_hierarchy_bytes),
+  // the budget, the largest resident links + elements + textures seen
+  // during the solve, and the shallowest cut-off depth of stored links that
+  // an iteration used (-1: none).
+  uint64_t texture_nodes = 0;
+  uint64_t mem_textures_bytes = 0;
+  uint64_t mem_budget_bytes = 0;
+  uint64_t mem_resident_peak_bytes = 0;
+  int cutoff_depth = -1;
   int iterations = 0;
   uint64_t rays = 0;
   double epsilon = 0.0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 
 #include <glm/geometric.hpp>
@@ -107,49 +108,76 @@ uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vecto
   return self;
 }
 
+ElementNode Hierarchy::ChildPlacement(const ElementNode& parent, uint32_t k, bool quad) {
+  const float h = 0.5f * parent.s;
+  ElementNode c;
+  c.polygon = parent.polygon;
+  c.s = h;
+  c.flags = parent.flags;
+  if (quad) {
+    c.u = parent.u + ((k == 1 || k == 2) ? h : 0.f);
+    c.v = parent.v + (k >= 2 ? h : 0.f);
+    return c;
+  }
+  // Three corner triangles keep the orientation, the middle one flips.
+  const float dir = (parent.flags & ElementNode::kFlipped) ? -1.f : 1.f;
+  c.u = parent.u + ((k == 1 || k == 3) ? dir * h : 0.f);
+  c.v = parent.v + ((k == 2 || k == 3) ? dir * h : 0.f);
+  if (k == 3) c.flags ^= ElementNode::kFlipped;
+  return c;
+}
+
 uint32_t Hierarchy::Subdivide(uint32_t e) {
   HRAD_CHECK(IsLeaf(e));
   const ElementNode parent = elements_[e];
-  const float h = 0.5f * parent.s;
-  const auto first = static_cast<uint32_t>(elements_.size());
-  auto child = [&](float u, float v, uint32_t flags) {
-    ElementNode c;
-    c.polygon = parent.polygon;
-    c.u = u, c.v = v, c.s = h, c.flags = flags;
-    elements_.push_back(c);
-  };
-  if (scene_->IsQuad(parent.polygon)) {
-    child(parent.u, parent.v, 0);
-    child(parent.u + h, parent.v, 0);
-    child(parent.u + h, parent.v + h, 0);
-    child(parent.u, parent.v + h, 0);
+  const bool quad = scene_->IsQuad(parent.polygon);
+  uint32_t first;
+  if (!free_blocks_.empty()) {
+    first = free_blocks_.back();
+    free_blocks_.pop_back();
   } else {
-    // Three corner triangles keep the orientation, the middle one flips.
-    const float dir = (parent.flags & ElementNode::kFlipped) ? -1.f : 1.f;
-    const uint32_t same = parent.flags, flipped = parent.flags ^ ElementNode::kFlipped;
-    child(parent.u, parent.v, same);
-    child(parent.u + dir * h, parent.v, same);
-    child(parent.u, parent.v + dir * h, same);
-    child(parent.u + dir * h, parent.v + dir * h, flipped);
+    first = static_cast<uint32_t>(elements_.size());
+    // Grow by an eighth, not by doubling: the pool's capacity is what a
+    // memory budget is held to.
+    if (elements_.size() + 4 > elements_.capacity()) {
+      elements_.reserve(elements_.capacity() + elements_.capacity() / 8 + 64);
+      element_area_.reserve(elements_.capacity());
+    }
+    elements_.resize(elements_.size() + 4);
+    element_area_.resize(element_area_.size() + 4);
   }
-  elements_[e].first_child = first;
   for (uint32_t k = 0; k < 4; ++k) {
+    elements_[first + k] = ChildPlacement(parent, k, quad);
     std::array<glm::vec3, 4> c;
     const int n = Corners(first + k, c);
-    element_area_.push_back(static_cast<float>(geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(n)))));
+    element_area_[first + k] =
+        static_cast<float>(geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(n))));
   }
+  elements_[e].first_child = first;
   return first;
 }
 
-glm::vec3 Hierarchy::PointOnPolygon(uint32_t polygon, float u, float v) const {
-  auto p = scene_->Corners(polygon);
-  if (scene_->IsQuad(polygon))
-    return (1.f - u) * (1.f - v) * p[0] + u * (1.f - v) * p[1] + u * v * p[2] + (1.f - u) * v * p[3];
-  return p[0] + u * (p[1] - p[0]) + v * (p[2] - p[0]);
+void Hierarchy::Collapse(uint32_t e) {
+  const uint32_t first = elements_[e].first_child;
+  if (first == kNoChild) return;
+  for (uint32_t k = 0; k < 4; ++k) Collapse(first + k);
+  elements_[e].first_child = kNoChild;
+  free_blocks_.push_back(first);
 }
 
-int Hierarchy::Corners(uint32_t e, std::array<glm::vec3, 4>& out) const {
+uint64_t Hierarchy::PlaceKey(uint32_t e) const {
   const ElementNode& el = elements_[e];
+  auto bits = [](float f) {
+    uint32_t b;
+    std::memcpy(&b, &f, sizeof b);
+    return static_cast<uint64_t>(b);
+  };
+  uint64_t k = Rng(static_cast<uint64_t>(el.polygon) << 1 | (el.flags & ElementNode::kFlipped)).Next();
+  k = Rng(k ^ (bits(el.u) << 32 | bits(el.v))).Next();
+  return Rng(k ^ bits(el.s)).Next();
+}
+
+int Hierarchy::PlacementCorners(const ElementNode& el, std::array<glm::vec3, 4>& out) const {
   if (scene_->IsQuad(el.polygon)) {
     out[0] = PointOnPolygon(el.polygon, el.u, el.v);
     out[1] = PointOnPolygon(el.polygon, el.u + el.s, el.v);
@@ -163,6 +191,17 @@ int Hierarchy::Corners(uint32_t e, std::array<glm::vec3, 4>& out) const {
   out[2] = PointOnPolygon(el.polygon, el.u, el.v + d);
   out[3] = out[2];
   return 3;
+}
+
+glm::vec3 Hierarchy::PointOnPolygon(uint32_t polygon, float u, float v) const {
+  auto p = scene_->Corners(polygon);
+  if (scene_->IsQuad(polygon))
+    return (1.f - u) * (1.f - v) * p[0] + u * (1.f - v) * p[1] + u * v * p[2] + (1.f - u) * v * p[3];
+  return p[0] + u * (p[1] - p[0]) + v * (p[2] - p[0]);
+}
+
+int Hierarchy::Corners(uint32_t e, std::array<glm::vec3, 4>& out) const {
+  return PlacementCorners(elements_[e], out);
 }
 
 glm::vec3 Hierarchy::Normal(uint32_t e) const {
@@ -239,26 +278,25 @@ glm::vec2 Hierarchy::ParamAt(uint32_t polygon, glm::vec3 point) const {
   return {static_cast<float>(u), static_cast<float>(v)};
 }
 
+uint32_t Hierarchy::ChildAt(const ElementNode& el, bool quad, float u, float v) {
+  const float h = 0.5f * el.s;
+  if (quad) {
+    const bool right = u >= el.u + h, top = v >= el.v + h;
+    return top ? (right ? 2u : 3u) : (right ? 1u : 0u);
+  }
+  // Local coordinates in the parent's frame (flipped frames mirror).
+  const float sign = (el.flags & ElementNode::kFlipped) ? -1.f : 1.f;
+  const float lu = sign * (u - el.u), lv = sign * (v - el.v);
+  if (lu >= h) return 1;
+  if (lv >= h) return 2;
+  if (lu + lv <= h) return 0;
+  return 3;
+}
+
 uint32_t Hierarchy::LeafAt(uint32_t polygon, float u, float v) const {
   uint32_t e = polygon;
   const bool quad = scene_->IsQuad(polygon);
-  while (!IsLeaf(e)) {
-    const ElementNode& el = elements_[e];
-    const uint32_t c = el.first_child;
-    const float h = 0.5f * el.s;
-    if (quad) {
-      const bool right = u >= el.u + h, top = v >= el.v + h;
-      e = c + (top ? (right ? 2u : 3u) : (right ? 1u : 0u));
-    } else {
-      // Local coordinates in the parent's frame (flipped frames mirror).
-      const float sign = (el.flags & ElementNode::kFlipped) ? -1.f : 1.f;
-      const float lu = sign * (u - el.u), lv = sign * (v - el.v);
-      if (lu >= h) e = c + 1;
-      else if (lv >= h) e = c + 2;
-      else if (lu + lv <= h) e = c;
-      else e = c + 3;
-    }
-  }
+  while (!IsLeaf(e)) e = elements_[e].first_child + ChildAt(elements_[e], quad, u, v);
   return e;
 }
 
@@ -268,7 +306,8 @@ size_t Hierarchy::cluster_bytes() const {
 }
 
 size_t Hierarchy::element_bytes() const {
-  return elements_.capacity() * sizeof(ElementNode) + element_area_.capacity() * sizeof(float);
+  return elements_.capacity() * sizeof(ElementNode) + element_area_.capacity() * sizeof(float) +
+         free_blocks_.capacity() * sizeof(uint32_t);
 }
 
 }  // namespace hrad

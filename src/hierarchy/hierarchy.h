@@ -97,9 +97,28 @@ class Hierarchy {
   }
 
   // Splits a leaf element into four; returns the first child's index.
-  // Invalidates references into the element pool.
+  // Invalidates references into the element pool. Reuses a block of four
+  // that Collapse() freed before growing the pool.
   uint32_t Subdivide(uint32_t element);
+  // Frees the subdivision below `element` (every descendant), which becomes
+  // a leaf again; the freed ids are reused by later Subdivide() calls.
+  // REQUIRES: nothing refers to the descendants any more.
+  void Collapse(uint32_t element);
   bool IsLeaf(uint32_t element) const { return elements_[element].first_child == kNoChild; }
+  // Elements in use: the pool's size less the freed blocks.
+  size_t live_element_count() const { return elements_.size() - 4 * free_blocks_.size(); }
+  // Where child k (0..3) of an element lies, in the order Subdivide() makes
+  // them (quads: (u,v) (u+h,v) (u+h,v+h) (u,v+h); triangles: three corners
+  // keeping the orientation, the middle one flipped).
+  static ElementNode ChildPlacement(const ElementNode& parent, uint32_t k, bool quad);
+  // Which child (0..3) of an element placed at `parent` holds parameter (u, v).
+  static uint32_t ChildAt(const ElementNode& parent, bool quad, float u, float v);
+  // Corners of an element given by its placement (3 or 4 of the array used).
+  int PlacementCorners(const ElementNode& placement, std::array<glm::vec3, 4>& out) const;
+  // A key of an element's place (polygon, u, v, s, flags), the same for
+  // the same place whatever id the pool gave it: seeds visibility samples so
+  // that an element made again after a Collapse() draws the same rays.
+  uint64_t PlaceKey(uint32_t element) const;
 
   // World-space corners of an element (3 or 4 of the array are used).
   int Corners(uint32_t element, std::array<glm::vec3, 4>& out) const;
@@ -133,6 +152,7 @@ class Hierarchy {
   std::vector<glm::vec3> cluster_sample_normals_;
   std::vector<ElementNode> elements_;
   std::vector<float> element_area_;  // area of each element, cached (read in every gather)
+  std::vector<uint32_t> free_blocks_;  // first ids of blocks of four freed by Collapse()
 };
 
 }  // namespace hrad

@@ -6,6 +6,8 @@
 #include "hrad/solver.h"
 #include "solver/hrc_solver.h"
 #include "solver/radiosity_state.h"
+#include "solver/shooting_solver.h"
+#include "solver/texture_solution.h"
 #include "util/memory.h"
 #include "visibility/visibility.h"
 
@@ -75,24 +77,37 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   const auto start = std::chrono::steady_clock::now();
   SolveStats stats;
 
+  if (options.algorithm == Algorithm::kShoot && options.gather != GatherMethod::kJacobi)
+    return Status::InvalidInput("the shooting solver shoots each iteration's unshot radiosity (Jacobi): no Gauss-Seidel");
   auto visibility = Visibility::Build(scene);
   if (!visibility.ok()) return visibility.status();
-  HrcSolver solver(scene, **visibility, options);
-  solver.Run(stats, callbacks);
-
-  // Memory, counted where it is allocated (pools know their sizes).
   stats.input_polygons = scene.polygon_count();
   stats.mem_init_bytes = scene.GeometryBytes() + scene.materials.capacity() * sizeof(Material);
-  stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.state().cluster_bytes();
-  stats.mem_hierarchy_bytes = solver.hierarchy().element_bytes() + solver.state().element_bytes();
-  stats.mem_links_bytes = solver.links_bytes();
   stats.mem_visibility_bytes = (*visibility)->bytes();
+  std::unique_ptr<Solution> solution;
+  if (options.algorithm == Algorithm::kShoot) {
+    ShootingSolver solver(scene, **visibility, options);
+    solver.Run(stats, callbacks);
+    // Memory, counted where it is allocated (pools know their sizes).
+    stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.cluster_state_bytes();
+    stats.mem_hierarchy_bytes = solver.hierarchy_bytes();
+    stats.mem_textures_bytes = solver.texture_bytes();
+    stats.mem_links_bytes = solver.links_bytes();
+    solution = MakeTextureSolution(solver.TakeHierarchy(), solver.TakeTextures());
+  } else {
+    HrcSolver solver(scene, **visibility, options);
+    solver.Run(stats, callbacks);
+    stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.state().cluster_bytes();
+    stats.mem_hierarchy_bytes = solver.hierarchy().element_bytes() + solver.state().element_bytes();
+    stats.mem_links_bytes = solver.links_bytes();
+    solution.reset(new HierarchySolution(solver.TakeHierarchy(), solver.TakeState()));
+  }
   stats.mem_total_bytes = stats.mem_init_bytes + stats.mem_clusters_bytes + stats.mem_hierarchy_bytes +
                           stats.mem_links_bytes + stats.mem_visibility_bytes;
   stats.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   stats.peak_rss_bytes = PeakRssBytes();
   if (stats_out) *stats_out = stats;
-  return std::unique_ptr<Solution>(new HierarchySolution(solver.TakeHierarchy(), solver.TakeState()));
+  return solution;
 }
 
 }  // namespace hrad

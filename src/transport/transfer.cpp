@@ -19,8 +19,11 @@ std::span<const glm::vec3> Span(const std::array<glm::vec3, 4>& c, int n) {
   return {c.data(), static_cast<size_t>(n)};
 }
 
-uint64_t PairSeed(uint64_t seed, NodeId a, NodeId b) {
-  return Rng(seed ^ (static_cast<uint64_t>(a.raw()) << 32 | b.raw())).Next();
+// Per pair of nodes: clusters by id, elements by place (Hierarchy::PlaceKey),
+// so that an element subdivided again after a collapse draws the same rays.
+uint64_t PairSeed(const Hierarchy& h, uint64_t seed, NodeId a, NodeId b) {
+  auto key = [&](NodeId n) { return n.is_cluster() ? static_cast<uint64_t>(n.raw()) : h.PlaceKey(n.index()); };
+  return Rng(seed ^ key(a) ^ Rng(key(b) + 0x9E3779B97F4A7C15ull).Next()).Next();
 }
 
 // Spread of the point form factor over the receiver: max - min over its
@@ -90,7 +93,7 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
   const int n = std::min(options_.visibility_samples, kMaxVisibilitySamples);
   if (visibility_ == nullptr || n <= 0) return 1.f;
   std::array<glm::vec3, kMaxVisibilitySamples> from, to;
-  const uint64_t seed = PairSeed(options_.seed, receiver, emitter);
+  const uint64_t seed = PairSeed(hierarchy_, options_.seed, receiver, emitter);
   SamplePoints(receiver, emitter, seed, std::span(from.data(), static_cast<size_t>(n)));
   SamplePoints(emitter, receiver, seed + 1, std::span(to.data(), static_cast<size_t>(n)));
   // Pair receiver sample i with a shuffled emitter sample so that strata

@@ -248,3 +248,32 @@ TEST_F(CliTest, ReferenceAndCompare) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("do not lie on it"), std::string::npos) << r.err;
 }
+
+namespace hrad {
+namespace {
+
+TEST_F(CliTest, ShootingSolverWithMemoryBudget) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  RunResult r = Run("-q solve " + Path("c.glb") + " --algorithm shoot --memory 200KiB -o " + Path("lit.glb") +
+                    " --stats " + Path("s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json s = nlohmann::json::parse(ReadFile(Path("s.json")));
+  EXPECT_EQ(s["mem_budget_bytes"].get<uint64_t>(), 204800u);
+  EXPECT_LE(s["mem_resident_peak_bytes"].get<double>(), 1.1 * 204800);
+  EXPECT_GT(s["texture_nodes"].get<uint64_t>(), s["input_polygons"].get<uint64_t>());
+  EXPECT_TRUE(s["converged"].get<bool>());
+  EXPECT_GT(std::filesystem::file_size(Path("lit.glb")), 1000u);
+  // Bad budgets are refused before solving, naming the problem.
+  r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 12XB");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("'12XB': unknown unit"), std::string::npos) << r.err;
+  r = Run("solve " + Path("c.glb") + " --memory 1GiB");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--memory needs --algorithm shoot"), std::string::npos) << r.err;
+  r = Run("solve " + Path("c.glb") + " --algorithm shoot --gather gauss-seidel");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no Gauss-Seidel"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace hrad

@@ -1,0 +1,54 @@
+#include "hierarchy/radiosity_texture.h"
+
+#include "util/check.h"
+
+namespace hrad {
+
+RadiosityTextures::RadiosityTextures(const Hierarchy& hierarchy) {
+  const Scene& scene = hierarchy.scene();
+  const size_t n = scene.polygon_count();
+  first_child_.assign(n, kNone);
+  area_.resize(n);
+  radiosity_.resize(n);
+  for (uint32_t p = 0; p < n; ++p) {
+    area_[p] = hierarchy.Area(p);
+    radiosity_[p] = scene.MaterialOf(p).emission;
+  }
+  unshot_ = radiosity_;
+  next_unshot_.assign(n, glm::vec3(0.f));
+}
+
+uint32_t RadiosityTextures::Split(uint32_t node, const std::array<float, 4>& areas) {
+  HRAD_CHECK(IsLeaf(node));
+  const auto first = static_cast<uint32_t>(first_child_.size());
+  // Grow by an eighth, not by doubling (capacities are what a budget holds).
+  if (first + 4 > first_child_.capacity()) {
+    const size_t cap = first_child_.capacity() + first_child_.capacity() / 8 + 64;
+    first_child_.reserve(cap), area_.reserve(cap);
+    radiosity_.reserve(cap), unshot_.reserve(cap), next_unshot_.reserve(cap);
+  }
+  const glm::vec3 b = radiosity_[node], u = unshot_[node], nu = next_unshot_[node];
+  for (uint32_t k = 0; k < 4; ++k) {
+    first_child_.push_back(kNone);
+    area_.push_back(areas[k]);
+    radiosity_.push_back(b);
+    unshot_.push_back(u);
+    next_unshot_.push_back(nu);
+  }
+  first_child_[node] = first;
+  return first;
+}
+
+void RadiosityTextures::Reflect(uint32_t node, glm::vec3 delta) {
+  radiosity_[node] += delta;
+  next_unshot_[node] = delta;
+  if (first_child_[node] == kNone) return;
+  for (uint32_t k = 0; k < 4; ++k) Reflect(first_child_[node] + k, delta);
+}
+
+size_t RadiosityTextures::bytes() const {
+  return first_child_.capacity() * sizeof(uint32_t) + area_.capacity() * sizeof(float) +
+         (radiosity_.capacity() + unshot_.capacity() + next_unshot_.capacity()) * sizeof(glm::vec3);
+}
+
+}  // namespace hrad

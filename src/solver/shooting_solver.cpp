@@ -1,0 +1,637 @@
+#include "solver/shooting_solver.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <string>
+
+#include <glm/geometric.hpp>
+
+#include "geometry/polygon.h"
+#include "util/check.h"
+
+namespace hrad {
+
+namespace {
+
+float MaxChannel(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
+
+TransferOptions MakeTransferOptions(const SolverOptions& o) {
+  TransferOptions t;
+  t.visibility_samples = o.visibility_samples;
+  t.seed = o.seed;
+  return t;
+}
+
+double EmittedPower(const Scene& scene) {
+  glm::dvec3 power(0.0);
+  for (size_t p = 0; p < scene.polygon_count(); ++p) {
+    const Material& m = scene.MaterialOf(p);
+    if (!m.IsEmitter()) continue;
+    const std::array<glm::vec3, 4> c = scene.Corners(p);
+    power += glm::dvec3(m.emission) *
+             geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
+  }
+  return std::max(power.x, std::max(power.y, power.z));
+}
+
+// Per live element: the node, its cached area, its texture node and its
+// reference count.
+constexpr size_t kElementBytes = sizeof(ElementNode) + sizeof(float) + 2 * sizeof(uint32_t);
+// Per link slot: the link and its two bytes of traversal state.
+constexpr size_t kLinkBytes = sizeof(HierLink) + 2;
+
+}  // namespace
+
+ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options)
+    : scene_(scene),
+      options_(options),
+      hierarchy_(scene, HierarchyOptions{.seed = options.seed}),
+      transfer_(hierarchy_, &visibility, MakeTransferOptions(options)),
+      textures_(hierarchy_) {
+  if (options.threads > 0) own_pool_ = std::make_unique<ThreadPool>(options.threads);
+  pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
+  emitted_power_ = EmittedPower(scene);
+  epsilon_watts_ = options.epsilon * emitted_power_;
+  min_area_ = options.min_element_area;
+  if (min_area_ <= 0.0) {
+    const ClusterNode& root = hierarchy_.cluster(0);
+    const double diag = glm::length(glm::dvec3(root.hi) - glm::dvec3(root.lo));
+    min_area_ = 1e-4 * diag * diag;
+  }
+  const size_t n = hierarchy_.element_count();
+  element_texture_.resize(n);
+  for (uint32_t e = 0; e < n; ++e) element_texture_[e] = e;  // polygon p's root texture node is p
+  refs_.assign(n, 0);
+  // Unshot = radiosity = emission at the polygons, pulled up the clusters.
+  const size_t nc = hierarchy_.cluster_count();
+  cluster_b_.assign(nc, glm::vec3(0.f));
+  cluster_next_u_.assign(nc, glm::vec3(0.f));
+  for (size_t c = nc; c-- > 0;) {  // pre-order ids: children after their parent
+    const ClusterNode& cl = hierarchy_.cluster(static_cast<uint32_t>(c));
+    glm::vec3 sum(0.f);
+    for (NodeId k : hierarchy_.children(cl))
+      sum += hierarchy_.NodeArea(k) * (k.is_cluster() ? cluster_b_[k.index()] : textures_.radiosity(k.index()));
+    cluster_b_[c] = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
+  }
+  cluster_u_ = cluster_b_;
+  HierLink root;
+  root.receiver = root.emitter = hierarchy_.root();
+  root.set_must_refine(true);  // its coefficient is known once its children were seen
+  root_link_ = NewLink(root);
+}
+
+// ---- memory ----------------------------------------------------------------
+
+size_t ShootingSolver::ResidentBytes() const {
+  return links_.live() * kLinkBytes + hierarchy_.live_element_count() * kElementBytes +
+         textures_.node_count() * RadiosityTextures::kBytesPerNode;
+}
+
+void ShootingSolver::NoteResident() { resident_peak_ = std::max(resident_peak_, ResidentBytes()); }
+
+size_t ShootingSolver::links_bytes() const { return links_.bytes() + visit_.capacity() + kept_.capacity(); }
+
+size_t ShootingSolver::hierarchy_bytes() const {
+  return hierarchy_.element_bytes() + (element_texture_.capacity() + refs_.capacity()) * sizeof(uint32_t) +
+         textures_.bytes();
+}
+
+void ShootingSolver::EstimateCutoff() {
+  cutoff_ = UINT32_MAX;
+  if (options_.memory_budget_bytes == 0 || last_demand_.empty()) return;
+  // The deepest level whose links, with all the levels above, fit in what
+  // the budget leaves after the hierarchy (a tenth kept for the links used
+  // on the fly during the traversal), from the demand measured last time.
+  const size_t hierarchy = ResidentBytes() - links_.live() * kLinkBytes;
+  const double room = 0.9 * static_cast<double>(options_.memory_budget_bytes) - static_cast<double>(hierarchy);
+  double used = 0.0;
+  cutoff_ = 0;
+  for (size_t d = 0; d < last_demand_.size(); ++d) {
+    used += static_cast<double>(last_demand_[d] * kLinkBytes);
+    if (used > room) break;
+    cutoff_ = static_cast<uint32_t>(d);
+  }
+  if (used <= room) cutoff_ = UINT32_MAX;  // everything fits
+}
+
+// ---- nodes -----------------------------------------------------------------
+
+bool ShootingSolver::IsSource(NodeId node) const {
+  return !node.is_cluster() && scene_.MaterialOf(hierarchy_.element(node.index()).polygon).IsEmitter();
+}
+
+glm::vec3 ShootingSolver::Unshot(NodeId node) const {
+  return node.is_cluster() ? cluster_u_[node.index()] : textures_.unshot(element_texture_[node.index()]);
+}
+
+bool ShootingSolver::Splittable(NodeId node) const {
+  if (node.is_cluster()) return hierarchy_.cluster(node.index()).child_count > 0;
+  const uint32_t e = node.index();
+  if (!hierarchy_.IsLeaf(e)) return true;
+  if (static_cast<double>(hierarchy_.Area(e)) < 4.0 * min_area_) return false;
+  // The budget holds the hierarchy too: no new elements or texture nodes past it.
+  if (options_.memory_budget_bytes > 0 &&
+      ResidentBytes() + 4 * (kElementBytes + RadiosityTextures::kBytesPerNode) > options_.memory_budget_bytes)
+    return false;
+  return true;
+}
+
+void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
+  kids.clear();
+  if (node.is_cluster()) {
+    auto c = hierarchy_.children(hierarchy_.cluster(node.index()));
+    kids.assign(c.begin(), c.end());
+    return;
+  }
+  const uint32_t e = node.index();
+  uint32_t first = hierarchy_.element(e).first_child;
+  if (first == kNoChild) {
+    first = hierarchy_.Subdivide(e);
+    if (element_texture_.size() < hierarchy_.element_count()) {
+      element_texture_.resize(hierarchy_.element_count());
+      refs_.resize(hierarchy_.element_count(), 0);
+    }
+    // The texture always contains the element subtree: split it where the
+    // elements now go deeper than it ever did.
+    const uint32_t t = element_texture_[e];
+    if (textures_.IsLeaf(t)) {
+      std::array<float, 4> areas;
+      for (uint32_t k = 0; k < 4; ++k) areas[k] = hierarchy_.Area(first + k);
+      textures_.Split(t, areas);
+    }
+    const uint32_t tc = textures_.first_child(t);
+    for (uint32_t k = 0; k < 4; ++k) {
+      element_texture_[first + k] = tc + k;
+      HRAD_CHECK(refs_[first + k] == 0);
+    }
+    NoteResident();
+  }
+  for (uint32_t k = 0; k < 4; ++k) kids.push_back(NodeId::Element(first + k));
+}
+
+// ---- links -----------------------------------------------------------------
+
+uint32_t ShootingSolver::NewLink(const HierLink& link) {
+  const uint32_t id = links_.Allocate(link);
+  if (visit_.size() < links_.slot_count()) {
+    visit_.resize(links_.slot_count(), kNotVisited);
+    kept_.resize(links_.slot_count(), 0);
+  }
+  visit_[id] = kNotVisited;
+  kept_[id] = 0;
+  if (!link.receiver.is_cluster()) ++refs_[link.receiver.index()];
+  if (!link.emitter.is_cluster() && link.emitter != link.receiver) ++refs_[link.emitter.index()];
+  NoteResident();
+  return id;
+}
+
+void ShootingSolver::FreeChildren(uint32_t id) {
+  uint32_t c = links_[id].first_child;
+  links_[id].first_child = kNoLink;
+  while (c != kNoLink) {
+    const uint32_t next = links_[c].next_sibling();
+    FreeLink(c);
+    c = next;
+  }
+}
+
+void ShootingSolver::FreeLink(uint32_t id) {
+  FreeChildren(id);
+  const HierLink& l = links_[id];
+  if (!l.receiver.is_cluster()) --refs_[l.receiver.index()];
+  if (!l.emitter.is_cluster() && l.emitter != l.receiver) --refs_[l.emitter.index()];
+  links_.Free(id);
+}
+
+ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
+  const NodeId r = l.receiver, s = l.emitter;
+  const float rho_r = MaxChannel(hierarchy_.Reflectance(r));
+  if (l.is_self()) {
+    const double bfa = static_cast<double>(rho_r * MaxChannel(cluster_u_[r.index()]) * l.unoccluded *
+                                           hierarchy_.NodeArea(r));
+    const bool want = l.must_refine() || bfa > epsilon_watts_;
+    return want && Splittable(r) ? Step::kSplitSelf : Step::kGather;
+  }
+  // BFA on the unshot power that this link would carry.
+  const double bfa =
+      static_cast<double>(rho_r * MaxChannel(Unshot(s)) * l.unoccluded * EffectiveArea(hierarchy_, r));
+  const bool want = l.must_refine() || bfa > epsilon_watts_;
+  const bool split_r = Splittable(r), split_s = Splittable(s);
+  if (!want || (!split_r && !split_s)) return Step::kGather;
+  if (split_r != split_s) return split_r ? Step::kSplitReceiver : Step::kSplitEmitter;
+  if (l.must_refine() && r.is_cluster() != s.is_cluster())
+    return r.is_cluster() ? Step::kSplitReceiver : Step::kSplitEmitter;
+  return hierarchy_.Radius(r) >= hierarchy_.Radius(s) ? Step::kSplitReceiver : Step::kSplitEmitter;
+}
+
+ShootingSolver::Step ShootingSolver::StoredSplit(const HierLink& l, Step decided) const {
+  if (l.is_self()) return Step::kSplitSelf;
+  if (l.first_child == kNoLink) return decided;
+  return links_[l.first_child].receiver == l.receiver ? Step::kSplitEmitter : Step::kSplitReceiver;
+}
+
+void ShootingSolver::Expand(uint32_t id, Step step, std::vector<std::pair<uint32_t, int>>& out,
+                            std::vector<uint32_t>& fresh) {
+  out.clear();
+  const NodeId r = links_[id].receiver, s = links_[id].emitter;
+  std::vector<NodeId> kids_r, kids_s;
+  // The pairs the split makes, each with its receiver's index among r's children.
+  std::vector<std::pair<HierLink, int>> pairs;
+  auto pair = [&](NodeId a, NodeId b, int index) {
+    HierLink l;
+    l.receiver = a, l.emitter = b;
+    pairs.push_back({l, index});
+  };
+  switch (step) {
+    case Step::kSplitReceiver:
+      ChildrenOf(r, kids_r);
+      for (size_t k = 0; k < kids_r.size(); ++k) pair(kids_r[k], s, static_cast<int>(k));
+      break;
+    case Step::kSplitEmitter:
+      ChildrenOf(s, kids_s);
+      for (NodeId k : kids_s) pair(r, k, -1);
+      break;
+    case Step::kSplitSelf:
+      ChildrenOf(r, kids_r);
+      for (size_t i = 0; i < kids_r.size(); ++i)
+        for (size_t j = 0; j < kids_r.size(); ++j)
+          if (i != j || kids_r[i].is_cluster()) pair(kids_r[i], kids_r[j], static_cast<int>(i));  // a flat surface does not light itself
+      break;
+    case Step::kGather:
+      HRAD_CHECK(false);
+  }
+  // Stored children are reused (their coefficients and visibility cost
+  // rays); missing ones, e.g. links from a source that were not stored,
+  // are made again.
+  std::vector<uint32_t> stored;
+  for (uint32_t c = links_[id].first_child; c != kNoLink; c = links_[c].next_sibling()) stored.push_back(c);
+  std::vector<uint32_t> ids;
+  ids.reserve(pairs.size());
+  for (auto& [l, index] : pairs) {
+    uint32_t found = kNoLink;
+    for (uint32_t& c : stored) {
+      if (c != kNoLink && links_[c].receiver == l.receiver && links_[c].emitter == l.emitter) {
+        found = c;
+        c = kNoLink;
+        break;
+      }
+    }
+    if (found == kNoLink) {
+      if (l.is_self()) l.set_must_refine(true);
+      found = NewLink(l);
+      if (!l.is_self()) fresh.push_back(found);
+    }
+    ids.push_back(found);
+    out.push_back({found, index});
+  }
+  for (uint32_t c : stored)
+    if (c != kNoLink) FreeLink(c);  // a split made another way before
+  for (size_t k = 0; k < ids.size(); ++k) links_[ids[k]].set_next_sibling(k + 1 < ids.size() ? ids[k + 1] : kNoLink);
+  links_[id].first_child = ids.empty() ? kNoLink : ids[0];
+}
+
+void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
+  if (fresh.empty()) return;
+  std::atomic<uint64_t> rays{0};
+  auto body = [&](size_t begin, size_t end) {
+    uint64_t local = 0;
+    for (size_t i = begin; i < end; ++i) {
+      HierLink& l = links_[fresh[i]];
+      const Transfer t = transfer_.Evaluate(l.receiver, l.emitter);
+      l.unoccluded = t.unoccluded;
+      l.visibility = t.visibility;
+      l.set_must_refine(t.must_refine);
+      local += t.rays;
+    }
+    rays += local;
+  };
+  // Small batches (the four children of one link) are not worth a hand-off.
+  if (fresh.size() < 8) {
+    body(0, fresh.size());
+  } else {
+    pool_->ParallelFor(fresh.size(), 2, body);
+  }
+  rays_ += rays.load();
+  fresh.clear();
+}
+
+void ShootingSolver::GatherLink(const HierLink& l, Gathered& g) const {
+  const float k = l.coefficient();
+  if (!(k > 0.f)) return;
+  if (l.is_self()) {
+    g.uniform += k * cluster_u_[l.receiver.index()];
+    return;
+  }
+  const glm::vec3 h = k * Unshot(l.emitter);
+  if (!l.receiver.is_cluster()) {
+    g.h += h;
+    return;
+  }
+  const glm::vec3 d = hierarchy_.Center(l.emitter) - hierarchy_.Center(l.receiver);
+  const float len = glm::length(d);
+  g.dirs.push_back({len > 0.f ? d / len : glm::vec3(0.f), h});
+}
+
+void ShootingSolver::Arrive(NodeId receiver, std::vector<Item>& work, std::vector<std::vector<Item>>& down,
+                            Gathered& g) {
+  std::vector<uint32_t> fresh;
+  std::vector<std::pair<uint32_t, int>> kids;
+  size_t begin = 0;
+  while (begin < work.size()) {
+    const size_t end = work.size();
+    for (size_t i = begin; i < end; ++i) {
+      const Item item = work[i];
+      const HierLink link = links_[item.link];  // a copy: allocation may move the pool
+      HRAD_CHECK(link.receiver == receiver);
+      if (item.depth >= demand_.size()) demand_.resize(item.depth + 1, 0);
+      if (!IsEmpty(link) && (iteration_ == 1 || !IsSource(link.emitter))) ++demand_[item.depth];
+      // Nothing to shoot from the emitter (a dark part of the scene in the
+      // first shots): no transfer, and no reason to refine or to drop what
+      // is stored below the link.
+      if (Unshot(link.emitter) == glm::vec3(0.f)) {
+        visit_[item.link] = kSkipped;
+        continue;
+      }
+      const Step decided = Decide(link);
+      if (decided == Step::kGather) {
+        // Link removal: a stored refinement this link no longer needs.
+        if (link.first_child != kNoLink) FreeChildren(item.link);
+        GatherLink(link, g);
+        visit_[item.link] = kGathered;
+        continue;
+      }
+      visit_[item.link] = kRefined;
+      Expand(item.link, StoredSplit(link, decided), kids, fresh);
+      for (const auto& [child, index] : kids) {
+        if (index < 0) {
+          work.push_back({child, item.depth + 1});
+        } else {
+          down[static_cast<size_t>(index)].push_back({child, item.depth + 1});
+        }
+      }
+    }
+    EvaluateFresh(fresh);  // before the new links are decided, here or below
+    begin = end;
+  }
+}
+
+bool ShootingSolver::Creatable(const HierLink& l, uint32_t depth) const {
+  if (iteration_ == 1) return false;  // every transfer of the first shot is from a source
+  if (IsEmpty(l) || IsSource(l.emitter)) return false;
+  if (depth > cutoff_) return false;
+  return options_.memory_budget_bytes == 0 || ResidentBytes() <= options_.memory_budget_bytes;
+}
+
+void ShootingSolver::Finalize(const std::vector<Item>& work) {
+  for (size_t i = work.size(); i-- > 0;) {
+    const uint32_t id = work[i].link;
+    bool keep = false;
+    if (visit_[id] == kRefined) {
+      HierLink& l = links_[id];
+      // The coefficient from the children (section 4.3): a split receiver
+      // averages its children's by effective area, a split emitter sums
+      // them, a self-link sums its children's power over the cluster's area.
+      double unocc = 0.0, coef = 0.0;
+      bool any_kept = false;
+      for (uint32_t c = l.first_child; c != kNoLink; c = links_[c].next_sibling()) {
+        const HierLink& k = links_[c];
+        double w = 1.0;
+        if (l.is_self()) {
+          w = (k.is_self() ? hierarchy_.NodeArea(k.receiver) : EffectiveArea(hierarchy_, k.receiver)) /
+              hierarchy_.NodeArea(l.receiver);
+        } else if (k.receiver != l.receiver) {
+          w = EffectiveArea(hierarchy_, k.receiver) / EffectiveArea(hierarchy_, l.receiver);
+        }
+        unocc += w * static_cast<double>(k.unoccluded);
+        coef += w * static_cast<double>(k.coefficient());
+        any_kept = any_kept || kept_[c] != 0;
+      }
+      l.unoccluded = static_cast<float>(unocc);
+      l.visibility = unocc > 0.0 ? static_cast<float>(std::min(1.0, coef / unocc)) : 1.f;
+      if (l.is_self()) l.set_must_refine(false);
+      if (any_kept) {
+        // Passive: its children stay, with the siblings of a kept one kept
+        // for consistency, but for empty ones and links from sources (made
+        // again when the link is next refined).
+        std::vector<uint32_t> stay;
+        for (uint32_t c = l.first_child; c != kNoLink;) {
+          const uint32_t next = links_[c].next_sibling();
+          if (!kept_[c] && (IsEmpty(links_[c]) || IsSource(links_[c].emitter))) {
+            links_[c].set_next_sibling(kNoLink);
+            FreeLink(c);
+          } else {
+            stay.push_back(c);
+          }
+          c = next;
+        }
+        for (size_t k = 0; k < stay.size(); ++k)
+          links_[stay[k]].set_next_sibling(k + 1 < stay.size() ? stay[k + 1] : kNoLink);
+        links_[id].first_child = stay.empty() ? kNoLink : stay[0];
+        keep = true;
+      } else {
+        FreeChildren(id);
+        keep = Creatable(links_[id], work[i].depth);
+      }
+    } else if (visit_[id] == kSkipped && links_[id].first_child != kNoLink) {
+      keep = true;  // passive and left as it was
+    } else {
+      keep = Creatable(links_[id], work[i].depth);
+    }
+    if (id == root_link_) keep = true;
+    visit_[id] = kNotVisited;
+    kept_[id] = keep ? 1 : 0;
+  }
+}
+
+// ---- the traversal -----------------------------------------------------------
+
+void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vector<DirectionalIrradiance>& dirs,
+                                  glm::vec3 uniform) {
+  const ClusterNode& cl = hierarchy_.cluster(c);
+  const std::span<const NodeId> kids = hierarchy_.children(cl);
+  std::vector<std::vector<Item>> down(kids.size());
+  Gathered g;
+  Arrive(NodeId::Cluster(c), work, down, g);
+  const size_t mark = dirs.size();
+  dirs.insert(dirs.end(), g.dirs.begin(), g.dirs.end());
+  uniform += g.uniform;
+  glm::vec3 b(0.f), u(0.f);
+  for (size_t k = 0; k < kids.size(); ++k) {
+    const NodeId child = kids[k];
+    const float area = hierarchy_.NodeArea(child);
+    if (child.is_cluster()) {
+      ShootCluster(child.index(), down[k], dirs, uniform);
+      b += area * cluster_b_[child.index()];
+      u += area * cluster_next_u_[child.index()];
+      continue;
+    }
+    // An input polygon: the clusters' directional irradiance by its own cosine.
+    const glm::vec3 n = hierarchy_.Normal(child.index());
+    glm::vec3 h = uniform;
+    for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
+    ShootElement(child.index(), down[k], h);
+    b += area * textures_.radiosity(child.index());
+    u += area * textures_.next_unshot(child.index());
+  }
+  dirs.resize(mark);
+  cluster_b_[c] = cl.area > 0.f ? b / cl.area : glm::vec3(0.f);
+  cluster_next_u_[c] = cl.area > 0.f ? u / cl.area : glm::vec3(0.f);
+  Finalize(work);
+}
+
+bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3 inherited) {
+  std::vector<std::vector<Item>> down(4);
+  Gathered g;
+  Arrive(NodeId::Element(e), work, down, g);
+  const glm::vec3 h = inherited + g.h;
+  const uint32_t t = element_texture_[e];
+  bool referenced = false;
+  if (hierarchy_.IsLeaf(e)) {
+    // Reflect: the whole texture below the leaf gains the same radiosity.
+    const glm::vec3 delta = scene_.MaterialOf(hierarchy_.element(e).polygon).reflectance * h;
+    textures_.Reflect(t, delta);
+    max_delta_ = std::max(max_delta_, static_cast<double>(MaxChannel(delta)));
+    reflected_power_ += static_cast<double>(hierarchy_.Area(e) * MaxChannel(delta));
+  } else {
+    const uint32_t first = hierarchy_.element(e).first_child;
+    glm::vec3 b(0.f), u(0.f);
+    float area = 0.f;
+    for (uint32_t k = 0; k < 4; ++k) {
+      referenced = ShootElement(first + k, down[k], h) || referenced;
+      const uint32_t tk = element_texture_[first + k];
+      b += textures_.area(tk) * textures_.radiosity(tk);
+      u += textures_.area(tk) * textures_.next_unshot(tk);
+      area += textures_.area(tk);
+    }
+    if (area > 0.f) textures_.radiosity(t) = b / area, textures_.next_unshot(t) = u / area;
+    // Texture replacement: nothing refers to the subdivision any more.
+    if (!referenced && options_.texture_replacement) hierarchy_.Collapse(e);
+  }
+  Finalize(work);
+  return referenced || refs_[e] > 0;
+}
+
+bool ShootingSolver::CollapseUnreferenced(uint32_t e) {
+  bool referenced = refs_[e] > 0;
+  const uint32_t first = hierarchy_.element(e).first_child;
+  if (first == kNoChild) return referenced;
+  bool below = false;
+  for (uint32_t k = 0; k < 4; ++k) below = CollapseUnreferenced(first + k) || below;
+  if (!below) hierarchy_.Collapse(e);
+  return referenced || below;
+}
+
+double ShootingSolver::Iterate() {
+  ++iteration_;
+  max_delta_ = 0.0;
+  reflected_power_ = 0.0;
+  last_demand_ = std::move(demand_);
+  demand_.clear();
+  EstimateCutoff();
+  min_cutoff_ = std::min(min_cutoff_, cutoff_);
+  std::vector<Item> work{{root_link_, 0}};
+  std::vector<DirectionalIrradiance> dirs;
+  ShootCluster(0, work, dirs, glm::vec3(0.f));
+  // Subdivisions made only to emit from (after their polygon was walked).
+  if (options_.texture_replacement)
+    for (uint32_t p = 0; p < scene_.polygon_count(); ++p) CollapseUnreferenced(p);
+  textures_.SwapUnshot();
+  cluster_u_.swap(cluster_next_u_);
+  NoteResident();
+  return max_delta_;
+}
+
+void ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
+  const auto start = std::chrono::steady_clock::now();
+  // Stopping test on power, not on the largest change: the first shots are
+  // concentrated (the largest change falls fast from the direct light's
+  // peak while much power is still unshot) and a ratio of largest changes
+  // stopped the Cornell box with 5% of its light missing. Each shot is the
+  // previous one reflected once more, so the power still to come is the
+  // last shot's extrapolated as a geometric series.
+  double previous = 0.0, total = emitted_power_;
+  for (int it = 1; it <= options_.max_iterations; ++it) {
+    Iterate();
+    const double shot = reflected_power_;
+    total += shot;
+    const double ratio = previous > 0.0 ? shot / previous : 1.0;
+    const double remaining = ratio < 1.0 ? shot * ratio / (1.0 - ratio) : HUGE_VAL;
+    const double residual = total > 0.0 ? std::max(shot, remaining) / total : 0.0;
+    previous = shot;
+    stats.iterations = it;
+    stats.residual = residual;
+    if (callbacks.on_iteration) {
+      IterationReport r;
+      r.iteration = it;
+      r.links = links_.live();
+      r.residual = residual;
+      r.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      callbacks.on_iteration(r);
+    }
+    if (it > 1 && residual < options_.tolerance) {
+      stats.converged = true;
+      break;
+    }
+  }
+  stats.rays = rays_;
+  stats.links = links_.live();
+  stats.elements = hierarchy_.live_element_count();
+  stats.texture_nodes = textures_.node_count();
+  stats.epsilon = options_.epsilon;
+  stats.mem_budget_bytes = options_.memory_budget_bytes;
+  stats.mem_resident_peak_bytes = resident_peak_;
+  stats.cutoff_depth = min_cutoff_ == UINT32_MAX ? -1 : static_cast<int>(min_cutoff_);
+}
+
+// ---- invariants ------------------------------------------------------------
+
+std::string ShootingSolver::CheckLinkHierarchy() const {
+  std::vector<uint8_t> seen(links_.slot_count(), 0);
+  std::vector<uint32_t> refs(refs_.size(), 0);
+  std::vector<uint32_t> stack{root_link_};
+  size_t reached = 0;
+  auto node_ok = [&](NodeId n) {
+    return n.is_cluster() ? n.index() < hierarchy_.cluster_count() : n.index() < hierarchy_.element_count();
+  };
+  while (!stack.empty()) {
+    const uint32_t id = stack.back();
+    stack.pop_back();
+    if (id >= links_.slot_count() || links_.is_free(id)) return "link " + std::to_string(id) + " is free but named";
+    if (seen[id]++) return "link " + std::to_string(id) + " is reached twice";
+    ++reached;
+    const HierLink& l = links_[id];
+    if (!node_ok(l.receiver) || !node_ok(l.emitter)) return "link " + std::to_string(id) + " names no node";
+    if (iteration_ >= 1 && id != root_link_ && IsSource(l.emitter))
+      return "link " + std::to_string(id) + " from a source is stored";
+    if (!l.receiver.is_cluster()) ++refs[l.receiver.index()];
+    if (!l.emitter.is_cluster() && l.emitter != l.receiver) ++refs[l.emitter.index()];
+    for (uint32_t c = l.first_child; c != kNoLink; c = links_[c].next_sibling()) {
+      if (c >= links_.slot_count() || links_.is_free(c)) return "link " + std::to_string(id) + " has a freed child";
+      const HierLink& k = links_[c];
+      // A child splits one end of its parent (both for a self-link).
+      auto child_of = [&](NodeId child, NodeId parent) {
+        if (parent.is_cluster()) {
+          for (NodeId x : hierarchy_.children(hierarchy_.cluster(parent.index())))
+            if (x == child) return true;
+          return false;
+        }
+        const uint32_t f = hierarchy_.element(parent.index()).first_child;
+        return !child.is_cluster() && f != kNoChild && child.index() >= f && child.index() < f + 4;
+      };
+      const bool ok = l.is_self() ? child_of(k.receiver, l.receiver) && child_of(k.emitter, l.emitter)
+                                  : (k.receiver == l.receiver && child_of(k.emitter, l.emitter)) ||
+                                        (k.emitter == l.emitter && child_of(k.receiver, l.receiver));
+      if (!ok) return "link " + std::to_string(c) + " does not split an end of its parent " + std::to_string(id);
+      stack.push_back(c);
+    }
+  }
+  if (reached != links_.live())
+    return std::to_string(links_.live() - reached) + " live links are not reachable from the root";
+  for (size_t e = 0; e < refs.size(); ++e)
+    if (refs[e] != refs_[e]) return "element " + std::to_string(e) + " reference count is wrong";
+  return "";
+}
+
+}  // namespace hrad

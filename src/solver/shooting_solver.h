@@ -1,0 +1,148 @@
+// The memory-controlled shooting solver (the paper's contribution, sections
+// 4 to 6): unshot radiosity shot across a line-space hierarchy of directed
+// links, refined, gathered and pushed-pulled in one traversal of link space
+// from the root cluster's self-link; links from sources are never stored,
+// links no longer needed are removed, links below a cut-off depth derived
+// from the memory budget are used on the fly and not stored, and a
+// polygon's subdivision is replaced by its radiosity texture as soon as no
+// link refers to it. See doc/shooting.md.
+//
+// One iteration (Iterate()):
+//   for every node R, in a depth-first walk of the element hierarchy from
+//   the root, the links arriving at R are decided, gathered (unshot
+//   radiosity U of the emitter, read from this iteration's buffer) or split:
+//   an emitter split stays at R, a receiver split goes down to R's children;
+//   then R's children are walked with R's irradiance added to what they
+//   inherit; a leaf reflects it (dB = rho H, B += dB, next U = dB) into its
+//   texture; R pulls B and next U up from its children (push-pull exactly
+//   once per node, after every link arriving at it was treated); then R's
+//   links are finalised in reverse order (children before parents): their
+//   coefficients recomputed from their children (section 4.3's formulas and
+//   the cluster self-link formula), stored or deleted by the creation
+//   criterion, with consistency siblings kept where any sibling is.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hierarchy/hierarchy.h"
+#include "hierarchy/radiosity_texture.h"
+#include "hrad/solver.h"
+#include "solver/radiosity_state.h"
+#include "transport/link_hierarchy.h"
+#include "transport/transfer.h"
+#include "util/parallel.h"
+#include "visibility/visibility.h"
+
+namespace hrad {
+
+class ShootingSolver {
+ public:
+  // REQUIRES: scene validated; scene and visibility outlive the solver.
+  ShootingSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options);
+
+  // Runs iterations until converged or the iteration limit.
+  void Run(SolveStats& stats, const SolveCallbacks& callbacks);
+  // One RefineGatherAndPushPull traversal; returns the largest change of a
+  // leaf's radiosity (the largest reflected dB, max channel).
+  double Iterate();
+
+  const Hierarchy& hierarchy() const { return hierarchy_; }
+  const RadiosityTextures& textures() const { return textures_; }
+  const LinkPool& links() const { return links_; }
+  uint32_t root_link() const { return root_link_; }
+  int iteration() const { return iteration_; }
+  // Depth below which links are not stored this iteration (huge: none).
+  uint32_t cutoff_depth() const { return cutoff_; }
+
+  // The link hierarchy's invariants: every stored link reachable from the
+  // root exactly once, no free or dangling child, no stored link from a
+  // source after the first iteration, children split one end of their
+  // parent, element reference counts matching the links. "" or the fault.
+  std::string CheckLinkHierarchy() const;
+
+  // Bytes, exactly accounted: links (the pool and its per-slot state),
+  // the element hierarchy (elements and the solver's per-element arrays)
+  // and the textures; capacities.
+  size_t links_bytes() const;
+  size_t hierarchy_bytes() const;
+  size_t texture_bytes() const { return textures_.bytes(); }
+  size_t cluster_state_bytes() const { return 3 * cluster_b_.capacity() * sizeof(glm::vec3); }
+  // What the budget holds: live links, live elements and texture nodes.
+  size_t ResidentBytes() const;
+  size_t resident_peak_bytes() const { return resident_peak_; }
+
+  Hierarchy TakeHierarchy() { return std::move(hierarchy_); }
+  RadiosityTextures TakeTextures() { return std::move(textures_); }
+
+ private:
+  struct Item {
+    uint32_t link;
+    uint32_t depth;  // in the link hierarchy; the root self-link is 0
+  };
+  struct Gathered {
+    glm::vec3 h{0.f};        // at an element
+    glm::vec3 uniform{0.f};  // at a cluster, from its self-link: every contained surface alike
+    std::vector<DirectionalIrradiance> dirs;  // at a cluster, from other nodes
+  };
+  enum class Step : uint8_t { kGather, kSplitSelf, kSplitReceiver, kSplitEmitter };
+  enum Visit : uint8_t { kNotVisited = 0, kGathered = 1, kRefined = 2, kSkipped = 3 };
+
+  Step Decide(const HierLink& link) const;
+  // The split that the link's stored children show, or `decided` if none.
+  Step StoredSplit(const HierLink& link, Step decided) const;
+  // Makes the link's children for `step` (stored ones reused, missing ones
+  // allocated; new ones but self-links appended to `fresh` for evaluation)
+  // and returns them with the index of their receiver among the children
+  // of the link's receiver (-1 for an emitter split).
+  void Expand(uint32_t id, Step step, std::vector<std::pair<uint32_t, int>>& out, std::vector<uint32_t>& fresh);
+  void EvaluateFresh(std::vector<uint32_t>& fresh);
+  void Arrive(NodeId receiver, std::vector<Item>& work, std::vector<std::vector<Item>>& down, Gathered& g);
+  void GatherLink(const HierLink& link, Gathered& g) const;
+  void Finalize(const std::vector<Item>& work);
+  bool Creatable(const HierLink& link, uint32_t depth) const;
+  bool IsEmpty(const HierLink& link) const { return !link.is_self() && !(link.unoccluded > 0.f) && !link.must_refine(); }
+
+  void ShootCluster(uint32_t c, std::vector<Item>& work, std::vector<DirectionalIrradiance>& dirs, glm::vec3 uniform);
+  // Returns whether a link refers to `e` or below after its links are final.
+  bool ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3 inherited);
+  bool CollapseUnreferenced(uint32_t e);
+
+  uint32_t NewLink(const HierLink& link);
+  void FreeLink(uint32_t id);           // and its stored subtree
+  void FreeChildren(uint32_t id);
+  void ChildrenOf(NodeId node, std::vector<NodeId>& kids);
+  bool Splittable(NodeId node) const;
+  bool IsSource(NodeId node) const;
+  glm::vec3 Unshot(NodeId node) const;
+  void NoteResident();
+  void EstimateCutoff();
+
+  const Scene& scene_;
+  SolverOptions options_;
+  std::unique_ptr<ThreadPool> own_pool_;
+  ThreadPool* pool_;
+  Hierarchy hierarchy_;
+  TransferEvaluator transfer_;
+  RadiosityTextures textures_;
+  LinkPool links_;
+  uint32_t root_link_ = kNoLink;
+  std::vector<uint8_t> visit_, kept_;      // per link slot, during an iteration
+  std::vector<uint32_t> element_texture_;  // per element slot: its texture node
+  std::vector<uint32_t> refs_;             // per element slot: links naming it
+  std::vector<glm::vec3> cluster_b_, cluster_u_, cluster_next_u_;
+  int iteration_ = 0;
+  double epsilon_watts_ = 0.0;
+  double min_area_ = 0.0;
+  double max_delta_ = 0.0;
+  double reflected_power_ = 0.0;  // this iteration's shot (W, largest channel)
+  double emitted_power_ = 0.0;
+  uint32_t cutoff_ = UINT32_MAX;
+  uint32_t min_cutoff_ = UINT32_MAX;  // the shallowest cut-off of the solve
+  std::vector<uint64_t> demand_, last_demand_;  // links that want storing, per depth
+  uint64_t rays_ = 0;
+  size_t resident_peak_ = 0;
+};
+
+}  // namespace hrad

@@ -1,0 +1,82 @@
+#include "solver/texture_solution.h"
+
+#include <vector>
+
+namespace hrad {
+
+namespace {
+
+class TextureSolution final : public Solution {
+ public:
+  TextureSolution(Hierarchy hierarchy, RadiosityTextures textures)
+      : hierarchy_(std::move(hierarchy)), textures_(std::move(textures)) {}
+
+  glm::vec3 RadiosityAt(uint32_t polygon, float u, float v) const override {
+    const bool quad = hierarchy_.scene().IsQuad(polygon);
+    ElementNode place = hierarchy_.element(polygon);
+    place.first_child = kNoChild;
+    uint32_t t = polygon;
+    while (!textures_.IsLeaf(t)) {
+      const uint32_t k = Hierarchy::ChildAt(place, quad, u, v);
+      place = Hierarchy::ChildPlacement(place, k, quad);
+      t = textures_.first_child(t) + k;
+    }
+    return textures_.radiosity(t);
+  }
+  glm::vec3 RadiosityAtPoint(uint32_t polygon, glm::vec3 point) const override {
+    const glm::vec2 uv = hierarchy_.ParamAt(polygon, point);
+    return RadiosityAt(polygon, uv.x, uv.y);
+  }
+  void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const override {
+    const Scene& scene = hierarchy_.scene();
+    std::vector<std::pair<uint32_t, ElementNode>> stack;
+    LeafPatch patch;
+    for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
+      const bool quad = scene.IsQuad(p);
+      const Material& m = scene.MaterialOf(p);
+      ElementNode root = hierarchy_.element(p);
+      root.first_child = kNoChild;
+      stack.assign(1, {p, root});
+      while (!stack.empty()) {
+        const auto [t, place] = stack.back();
+        stack.pop_back();
+        if (!textures_.IsLeaf(t)) {
+          for (uint32_t k = 4; k-- > 0;)
+            stack.push_back({textures_.first_child(t) + k, Hierarchy::ChildPlacement(place, k, quad)});
+          continue;
+        }
+        std::array<glm::vec3, 4> c;
+        const int n = hierarchy_.PlacementCorners(place, c);
+        patch.polygon = p;
+        patch.corners.assign(c.begin(), c.begin() + n);
+        const float d = (place.flags & ElementNode::kFlipped) ? -place.s : place.s;
+        if (n == 4) {
+          patch.params = {{place.u, place.v}, {place.u + place.s, place.v}, {place.u + place.s, place.v + place.s},
+                          {place.u, place.v + place.s}};
+        } else {
+          patch.params = {{place.u, place.v}, {place.u + d, place.v}, {place.u, place.v + d}};
+        }
+        patch.radiosity = textures_.radiosity(t);
+        // Irradiance is not kept (a temporary of the push): B = E + rho H.
+        const glm::vec3 rho = m.reflectance;
+        const glm::vec3 reflected = patch.radiosity - m.emission;
+        patch.irradiance = glm::vec3(rho.x > 0.f ? reflected.x / rho.x : 0.f, rho.y > 0.f ? reflected.y / rho.y : 0.f,
+                                     rho.z > 0.f ? reflected.z / rho.z : 0.f);
+        patch.area = textures_.area(t);
+        visit(patch);
+      }
+    }
+  }
+
+ private:
+  Hierarchy hierarchy_;
+  RadiosityTextures textures_;
+};
+
+}  // namespace
+
+std::unique_ptr<Solution> MakeTextureSolution(Hierarchy hierarchy, RadiosityTextures textures) {
+  return std::make_unique<TextureSolution>(std::move(hierarchy), std::move(textures));
+}
+
+}  // namespace hrad

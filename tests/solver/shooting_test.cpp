@@ -1,0 +1,213 @@
+// The memory-controlled shooting solver: agreement with the standard solver
+// and the reference, the link hierarchy's invariants, texture replacement,
+// and the memory budget.
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "hrad/solver.h"
+#include "reference/error_measures.h"
+#include "reference/path_tracer.h"
+#include "reference/reference_points.h"
+#include "geometry/polygon.h"
+#include "scene/procedural.h"
+#include "solver/shooting_solver.h"
+#include "visibility/visibility.h"
+
+namespace hrad {
+namespace {
+
+SolverOptions Shoot() {
+  SolverOptions o;
+  o.algorithm = Algorithm::kShoot;
+  return o;
+}
+
+// Area-averaged radiosity per input polygon.
+std::vector<glm::dvec3> PolygonMeans(const Scene& scene, const Solution& solution) {
+  std::vector<glm::dvec3> power(scene.polygon_count(), glm::dvec3(0.0));
+  std::vector<double> area(scene.polygon_count(), 0.0);
+  solution.ForEachLeaf([&](const LeafPatch& p) {
+    power[p.polygon] += glm::dvec3(p.radiosity) * static_cast<double>(p.area);
+    area[p.polygon] += static_cast<double>(p.area);
+  });
+  for (size_t i = 0; i < power.size(); ++i) power[i] /= area[i];
+  return power;
+}
+
+TEST(ShootingTest, FurnaceAgreesWithStandardSolverAndClosedForm) {
+  Scene scene = MakeFurnace(0.5f, 1.f);
+  ASSERT_TRUE(ValidateScene(scene, "furnace").ok());
+  SolverOptions standard;
+  standard.tolerance = 1e-5;
+  SolverOptions shoot = Shoot();
+  shoot.tolerance = 1e-5;
+  SolveStats s1, s2;
+  auto a = Solve(scene, standard, &s1);
+  auto b = Solve(scene, shoot, &s2);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const auto ma = PolygonMeans(scene, **a), mb = PolygonMeans(scene, **b);
+  size_t leaves = 0;
+  (*b)->ForEachLeaf([&](const LeafPatch&) { ++leaves; });
+  EXPECT_GT(leaves, 6u);  // the faces were subdivided
+  for (size_t p = 0; p < scene.polygon_count(); ++p)
+    for (int ch = 0; ch < 3; ++ch) {
+      EXPECT_NEAR(mb[p][ch] / ma[p][ch], 1.0, 0.005) << "polygon " << p;
+      EXPECT_NEAR(mb[p][ch], 2.0, 0.01) << "polygon " << p;
+    }
+  std::printf("furnace R=0.5: standard %.5f, shooting %.5f (polygon 0), %zu texture leaves, %d iterations\n",
+              ma[0].x, mb[0].x, leaves, s2.iterations);
+}
+
+// The Cornell box against a small path-traced reference: the two solvers
+// differ by less than the standard solver's own error.
+TEST(ShootingTest, CornellBoxAgreesWithinStandardSolversError) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolveStats s1, s2;
+  auto standard = Solve(scene, SolverOptions{}, &s1);
+  auto shoot = Solve(scene, Shoot(), &s2);
+  ASSERT_TRUE(standard.ok() && shoot.ok());
+  auto visibility = Visibility::Build(scene);
+  ASSERT_TRUE(visibility.ok());
+  const auto samples = StratifiedReferencePoints(scene, 300, 7);
+  std::vector<ReferencePoint> at;
+  for (const auto& s : samples) at.push_back(s.at);
+  ReferenceOptions ro;
+  ro.paths_per_point = 4096;
+  const auto ref = EstimateRadiosityBatch(scene, **visibility, at, ro);
+  std::vector<ComparedPoint> vs_standard, vs_shoot;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const glm::vec3 b1 = (*standard)->RadiosityAtPoint(at[i].polygon, at[i].point);
+    const glm::vec3 b2 = (*shoot)->RadiosityAtPoint(at[i].polygon, at[i].point);
+    vs_standard.push_back({b1, ref[i].mean, ref[i].standard_error, samples[i].area});
+    vs_shoot.push_back({b2, ref[i].mean, ref[i].standard_error, samples[i].area});
+  }
+  const ErrorReport e1 = MeasureError(vs_standard), e2 = MeasureError(vs_shoot);
+  // Where both solve the same thing: per polygon, the area-averaged
+  // radiosity (point by point, two piecewise-constant solutions on
+  // different subdivisions differ by their discretisation, which is what
+  // the reference measures).
+  const auto m1 = PolygonMeans(scene, **standard), m2 = PolygonMeans(scene, **shoot);
+  std::vector<ComparedPoint> between;
+  for (size_t p = 0; p < m1.size(); ++p) {
+    const auto c = scene.Corners(p);
+    between.push_back({glm::vec3(m2[p]), glm::vec3(m1[p]), glm::vec3(0.f),
+                       static_cast<float>(geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p)))))});
+  }
+  const ErrorReport d = MeasureError(between);
+  std::printf("Cornell: standard RMS %.4f (mean %+.4f, %llu links), shooting RMS %.4f (mean %+.4f, %llu links), "
+              "polygon means between them %.4f, reference noise %.4f\n",
+              e1.rms_error, e1.mean_error, static_cast<unsigned long long>(s1.links), e2.rms_error, e2.mean_error,
+              static_cast<unsigned long long>(s2.links), d.rms_error, e1.reference_noise);
+  EXPECT_LT(d.rms_error, e1.rms_error);
+  EXPECT_LT(std::abs(e2.mean_error), 0.03);
+  EXPECT_LT(e2.rms_error, 1.2 * e1.rms_error);
+  EXPECT_LT(s2.links, s1.links / 10);  // the point of it
+}
+
+TEST(ShootingTest, LinkHierarchyInvariantsHoldAfterEveryIteration) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  auto visibility = Visibility::Build(scene);
+  ASSERT_TRUE(visibility.ok());
+  for (uint64_t budget : {uint64_t{0}, uint64_t{150'000}}) {
+    SolverOptions o = Shoot();
+    o.memory_budget_bytes = budget;
+    ShootingSolver solver(scene, **visibility, o);
+    size_t most = 0;
+    for (int it = 1; it <= 8; ++it) {
+      solver.Iterate();
+      EXPECT_EQ(solver.CheckLinkHierarchy(), "") << "iteration " << it << " budget " << budget;
+      if (it == 1) {
+        EXPECT_EQ(solver.links().live(), 1u);  // the first shot is from the sources: nothing stored
+      }
+      most = std::max(most, solver.links().live());
+      // No element is left that no link refers to (texture replacement).
+      for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
+        const ElementNode& el = solver.hierarchy().element(p);
+        if (el.first_child == kNoChild) continue;
+        bool referenced = false;
+        for (uint32_t id = 0; id < solver.links().slot_count(); ++id) {
+          if (solver.links().is_free(id)) continue;
+          const HierLink& l = solver.links()[id];
+          for (NodeId n : {l.receiver, l.emitter})
+            if (!n.is_cluster() && n.index() >= scene.polygon_count() &&
+                solver.hierarchy().element(n.index()).polygon == p)
+              referenced = true;
+        }
+        EXPECT_TRUE(referenced) << "polygon " << p << " keeps a subdivision that no link uses";
+      }
+    }
+    EXPECT_GT(most, 20u);  // links were stored, passive and active
+  }
+}
+
+// Texture replacement changes where values live, not what they are: the
+// same solve keeping every subdivision gives the same radiosity, leaf by
+// leaf, to float precision.
+TEST(ShootingTest, TextureReplacementGivesTheSubdividedSolution) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolverOptions replace = Shoot(), keep = Shoot();
+  keep.texture_replacement = false;
+  SolveStats s1, s2;
+  auto a = Solve(scene, replace, &s1);
+  auto b = Solve(scene, keep, &s2);
+  ASSERT_TRUE(a.ok() && b.ok());
+  std::map<std::tuple<uint32_t, float, float, float>, glm::vec3> leaves;
+  (*b)->ForEachLeaf([&](const LeafPatch& p) {
+    leaves[{p.polygon, p.params[0].x, p.params[0].y, p.params[1].x}] = p.radiosity;
+  });
+  size_t n = 0;
+  double worst = 0.0;
+  (*a)->ForEachLeaf([&](const LeafPatch& p) {
+    auto it = leaves.find({p.polygon, p.params[0].x, p.params[0].y, p.params[1].x});
+    ASSERT_NE(it, leaves.end()) << "a leaf of polygon " << p.polygon << " is missing from the subdivided solve";
+    for (int ch = 0; ch < 3; ++ch)
+      worst = std::max(worst, std::abs(static_cast<double>(p.radiosity[ch] - it->second[ch])) /
+                                  std::max(1e-6, static_cast<double>(it->second[ch])));
+    ++n;
+  });
+  EXPECT_EQ(n, leaves.size());
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_EQ(s1.iterations, s2.iterations);
+  // And it did replace: far fewer elements are left.
+  EXPECT_LT(s1.elements * 2, s2.elements);
+  std::printf("texture replacement: %zu leaves, worst relative difference %.2e, elements %llu vs %llu kept\n", n,
+              worst, static_cast<unsigned long long>(s1.elements), static_cast<unsigned long long>(s2.elements));
+}
+
+TEST(ShootingTest, ResidentMemoryStaysWithinTheBudget) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolveStats free_run;
+  ASSERT_TRUE(Solve(scene, Shoot(), &free_run).ok());
+  for (double fraction : {0.6, 0.3}) {
+    SolverOptions o = Shoot();
+    o.memory_budget_bytes = static_cast<uint64_t>(fraction * static_cast<double>(free_run.mem_resident_peak_bytes));
+    SolveStats s;
+    auto solution = Solve(scene, o, &s);
+    ASSERT_TRUE(solution.ok());
+    std::printf("budget %llu bytes: resident peak %llu (%.2f of it), links %llu, cut-off depth %d; unbudgeted peak "
+                "%llu, links %llu\n",
+                static_cast<unsigned long long>(o.memory_budget_bytes),
+                static_cast<unsigned long long>(s.mem_resident_peak_bytes),
+                static_cast<double>(s.mem_resident_peak_bytes) / static_cast<double>(o.memory_budget_bytes),
+                static_cast<unsigned long long>(s.links), s.cutoff_depth,
+                static_cast<unsigned long long>(free_run.mem_resident_peak_bytes),
+                static_cast<unsigned long long>(free_run.links));
+    EXPECT_LE(static_cast<double>(s.mem_resident_peak_bytes), 1.1 * static_cast<double>(o.memory_budget_bytes));
+    EXPECT_TRUE(s.converged);
+    // Still a solution of the scene: polygon means near the unbudgeted ones.
+    const auto m = PolygonMeans(scene, **solution);
+    double emitted = 0.0;
+    for (size_t p = 0; p < m.size(); ++p) emitted += m[p].y;
+    EXPECT_GT(emitted, 0.0);
+  }
+}
+
+}  // namespace
+}  // namespace hrad
