@@ -36,11 +36,13 @@ double EmittedPower(const Scene& scene) {
   return std::max(power.x, std::max(power.y, power.z));
 }
 
-// Per live element: the node, its cached area, its texture node and its
-// reference count.
+// Per live element: the node and its cached area; per subdivided element
+// also its texture node and reference count.
 constexpr size_t kElementBytes = sizeof(ElementNode) + sizeof(float) + 2 * sizeof(uint32_t);
+constexpr size_t kPolygonElementBytes = sizeof(ElementNode) + sizeof(float);
 // Per link slot: the link and its two bytes of traversal state.
 constexpr size_t kLinkBytes = sizeof(HierLink) + 2;
+constexpr size_t kCacheSlotBytes = 16;
 
 }  // namespace
 
@@ -49,7 +51,9 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
       options_(options),
       hierarchy_(scene, HierarchyOptions{.seed = options.seed}),
       transfer_(hierarchy_, &visibility, MakeTransferOptions(options)),
-      textures_(hierarchy_) {
+      textures_(hierarchy_),
+      cache_(options.memory_budget_bytes > 0 ? options.memory_budget_bytes / 8 / kCacheSlotBytes
+                                             : size_t{1} << 20) {
   if (options.threads > 0) own_pool_ = std::make_unique<ThreadPool>(options.threads);
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
   emitted_power_ = EmittedPower(scene);
@@ -61,9 +65,7 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
     min_area_ = 1e-4 * diag * diag;
   }
   const size_t n = hierarchy_.element_count();
-  element_texture_.resize(n);
-  for (uint32_t e = 0; e < n; ++e) element_texture_[e] = e;  // polygon p's root texture node is p
-  refs_.assign(n, 0);
+  polygons_ = static_cast<uint32_t>(n);
   // Unshot = radiosity = emission at the polygons, pulled up the clusters.
   const size_t nc = hierarchy_.cluster_count();
   cluster_b_.assign(nc, glm::vec3(0.f));
@@ -85,13 +87,16 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
 // ---- memory ----------------------------------------------------------------
 
 size_t ShootingSolver::ResidentBytes() const {
-  return links_.live() * kLinkBytes + hierarchy_.live_element_count() * kElementBytes +
+  return links_.live() * kLinkBytes + cache_.bytes() + polygons_ * kPolygonElementBytes +
+         (hierarchy_.live_element_count() - polygons_) * kElementBytes +
          textures_.node_count() * RadiosityTextures::kBytesPerNode;
 }
 
 void ShootingSolver::NoteResident() { resident_peak_ = std::max(resident_peak_, ResidentBytes()); }
 
-size_t ShootingSolver::links_bytes() const { return links_.bytes() + visit_.capacity() + kept_.capacity(); }
+size_t ShootingSolver::links_bytes() const {
+  return links_.bytes() + visit_.capacity() + kept_.capacity() + cache_.bytes();
+}
 
 size_t ShootingSolver::hierarchy_bytes() const {
   return hierarchy_.element_bytes() + (element_texture_.capacity() + refs_.capacity()) * sizeof(uint32_t) +
@@ -104,8 +109,9 @@ void ShootingSolver::EstimateCutoff() {
   // The deepest level whose links, with all the levels above, fit in what
   // the budget leaves after the hierarchy (a tenth kept for the links used
   // on the fly during the traversal), from the demand measured last time.
-  const size_t hierarchy = ResidentBytes() - links_.live() * kLinkBytes;
-  const double room = 0.9 * static_cast<double>(options_.memory_budget_bytes) - static_cast<double>(hierarchy);
+  const size_t hierarchy = ResidentBytes() - links_.live() * kLinkBytes - cache_.bytes();
+  const double fixed = static_cast<double>(cache_.bytes());
+  const double room = 0.9 * static_cast<double>(options_.memory_budget_bytes) - static_cast<double>(hierarchy) - fixed;
   double used = 0.0;
   cutoff_ = 0;
   for (size_t d = 0; d < last_demand_.size(); ++d) {
@@ -122,8 +128,13 @@ bool ShootingSolver::IsSource(NodeId node) const {
   return !node.is_cluster() && scene_.MaterialOf(hierarchy_.element(node.index()).polygon).IsEmitter();
 }
 
+void ShootingSolver::Reference(NodeId node, int change) {
+  if (node.is_cluster() || node.index() < polygons_) return;  // input polygons are never collapsed
+  refs_[node.index() - polygons_] += static_cast<uint32_t>(change);
+}
+
 glm::vec3 ShootingSolver::Unshot(NodeId node) const {
-  return node.is_cluster() ? cluster_u_[node.index()] : textures_.unshot(element_texture_[node.index()]);
+  return node.is_cluster() ? cluster_u_[node.index()] : textures_.unshot(TextureOf(node.index()));
 }
 
 bool ShootingSolver::Splittable(NodeId node) const {
@@ -149,13 +160,13 @@ void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
   uint32_t first = hierarchy_.element(e).first_child;
   if (first == kNoChild) {
     first = hierarchy_.Subdivide(e);
-    if (element_texture_.size() < hierarchy_.element_count()) {
-      element_texture_.resize(hierarchy_.element_count());
-      refs_.resize(hierarchy_.element_count(), 0);
+    if (element_texture_.size() < hierarchy_.element_count() - polygons_) {
+      element_texture_.resize(hierarchy_.element_count() - polygons_);
+      refs_.resize(hierarchy_.element_count() - polygons_, 0);
     }
     // The texture always contains the element subtree: split it where the
     // elements now go deeper than it ever did.
-    const uint32_t t = element_texture_[e];
+    const uint32_t t = TextureOf(e);
     if (textures_.IsLeaf(t)) {
       std::array<float, 4> areas;
       for (uint32_t k = 0; k < 4; ++k) areas[k] = hierarchy_.Area(first + k);
@@ -163,8 +174,8 @@ void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
     }
     const uint32_t tc = textures_.first_child(t);
     for (uint32_t k = 0; k < 4; ++k) {
-      element_texture_[first + k] = tc + k;
-      HRAD_CHECK(refs_[first + k] == 0);
+      element_texture_[first + k - polygons_] = tc + k;
+      HRAD_CHECK(refs_[first + k - polygons_] == 0);
     }
     NoteResident();
   }
@@ -181,8 +192,8 @@ uint32_t ShootingSolver::NewLink(const HierLink& link) {
   }
   visit_[id] = kNotVisited;
   kept_[id] = 0;
-  if (!link.receiver.is_cluster()) ++refs_[link.receiver.index()];
-  if (!link.emitter.is_cluster() && link.emitter != link.receiver) ++refs_[link.emitter.index()];
+  Reference(link.receiver, +1);
+  if (link.emitter != link.receiver) Reference(link.emitter, +1);
   NoteResident();
   return id;
 }
@@ -200,8 +211,8 @@ void ShootingSolver::FreeChildren(uint32_t id) {
 void ShootingSolver::FreeLink(uint32_t id) {
   FreeChildren(id);
   const HierLink& l = links_[id];
-  if (!l.receiver.is_cluster()) --refs_[l.receiver.index()];
-  if (!l.emitter.is_cluster() && l.emitter != l.receiver) --refs_[l.emitter.index()];
+  Reference(l.receiver, -1);
+  if (l.emitter != l.receiver) Reference(l.emitter, -1);
   links_.Free(id);
 }
 
@@ -292,13 +303,29 @@ void ShootingSolver::Expand(uint32_t id, Step step, std::vector<std::pair<uint32
   links_[id].first_child = ids.empty() ? kNoLink : ids[0];
 }
 
+uint64_t ShootingSolver::NodeKey(NodeId n) const {
+  return n.is_cluster() ? static_cast<uint64_t>(n.raw()) : hierarchy_.PlaceKey(n.index());
+}
+
 void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   if (fresh.empty()) return;
+  // Reciprocity first: the other direction may have been evaluated.
+  std::vector<uint32_t> todo;
+  for (uint32_t id : fresh) {
+    HierLink& l = links_[id];
+    if (auto c = cache_.Find(NodeKey(l.emitter), NodeKey(l.receiver))) {
+      l.unoccluded = c->unoccluded * EffectiveArea(hierarchy_, l.emitter) / EffectiveArea(hierarchy_, l.receiver);
+      l.visibility = c->visibility;
+      l.set_must_refine(c->must_refine);
+    } else {
+      todo.push_back(id);
+    }
+  }
   std::atomic<uint64_t> rays{0};
   auto body = [&](size_t begin, size_t end) {
     uint64_t local = 0;
     for (size_t i = begin; i < end; ++i) {
-      HierLink& l = links_[fresh[i]];
+      HierLink& l = links_[todo[i]];
       const Transfer t = transfer_.Evaluate(l.receiver, l.emitter);
       l.unoccluded = t.unoccluded;
       l.visibility = t.visibility;
@@ -308,10 +335,14 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     rays += local;
   };
   // Small batches (the four children of one link) are not worth a hand-off.
-  if (fresh.size() < 8) {
-    body(0, fresh.size());
+  if (todo.size() < 8) {
+    body(0, todo.size());
   } else {
-    pool_->ParallelFor(fresh.size(), 2, body);
+    pool_->ParallelFor(todo.size(), 2, body);
+  }
+  for (uint32_t id : todo) {
+    const HierLink& l = links_[id];
+    cache_.Store(NodeKey(l.receiver), NodeKey(l.emitter), {l.unoccluded, l.visibility, l.must_refine()});
   }
   rays_ += rays.load();
   fresh.clear();
@@ -486,7 +517,7 @@ bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3
   Gathered g;
   Arrive(NodeId::Element(e), work, down, g);
   const glm::vec3 h = inherited + g.h;
-  const uint32_t t = element_texture_[e];
+  const uint32_t t = TextureOf(e);
   bool referenced = false;
   if (hierarchy_.IsLeaf(e)) {
     // Reflect: the whole texture below the leaf gains the same radiosity.
@@ -500,7 +531,7 @@ bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3
     float area = 0.f;
     for (uint32_t k = 0; k < 4; ++k) {
       referenced = ShootElement(first + k, down[k], h) || referenced;
-      const uint32_t tk = element_texture_[first + k];
+      const uint32_t tk = TextureOf(first + k);
       b += textures_.area(tk) * textures_.radiosity(tk);
       u += textures_.area(tk) * textures_.next_unshot(tk);
       area += textures_.area(tk);
@@ -510,11 +541,11 @@ bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3
     if (!referenced && options_.texture_replacement) hierarchy_.Collapse(e);
   }
   Finalize(work);
-  return referenced || refs_[e] > 0;
+  return referenced || Referenced(e);
 }
 
 bool ShootingSolver::CollapseUnreferenced(uint32_t e) {
-  bool referenced = refs_[e] > 0;
+  bool referenced = Referenced(e);
   const uint32_t first = hierarchy_.element(e).first_child;
   if (first == kNoChild) return referenced;
   bool below = false;
@@ -605,8 +636,11 @@ std::string ShootingSolver::CheckLinkHierarchy() const {
     if (!node_ok(l.receiver) || !node_ok(l.emitter)) return "link " + std::to_string(id) + " names no node";
     if (iteration_ >= 1 && id != root_link_ && IsSource(l.emitter))
       return "link " + std::to_string(id) + " from a source is stored";
-    if (!l.receiver.is_cluster()) ++refs[l.receiver.index()];
-    if (!l.emitter.is_cluster() && l.emitter != l.receiver) ++refs[l.emitter.index()];
+    auto count = [&](NodeId n) {
+      if (!n.is_cluster() && n.index() >= polygons_) ++refs[n.index() - polygons_];
+    };
+    count(l.receiver);
+    if (l.emitter != l.receiver) count(l.emitter);
     for (uint32_t c = l.first_child; c != kNoLink; c = links_[c].next_sibling()) {
       if (c >= links_.slot_count() || links_.is_free(c)) return "link " + std::to_string(id) + " has a freed child";
       const HierLink& k = links_[c];
@@ -630,7 +664,7 @@ std::string ShootingSolver::CheckLinkHierarchy() const {
   if (reached != links_.live())
     return std::to_string(links_.live() - reached) + " live links are not reachable from the root";
   for (size_t e = 0; e < refs.size(); ++e)
-    if (refs[e] != refs_[e]) return "element " + std::to_string(e) + " reference count is wrong";
+    if (refs[e] != refs_[e]) return "element " + std::to_string(e + polygons_) + " reference count is wrong";
   return "";
 }
 

@@ -32,6 +32,7 @@
 #include "solver/radiosity_state.h"
 #include "transport/link_hierarchy.h"
 #include "transport/transfer.h"
+#include "transport/transfer_cache.h"
 #include "util/parallel.h"
 #include "visibility/visibility.h"
 
@@ -62,7 +63,8 @@ class ShootingSolver {
   // parent, element reference counts matching the links. "" or the fault.
   std::string CheckLinkHierarchy() const;
 
-  // Bytes, exactly accounted: links (the pool and its per-slot state),
+  // Bytes, exactly accounted: links (the pool, its per-slot state and the
+  // transfer cache),
   // the element hierarchy (elements and the solver's per-element arrays)
   // and the textures; capacities.
   size_t links_bytes() const;
@@ -98,6 +100,7 @@ class ShootingSolver {
   // of the link's receiver (-1 for an emitter split).
   void Expand(uint32_t id, Step step, std::vector<std::pair<uint32_t, int>>& out, std::vector<uint32_t>& fresh);
   void EvaluateFresh(std::vector<uint32_t>& fresh);
+  uint64_t NodeKey(NodeId n) const;  // for the transfer cache
   void Arrive(NodeId receiver, std::vector<Item>& work, std::vector<std::vector<Item>>& down, Gathered& g);
   void GatherLink(const HierLink& link, Gathered& g) const;
   void Finalize(const std::vector<Item>& work);
@@ -116,6 +119,9 @@ class ShootingSolver {
   bool Splittable(NodeId node) const;
   bool IsSource(NodeId node) const;
   glm::vec3 Unshot(NodeId node) const;
+  uint32_t TextureOf(uint32_t e) const { return e < polygons_ ? e : element_texture_[e - polygons_]; }
+  bool Referenced(uint32_t e) const { return e >= polygons_ && refs_[e - polygons_] > 0; }
+  void Reference(NodeId node, int change);  // counts links naming a subdivided element
   void NoteResident();
   void EstimateCutoff();
 
@@ -127,10 +133,14 @@ class ShootingSolver {
   TransferEvaluator transfer_;
   RadiosityTextures textures_;
   LinkPool links_;
+  TransferCache cache_;  // reciprocity across the traversal; its bytes are the budget's
   uint32_t root_link_ = kNoLink;
   std::vector<uint8_t> visit_, kept_;      // per link slot, during an iteration
-  std::vector<uint32_t> element_texture_;  // per element slot: its texture node
-  std::vector<uint32_t> refs_;             // per element slot: links naming it
+  // Per element slot past the input polygons (polygon p is element p and
+  // texture node p): its texture node, and how many links name it.
+  uint32_t polygons_ = 0;
+  std::vector<uint32_t> element_texture_;
+  std::vector<uint32_t> refs_;
   std::vector<glm::vec3> cluster_b_, cluster_u_, cluster_next_u_;
   int iteration_ = 0;
   double epsilon_watts_ = 0.0;

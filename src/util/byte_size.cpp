@@ -19,7 +19,7 @@ Expected<uint64_t> ParseByteSize(std::string_view text) {
   if (ec != std::errc() || end != text.data() + i)
     return Status::InvalidInput("memory size " + quoted + ": not a number");
   std::string unit;
-  for (char c : text.substr(i)) unit += c == 'i' ? 'i' : static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  for (char c : text.substr(i)) unit += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   double scale = 0.0;
   if (unit.empty() || unit == "B") scale = 1.0;
   else if (unit == "K" || unit == "KIB") scale = 1024.0;

@@ -10,7 +10,7 @@ namespace hrad {
 
 // A number (decimal point allowed) and an optional unit: B; KiB MiB GiB TiB
 // (powers of 1024, also written K M G T); KB MB GB TB (powers of 1000).
-// Case-insensitive but for the i. Errors (kInvalidInput) name the text.
+// Case-insensitive. Errors (kInvalidInput) name the text.
 Expected<uint64_t> ParseByteSize(std::string_view text);
 
 }  // namespace hrad

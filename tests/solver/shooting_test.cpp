@@ -183,29 +183,32 @@ TEST(ShootingTest, TextureReplacementGivesTheSubdividedSolution) {
 TEST(ShootingTest, ResidentMemoryStaysWithinTheBudget) {
   Scene scene = MakeCornellBox();
   ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolverOptions unlimited = Shoot();
+  unlimited.memory_budget_bytes = 1ull << 30;  // a budget that never binds, same cache share of it
   SolveStats free_run;
-  ASSERT_TRUE(Solve(scene, Shoot(), &free_run).ok());
-  for (double fraction : {0.6, 0.3}) {
+  ASSERT_TRUE(Solve(scene, unlimited, &free_run).ok());
+  EXPECT_EQ(free_run.cutoff_depth, -1);
+  for (uint64_t budget : {uint64_t{400'000}, uint64_t{200'000}}) {
     SolverOptions o = Shoot();
-    o.memory_budget_bytes = static_cast<uint64_t>(fraction * static_cast<double>(free_run.mem_resident_peak_bytes));
+    o.memory_budget_bytes = budget;
     SolveStats s;
     auto solution = Solve(scene, o, &s);
     ASSERT_TRUE(solution.ok());
-    std::printf("budget %llu bytes: resident peak %llu (%.2f of it), links %llu, cut-off depth %d; unbudgeted peak "
-                "%llu, links %llu\n",
-                static_cast<unsigned long long>(o.memory_budget_bytes),
-                static_cast<unsigned long long>(s.mem_resident_peak_bytes),
-                static_cast<double>(s.mem_resident_peak_bytes) / static_cast<double>(o.memory_budget_bytes),
-                static_cast<unsigned long long>(s.links), s.cutoff_depth,
-                static_cast<unsigned long long>(free_run.mem_resident_peak_bytes),
-                static_cast<unsigned long long>(free_run.links));
-    EXPECT_LE(static_cast<double>(s.mem_resident_peak_bytes), 1.1 * static_cast<double>(o.memory_budget_bytes));
+    std::printf("budget %llu bytes: resident peak %llu (%.2f of it), links %llu, cut-off depth %d, %d iterations\n",
+                static_cast<unsigned long long>(budget), static_cast<unsigned long long>(s.mem_resident_peak_bytes),
+                static_cast<double>(s.mem_resident_peak_bytes) / static_cast<double>(budget),
+                static_cast<unsigned long long>(s.links), s.cutoff_depth, s.iterations);
+    EXPECT_LE(static_cast<double>(s.mem_resident_peak_bytes), 1.1 * static_cast<double>(budget));
+    EXPECT_GE(s.cutoff_depth, 0);  // the cut-off was used
     EXPECT_TRUE(s.converged);
-    // Still a solution of the scene: polygon means near the unbudgeted ones.
+    // Still the scene's light: polygon means near the unbudgeted ones.
     const auto m = PolygonMeans(scene, **solution);
-    double emitted = 0.0;
-    for (size_t p = 0; p < m.size(); ++p) emitted += m[p].y;
-    EXPECT_GT(emitted, 0.0);
+    SolveStats unused;
+    auto reference = Solve(scene, unlimited, &unused);
+    const auto r = PolygonMeans(scene, **reference);
+    double total = 0.0, total_ref = 0.0;
+    for (size_t p = 0; p < m.size(); ++p) total += m[p].y, total_ref += r[p].y;
+    EXPECT_NEAR(total / total_ref, 1.0, 0.1);
   }
 }
 

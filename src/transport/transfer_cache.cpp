@@ -1,0 +1,42 @@
+#include "transport/transfer_cache.h"
+
+#include <cmath>
+
+namespace hrad {
+
+TransferCache::TransferCache(size_t slots) {
+  if (slots == 0) return;
+  size_t n = 1;
+  while (n * 2 <= slots) n *= 2;
+  slots_.resize(n);
+  mask_ = n - 1;
+}
+
+uint64_t TransferCache::Key(uint64_t r, uint64_t e) {
+  // splitmix64 of an ordered combination; 0 is kept for empty slots.
+  uint64_t z = r * 0x9E3779B97F4A7C15ull + (e ^ (e >> 29)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return z == 0 ? 1 : z;
+}
+
+std::optional<CachedTransfer> TransferCache::Find(uint64_t receiver_key, uint64_t emitter_key) const {
+  if (slots_.empty()) return std::nullopt;
+  const uint64_t k = Key(receiver_key, emitter_key);
+  const Slot& s = slots_[k & mask_];
+  if (s.key != k) return std::nullopt;
+  ++hits_;
+  return CachedTransfer{s.unoccluded, std::abs(s.visibility), std::signbit(s.visibility)};
+}
+
+void TransferCache::Store(uint64_t receiver_key, uint64_t emitter_key, const CachedTransfer& t) {
+  if (slots_.empty()) return;
+  const uint64_t k = Key(receiver_key, emitter_key);
+  Slot& s = slots_[k & mask_];
+  s.key = k;
+  s.unoccluded = t.unoccluded;
+  s.visibility = t.must_refine ? -t.visibility : t.visibility;
+}
+
+}  // namespace hrad
