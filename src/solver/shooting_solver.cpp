@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <unordered_map>
 
 #include <glm/geometric.hpp>
 
@@ -309,15 +310,29 @@ uint64_t ShootingSolver::NodeKey(NodeId n) const {
 
 void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   if (fresh.empty()) return;
-  // Reciprocity first: the other direction may have been evaluated.
+  // The cache first: the same link evaluated before and not stored (below
+  // the cut-off, or from a source), or the other direction (reciprocity);
+  // then the other direction in this batch (a self-link's split makes both
+  // directions of every pair of children at once).
   std::vector<uint32_t> todo;
+  std::vector<std::pair<uint32_t, uint32_t>> mirrored;  // (link, the link it reverses)
+  std::unordered_map<uint64_t, uint32_t> batch;          // pair key -> link, for the batch
+  auto pair_key = [](uint64_t r, uint64_t e) { return r * 0x9E3779B97F4A7C15ull ^ (e + 0x632BE59BD9B4E019ull); };
   for (uint32_t id : fresh) {
     HierLink& l = links_[id];
-    if (auto c = cache_.Find(NodeKey(l.emitter), NodeKey(l.receiver))) {
+    const uint64_t kr = NodeKey(l.receiver), ke = NodeKey(l.emitter);
+    if (auto same = cache_.Find(kr, ke)) {
+      l.unoccluded = same->unoccluded;
+      l.visibility = same->visibility;
+      l.set_must_refine(same->must_refine);
+    } else if (auto c = cache_.Find(ke, kr)) {
       l.unoccluded = c->unoccluded * EffectiveArea(hierarchy_, l.emitter) / EffectiveArea(hierarchy_, l.receiver);
       l.visibility = c->visibility;
       l.set_must_refine(c->must_refine);
+    } else if (auto it = batch.find(pair_key(ke, kr)); it != batch.end()) {
+      mirrored.push_back({id, it->second});
     } else {
+      batch.emplace(pair_key(kr, ke), id);
       todo.push_back(id);
     }
   }
@@ -339,6 +354,13 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     body(0, todo.size());
   } else {
     pool_->ParallelFor(todo.size(), 2, body);
+  }
+  for (const auto& [id, other] : mirrored) {
+    HierLink& l = links_[id];
+    const HierLink& o = links_[other];
+    l.unoccluded = o.unoccluded * EffectiveArea(hierarchy_, l.emitter) / EffectiveArea(hierarchy_, l.receiver);
+    l.visibility = o.visibility;
+    l.set_must_refine(o.must_refine());
   }
   for (uint32_t id : todo) {
     const HierLink& l = links_[id];

@@ -1,9 +1,11 @@
-// A bounded, lossy cache of directed transfers, for reciprocity: the
-// shooting solver's links are directed, and a pair of nodes that exchange
-// light both ways is refined twice, at two places of the traversal far
-// apart. The second evaluation (the form factor's contour integral and the
-// visibility rays, 80% of a hall's solve) is replaced by the first one's
-// through reciprocity, A'_r K_rs = A'_s K_sr, when the first is still here.
+// A bounded, lossy cache of directed transfers. The shooting solver
+// evaluates a link again (the form factor's contour integral and the
+// visibility rays, 80% of a hall's solve) when it was not stored: below the
+// memory cut-off, or from a source, every iteration; and its links are
+// directed, so a pair of nodes that exchange light both ways is evaluated
+// twice, at two places of the traversal far apart. Either is answered here
+// when the first evaluation is still in the cache (the reverse through
+// reciprocity, A'_r K_rs = A'_s K_sr).
 //
 // Direct-mapped: a slot per hash of the pair, overwritten on collision, so
 // its memory is fixed (16 bytes a slot) and counted against the budget.
