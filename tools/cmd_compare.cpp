@@ -77,7 +77,8 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
   if (!visibility.ok()) return ReportError(visibility.status());
   glm::vec3 lo(INFINITY), hi(-INFINITY);
   for (const glm::vec3& p : lit->positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
-  const float delta = 1e-4f * glm::length(hi - lo);
+  // A millimetre in a 50 m hall: below the thinnest objects, above float precision.
+  const float delta = 2e-5f * glm::length(hi - lo);
   // Each reference point onto the lit surface: along its normal, from just
   // in front, then from just behind.
   std::vector<Ray> rays;
@@ -90,10 +91,15 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
   std::vector<ComparedPoint> points;
   size_t missed = 0;
   for (size_t i = 0; i < ref->samples.size(); ++i) {
-    const Hit& h = hits[2 * i].hit() ? hits[2 * i] : hits[2 * i + 1];
     const ReferenceSample& s = ref->samples[i];
-    // On a lit polygon facing the same way (a coincident plane of another scene does not count).
-    if (!h.hit() || !(glm::dot(PolygonNormal(*lit, h.polygon), s.normal) > 0.99f)) {
+    // On a lit polygon facing the same way (a coincident plane of another
+    // scene does not count), from the front, else from behind: near a thin
+    // object the front ray may meet the other side's face first.
+    auto on_lit = [&](const Hit& x) {
+      return x.hit() && glm::dot(PolygonNormal(*lit, x.polygon), s.normal) > 0.99f;
+    };
+    const Hit& h = on_lit(hits[2 * i]) ? hits[2 * i] : hits[2 * i + 1];
+    if (!on_lit(h)) {
       ++missed;
       continue;
     }

@@ -37,12 +37,12 @@ double EmittedPower(const Scene& scene) {
   return std::max(power.x, std::max(power.y, power.z));
 }
 
-// Per live element: the node and its cached area; per subdivided element
-// also its texture node and reference count.
+// Per subdivided element: the node, its cached area, its texture node and
+// its reference count.
 constexpr size_t kElementBytes = sizeof(ElementNode) + sizeof(float) + 2 * sizeof(uint32_t);
-constexpr size_t kPolygonElementBytes = sizeof(ElementNode) + sizeof(float);
-// Per link slot: the link and its two bytes of traversal state.
-constexpr size_t kLinkBytes = sizeof(HierLink) + 2;
+// Per link slot: the link, its free-list entry and flag, and its two bytes
+// of traversal state.
+constexpr size_t kLinkBytes = sizeof(HierLink) + sizeof(uint32_t) + 3;
 constexpr size_t kCacheSlotBytes = 16;
 
 }  // namespace
@@ -87,11 +87,7 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
 
 // ---- memory ----------------------------------------------------------------
 
-size_t ShootingSolver::ResidentBytes() const {
-  return links_.live() * kLinkBytes + cache_.bytes() + polygons_ * kPolygonElementBytes +
-         (hierarchy_.live_element_count() - polygons_) * kElementBytes +
-         textures_.node_count() * RadiosityTextures::kBytesPerNode;
-}
+size_t ShootingSolver::ResidentBytes() const { return links_bytes() + hierarchy_bytes(); }
 
 void ShootingSolver::NoteResident() { resident_peak_ = std::max(resident_peak_, ResidentBytes()); }
 
@@ -110,7 +106,7 @@ void ShootingSolver::EstimateCutoff() {
   // The deepest level whose links, with all the levels above, fit in what
   // the budget leaves after the hierarchy (a tenth kept for the links used
   // on the fly during the traversal), from the demand measured last time.
-  const size_t hierarchy = ResidentBytes() - links_.live() * kLinkBytes - cache_.bytes();
+  const size_t hierarchy = hierarchy_bytes();
   const double fixed = static_cast<double>(cache_.bytes());
   const double room = 0.9 * static_cast<double>(options_.memory_budget_bytes) - static_cast<double>(hierarchy) - fixed;
   double used = 0.0;
@@ -162,6 +158,11 @@ void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
   if (first == kNoChild) {
     first = hierarchy_.Subdivide(e);
     if (element_texture_.size() < hierarchy_.element_count() - polygons_) {
+      const size_t n = hierarchy_.element_count() - polygons_;
+      if (n > element_texture_.capacity()) {  // by an eighth, as the pools
+        element_texture_.reserve(n + n / 8 + 64);
+        refs_.reserve(n + n / 8 + 64);
+      }
       element_texture_.resize(hierarchy_.element_count() - polygons_);
       refs_.resize(hierarchy_.element_count() - polygons_, 0);
     }
@@ -188,6 +189,7 @@ void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
 uint32_t ShootingSolver::NewLink(const HierLink& link) {
   const uint32_t id = links_.Allocate(link);
   if (visit_.size() < links_.slot_count()) {
+    if (visit_.capacity() < links_.capacity()) visit_.reserve(links_.capacity()), kept_.reserve(links_.capacity());
     visit_.resize(links_.slot_count(), kNotVisited);
     kept_.resize(links_.slot_count(), 0);
   }

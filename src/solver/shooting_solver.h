@@ -71,7 +71,8 @@ class ShootingSolver {
   size_t hierarchy_bytes() const;
   size_t texture_bytes() const { return textures_.bytes(); }
   size_t cluster_state_bytes() const { return 3 * cluster_b_.capacity() * sizeof(glm::vec3); }
-  // What the budget holds: live links, live elements and texture nodes.
+  // What the budget holds: the bytes allocated for links (with the cache),
+  // elements and textures, i.e. links_bytes() + hierarchy_bytes().
   size_t ResidentBytes() const;
   size_t resident_peak_bytes() const { return resident_peak_; }
 

@@ -17,6 +17,7 @@ uint32_t LinkPool::Allocate(const HierLink& link) {
     const size_t cap = links_.capacity() + links_.capacity() / 8 + 256;
     links_.reserve(cap);
     free_flag_.reserve(cap);
+    free_.reserve(cap);  // in step: every slot may be freed
   }
   links_.push_back(link);
   free_flag_.push_back(0);

@@ -44,13 +44,15 @@ static_assert(sizeof(HierLink) == 24, "links are the solver's bulk: keep them sm
 
 class LinkPool {
  public:
-  // Returns the new link's id (a freed slot first). Grows by an eighth.
+  // Returns the new link's id (a freed slot first). Grows by an eighth,
+  // all its arrays in step (the capacity is what a budget holds).
   uint32_t Allocate(const HierLink& link);
   void Free(uint32_t id);
   HierLink& operator[](uint32_t id) { return links_[id]; }
   const HierLink& operator[](uint32_t id) const { return links_[id]; }
   bool is_free(uint32_t id) const { return free_flag_[id] != 0; }
   size_t slot_count() const { return links_.size(); }  // ids are below this
+  size_t capacity() const { return links_.capacity(); }
   size_t live() const { return links_.size() - free_.size(); }
   size_t bytes() const {
     return links_.capacity() * sizeof(HierLink) + free_.capacity() * sizeof(uint32_t) + free_flag_.capacity();

@@ -113,7 +113,7 @@ TEST(ShootingTest, LinkHierarchyInvariantsHoldAfterEveryIteration) {
   ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
   auto visibility = Visibility::Build(scene);
   ASSERT_TRUE(visibility.ok());
-  for (uint64_t budget : {uint64_t{0}, uint64_t{150'000}}) {
+  for (uint64_t budget : {uint64_t{0}, uint64_t{350'000}}) {
     SolverOptions o = Shoot();
     o.memory_budget_bytes = budget;
     ShootingSolver solver(scene, **visibility, o);
