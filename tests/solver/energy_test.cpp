@@ -153,14 +153,25 @@ TEST(EnergyTest, FloatingOccluderKeepsTheBalance) {
   scene.AddQuad(v[2], v[6], v[7], v[3], white);
   scene.AddQuad(v[3], v[7], v[4], v[0], white);
   ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
-  SolverOptions options;
-  options.tolerance = 1e-4;
-  options.visibility_samples = 16;
-  auto solution = Solve(scene, options);
-  ASSERT_TRUE(solution.ok()) << solution.status().message();
-  ExpectSane(**solution);
-  const Power p_out = Balance(scene, **solution);
-  for (int c = 0; c < 3; ++c) EXPECT_NEAR(p_out.absorbed[c] / p_out.emitted[c], 1.0, 0.01) << "channel " << c;
+  // The balance holds in expectation over the visibility rays; one seed's
+  // 16 rays per link leave it within about 1.5% (seeds 1-6: 0.979 to 1.012),
+  // so the mean over four seeds is held to 1% and each seed to 3%.
+  glm::dvec3 mean(0.0);
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    SolverOptions options;
+    options.tolerance = 1e-4;
+    options.visibility_samples = 16;
+    options.seed = seed;
+    auto solution = Solve(scene, options);
+    ASSERT_TRUE(solution.ok()) << solution.status().message();
+    ExpectSane(**solution);
+    const Power p_out = Balance(scene, **solution);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(p_out.absorbed[c] / p_out.emitted[c], 1.0, 0.03) << "channel " << c << " seed " << seed;
+      mean[c] += 0.25 * p_out.absorbed[c] / p_out.emitted[c];
+    }
+  }
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean[c], 1.0, 0.01) << "channel " << c;
 }
 
 // Direct light only (one iteration), with the boxes: what arrives on all
