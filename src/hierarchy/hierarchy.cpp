@@ -177,6 +177,15 @@ uint64_t Hierarchy::PlaceKey(uint32_t e) const {
   return Rng(k ^ bits(el.s)).Next();
 }
 
+void Hierarchy::PlacementParams(const ElementNode& el, bool quad, std::vector<glm::vec2>& out) {
+  if (quad) {
+    out = {{el.u, el.v}, {el.u + el.s, el.v}, {el.u + el.s, el.v + el.s}, {el.u, el.v + el.s}};
+    return;
+  }
+  const float d = (el.flags & ElementNode::kFlipped) ? -el.s : el.s;
+  out = {{el.u, el.v}, {el.u + d, el.v}, {el.u, el.v + d}};
+}
+
 int Hierarchy::PlacementCorners(const ElementNode& el, std::array<glm::vec3, 4>& out) const {
   if (scene_->IsQuad(el.polygon)) {
     out[0] = PointOnPolygon(el.polygon, el.u, el.v);

@@ -113,6 +113,9 @@ class Hierarchy {
   static ElementNode ChildPlacement(const ElementNode& parent, uint32_t k, bool quad);
   // Which child (0..3) of an element placed at `parent` holds parameter (u, v).
   static uint32_t ChildAt(const ElementNode& parent, bool quad, float u, float v);
+  // The corners' parameters of an element placed at `placement` (4 for a
+  // quad, 3 for a triangle), in Corners()' order.
+  static void PlacementParams(const ElementNode& placement, bool quad, std::vector<glm::vec2>& out);
   // Corners of an element given by its placement (3 or 4 of the array used).
   int PlacementCorners(const ElementNode& placement, std::array<glm::vec3, 4>& out) const;
   // A key of an element's place (polygon, u, v, s, flags), the same for

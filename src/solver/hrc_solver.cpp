@@ -8,36 +8,11 @@
 
 #include "geometry/polygon.h"
 #include "solver/leaf_correction.h"
+#include "solver/solver_common.h"
 #include "util/check.h"
 #include "util/parallel.h"
 
 namespace hrad {
-
-namespace {
-
-float MaxChannel(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
-
-TransferOptions MakeTransferOptions(const SolverOptions& o) {
-  TransferOptions t;
-  t.visibility_samples = o.visibility_samples;
-  t.seed = o.seed;
-  t.compute_variation = o.variation_tolerance > 0.0;
-  return t;
-}
-
-// Largest channel of the power the scene emits (W).
-double EmittedPower(const Scene& scene) {
-  glm::dvec3 power(0.0);
-  for (size_t p = 0; p < scene.polygon_count(); ++p) {
-    const Material& m = scene.MaterialOf(p);
-    if (!m.IsEmitter()) continue;
-    const std::array<glm::vec3, 4> c = scene.Corners(p);
-    power += glm::dvec3(m.emission) * geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
-  }
-  return std::max(power.x, std::max(power.y, power.z));
-}
-
-}  // namespace
 
 HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options)
     : scene_(scene),
@@ -47,12 +22,7 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
   if (options.threads > 0) own_pool_ = std::make_unique<ThreadPool>(options.threads);
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
   epsilon_watts_ = options.epsilon * EmittedPower(scene);
-  min_area_ = options.min_element_area;
-  if (min_area_ <= 0.0) {
-    const ClusterNode& root = hierarchy_.cluster(0);
-    const double diag = glm::length(glm::dvec3(root.hi) - glm::dvec3(root.lo));
-    min_area_ = 1e-4 * diag * diag;
-  }
+  min_area_ = MinElementArea(hierarchy_, options);
   // Initial radiosity: the emission, pulled up the (unsubdivided) hierarchy.
   state_.element_radiosity.resize(hierarchy_.element_count());
   state_.element_irradiance.assign(hierarchy_.element_count(), glm::vec3(0.f));

@@ -10,32 +10,12 @@
 #include <glm/geometric.hpp>
 
 #include "geometry/polygon.h"
+#include "solver/solver_common.h"
 #include "util/check.h"
 
 namespace hrad {
 
 namespace {
-
-float MaxChannel(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
-
-TransferOptions MakeTransferOptions(const SolverOptions& o) {
-  TransferOptions t;
-  t.visibility_samples = o.visibility_samples;
-  t.seed = o.seed;
-  return t;
-}
-
-double EmittedPower(const Scene& scene) {
-  glm::dvec3 power(0.0);
-  for (size_t p = 0; p < scene.polygon_count(); ++p) {
-    const Material& m = scene.MaterialOf(p);
-    if (!m.IsEmitter()) continue;
-    const std::array<glm::vec3, 4> c = scene.Corners(p);
-    power += glm::dvec3(m.emission) *
-             geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
-  }
-  return std::max(power.x, std::max(power.y, power.z));
-}
 
 // Per subdivided element: the node, its cached area, its texture node and
 // its reference count.
@@ -59,12 +39,7 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
   emitted_power_ = EmittedPower(scene);
   epsilon_watts_ = options.epsilon * emitted_power_;
-  min_area_ = options.min_element_area;
-  if (min_area_ <= 0.0) {
-    const ClusterNode& root = hierarchy_.cluster(0);
-    const double diag = glm::length(glm::dvec3(root.hi) - glm::dvec3(root.lo));
-    min_area_ = 1e-4 * diag * diag;
-  }
+  min_area_ = MinElementArea(hierarchy_, options);
   const size_t n = hierarchy_.element_count();
   polygons_ = static_cast<uint32_t>(n);
   // Unshot = radiosity = emission at the polygons, pulled up the clusters.

@@ -45,12 +45,7 @@ class HierarchySolution final : public Solution {
         const int n = hierarchy_.Corners(e, c);
         patch.polygon = p;
         patch.corners.assign(c.begin(), c.begin() + n);
-        const float d = (el.flags & ElementNode::kFlipped) ? -el.s : el.s;
-        if (n == 4) {
-          patch.params = {{el.u, el.v}, {el.u + el.s, el.v}, {el.u + el.s, el.v + el.s}, {el.u, el.v + el.s}};
-        } else {
-          patch.params = {{el.u, el.v}, {el.u + d, el.v}, {el.u, el.v + d}};
-        }
+        Hierarchy::PlacementParams(el, n == 4, patch.params);
         patch.radiosity = state_.element_radiosity[e];
         patch.irradiance = state_.element_irradiance[e];
         patch.area = hierarchy_.Area(e);

@@ -49,13 +49,7 @@ class TextureSolution final : public Solution {
         const int n = hierarchy_.PlacementCorners(place, c);
         patch.polygon = p;
         patch.corners.assign(c.begin(), c.begin() + n);
-        const float d = (place.flags & ElementNode::kFlipped) ? -place.s : place.s;
-        if (n == 4) {
-          patch.params = {{place.u, place.v}, {place.u + place.s, place.v}, {place.u + place.s, place.v + place.s},
-                          {place.u, place.v + place.s}};
-        } else {
-          patch.params = {{place.u, place.v}, {place.u + d, place.v}, {place.u, place.v + d}};
-        }
+        Hierarchy::PlacementParams(place, n == 4, patch.params);
         patch.radiosity = textures_.radiosity(t);
         // Irradiance is not kept (a temporary of the push): B = E + rho H.
         const glm::vec3 rho = m.reflectance;
