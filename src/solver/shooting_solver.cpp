@@ -411,7 +411,10 @@ bool ShootingSolver::Creatable(const HierLink& l, uint32_t depth) const {
   if (iteration_ == 1) return false;  // every transfer of the first shot is from a source
   if (IsEmpty(l) || IsSource(l.emitter)) return false;
   if (depth > cutoff_) return false;
-  return options_.memory_budget_bytes == 0 || ResidentBytes() <= options_.memory_budget_bytes;
+  // Live links, not the pool's capacity: a capacity grown by the links used
+  // on the fly stays after they are freed, and its free slots are reused.
+  const size_t live = links_.live() * kLinkBytes + cache_.bytes() + hierarchy_bytes();
+  return options_.memory_budget_bytes == 0 || live <= options_.memory_budget_bytes;
 }
 
 void ShootingSolver::Finalize(const std::vector<Item>& work) {
