@@ -330,8 +330,7 @@ void HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
     for (size_t e = 0; e < hierarchy_.element_count(); ++e)
       if (hierarchy_.IsLeaf(static_cast<uint32_t>(e))) b_max = std::max(b_max, MaxChannel(state_.element_radiosity[e]));
     // Remaining change: the last one extrapolated as a geometric series.
-    const double ratio = previous_delta > 0.0 ? delta / previous_delta : 1.0;
-    const double remaining = ratio < 1.0 ? delta * ratio / (1.0 - ratio) : HUGE_VAL;
+    const double remaining = GeometricRemainder(delta, previous_delta);
     const double residual = b_max > 0.f ? std::max(delta, remaining) / static_cast<double>(b_max) : 0.0;
     previous_delta = delta;
     stats.iterations = it;

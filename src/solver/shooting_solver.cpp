@@ -589,8 +589,7 @@ void ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
     Iterate();
     const double shot = reflected_power_;
     total += shot;
-    const double ratio = previous > 0.0 ? shot / previous : 1.0;
-    const double remaining = ratio < 1.0 ? shot * ratio / (1.0 - ratio) : HUGE_VAL;
+    const double remaining = GeometricRemainder(shot, previous);
     const double residual = total > 0.0 ? std::max(shot, remaining) / total : 0.0;
     previous = shot;
     stats.iterations = it;

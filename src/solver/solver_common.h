@@ -2,6 +2,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 
 #include <glm/vec3.hpp>
 
@@ -12,6 +13,15 @@
 namespace hrad {
 
 inline float MaxChannel(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
+
+// What is still to come after a change of `last` that followed one of
+// `previous`, if the changes fall geometrically (each iteration the last
+// reflected once more): last r / (1 - r), r = last / previous; infinite
+// while they do not fall.
+inline double GeometricRemainder(double last, double previous) {
+  const double ratio = previous > 0.0 ? last / previous : 1.0;
+  return ratio < 1.0 ? last * ratio / (1.0 - ratio) : HUGE_VAL;
+}
 
 // The transfer settings a solve's options ask for.
 TransferOptions MakeTransferOptions(const SolverOptions& options);
