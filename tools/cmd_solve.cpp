@@ -26,6 +26,7 @@ struct SolveArgs {
   std::string algorithm = "hrc";
   std::string gather = "jacobi";
   std::optional<std::string> memory;
+  std::optional<std::string> view, boxes_path;
   std::optional<std::string> stats_path, image_path, camera, output_path;
   SolverOptions options;
   RenderOptions render;
@@ -49,6 +50,8 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["mem_budget_bytes"] = s.mem_budget_bytes;
   j["mem_resident_peak_bytes"] = s.mem_resident_peak_bytes;
   j["cutoff_depth"] = s.cutoff_depth;
+  j["simplified_clusters"] = s.simplified_clusters;
+  j["simplified_polygons"] = s.simplified_polygons;
   j["mem_refine_peak_bytes"] = s.mem_refine_peak_bytes;
   j["peak_rss_bytes"] = s.peak_rss_bytes;
   j["iterations"] = s.iterations;
@@ -87,6 +90,8 @@ Status CheckOutputs(const SolveArgs& args) {
   };
   HRAD_RETURN_IF_ERROR(check(args.output_path, {".glb", ".gltf"}));
   HRAD_RETURN_IF_ERROR(check(args.image_path, {".png", ".pfm"}));
+  HRAD_RETURN_IF_ERROR(check(args.boxes_path, {".glb", ".gltf"}));
+  if (args.boxes_path && !args.view) return Status::InvalidInput("--boxes needs --view (the clusters it simplifies)");
   HRAD_RETURN_IF_ERROR(check(args.stats_path, {}));
   return Status::Ok();
 }
@@ -103,6 +108,20 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     Expected<uint64_t> bytes = ParseByteSize(*args.memory);
     if (!bytes.ok()) return ReportError(bytes.status());
     args.options.memory_budget_bytes = *bytes;
+  }
+
+  if (args.view) {
+    if (args.options.algorithm != Algorithm::kShoot)
+      return ReportError(Status::InvalidInput("--view needs --algorithm shoot (cluster simplification, doc/shooting.md)"));
+    const std::optional<std::string> spec = *args.view == "scene" ? std::nullopt : args.view;
+    Expected<Camera> view = ChooseCamera(*scene, args.scene, spec);
+    if (!view.ok()) {
+      std::string message = view.status().message();  // ParseCamera names --camera
+      if (message.rfind("--camera: ", 0) == 0) message.erase(0, 10);
+      return ReportError(Status::InvalidInput("--view '" + *args.view + "': " + message));
+    }
+    args.options.simplify_view = *view;
+    args.options.simplify_height = args.render.height;
   }
 
   // The number of iterations is not known in advance: a counter with the
@@ -129,6 +148,9 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   }
   if (args.output_path) {
     if (Status st = WriteLitScene(*scene, **solution, *args.output_path); !st.ok()) return ReportError(st);
+  }
+  if (args.boxes_path) {
+    if (Status st = WriteSimplifiedClusters(*scene, **solution, *args.boxes_path); !st.ok()) return ReportError(st);
   }
   if (args.image_path) {
     Expected<Camera> camera = ChooseCamera(*scene, args.scene, args.camera);
@@ -160,6 +182,15 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
                   "shoot: budget for links, elements and textures, e.g. 512MiB, 2GiB (default: none)");
   sub->add_flag("--keep-subdivision", [args](int64_t) { args->options.texture_replacement = false; },
                 "shoot: keep polygons' subdivision instead of replacing it by radiosity textures");
+  sub->add_option("--view", args->view,
+                  "shoot: simplify clusters smaller than --view-pixels in this view (a camera as for --camera, or "
+                  "'scene' for the scene's first camera; pixels of --height)");
+  sub->add_option("--view-pixels", args->options.simplify_pixels,
+                  "shoot --view: clusters projecting to fewer pixels than this become volumetric points")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--boxes", args->boxes_path,
+                  "shoot --view: write the simplified clusters as shaded bounding boxes (.glb or .gltf)");
   sub->add_option("--epsilon", args->options.epsilon,
                   "BFA refinement threshold, relative to the emitted power")->capture_default_str();
   sub->add_option("--variation-tolerance", args->options.variation_tolerance,

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,21 @@ struct SolverOptions {
   // Shooting only: replace a polygon's subdivision by its radiosity texture
   // once no link refers to it (off: the subdivision stays, for tests).
   bool texture_replacement = true;
+  // Shooting only: cluster simplification (the paper's section 5.3) for the
+  // view of `simplify_view`, rendered simplify_height pixels high (square
+  // pixels). After the second iteration (the direct light and its first
+  // bounce shot at full resolution, every cluster's self-link refined once)
+  // each largest cluster whose bounding sphere projects to fewer than
+  // `simplify_pixels` pixels, and that holds no emitter, loses its
+  // children (and the links below it): from then on it is a volumetric
+  // point element of Sillion's isotropic model, with one radiosity, unshot
+  // radiosity and irradiance, its mean reflectance and the self form factor
+  // its contents had; its polygons show its radiosity. The size is judged
+  // from the distance alone, inside the frustum or not: a room behind the
+  // camera is not lost for being out of sight (its light reaches the view).
+  std::optional<Camera> simplify_view;
+  int simplify_height = 512;
+  double simplify_pixels = 16.0;
   // Stop when the estimated remaining change of radiosity (the last change
   // extrapolated geometrically) is below tolerance x the largest radiosity...
   double tolerance = 1e-3;
@@ -94,6 +110,10 @@ struct SolveStats {
   uint64_t mem_budget_bytes = 0;
   uint64_t mem_resident_peak_bytes = 0;
   int cutoff_depth = -1;
+  // Shooting with a view: clusters simplified to volumetric point elements,
+  // and the input polygons they held.
+  uint64_t simplified_clusters = 0;
+  uint64_t simplified_polygons = 0;
   int iterations = 0;
   uint64_t rays = 0;
   double epsilon = 0.0;
@@ -132,6 +152,14 @@ struct LeafPatch {
   float area;
 };
 
+// A cluster the solver simplified (SolverOptions::simplify_view): its
+// bounding box and radiosity, the paper's display of it.
+struct SimplifiedCluster {
+  glm::vec3 lo, hi;
+  glm::vec3 radiosity;    // W/m^2, linear RGB
+  glm::vec3 reflectance;  // area-weighted mean of its polygons'
+};
+
 class Solution {
  public:
   virtual ~Solution() = default;
@@ -139,8 +167,11 @@ class Solution {
   virtual glm::vec3 RadiosityAt(uint32_t polygon, float u, float v) const = 0;
   // Radiosity at a world point on `polygon` (projected onto its plane).
   virtual glm::vec3 RadiosityAtPoint(uint32_t polygon, glm::vec3 point) const = 0;
-  // Calls `visit` for every leaf element, polygon by polygon.
+  // Calls `visit` for every leaf element, polygon by polygon; a polygon
+  // inside a simplified cluster is one patch with the cluster's radiosity.
   virtual void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const = 0;
+  // The simplified clusters (none unless the solve simplified some).
+  virtual void ForEachSimplifiedCluster(const std::function<void(const SimplifiedCluster&)>&) const {}
 };
 
 }  // namespace hrad

@@ -20,6 +20,18 @@ RadiosityTextures::RadiosityTextures(const Hierarchy& hierarchy) {
 
 uint32_t RadiosityTextures::Split(uint32_t node, const std::array<float, 4>& areas) {
   HRAD_CHECK(IsLeaf(node));
+  const glm::vec3 b = radiosity_[node], u = unshot_[node], nu = next_unshot_[node];
+  if (!free_blocks_.empty()) {
+    const uint32_t first = free_blocks_.back();
+    free_blocks_.pop_back();
+    for (uint32_t k = 0; k < 4; ++k) {
+      first_child_[first + k] = kNone;
+      area_[first + k] = areas[k];
+      radiosity_[first + k] = b, unshot_[first + k] = u, next_unshot_[first + k] = nu;
+    }
+    first_child_[node] = first;
+    return first;
+  }
   const auto first = static_cast<uint32_t>(first_child_.size());
   // Grow by an eighth, not by doubling (capacities are what a budget holds).
   if (first + 4 > first_child_.capacity()) {
@@ -27,7 +39,6 @@ uint32_t RadiosityTextures::Split(uint32_t node, const std::array<float, 4>& are
     first_child_.reserve(cap), area_.reserve(cap);
     radiosity_.reserve(cap), unshot_.reserve(cap), next_unshot_.reserve(cap);
   }
-  const glm::vec3 b = radiosity_[node], u = unshot_[node], nu = next_unshot_[node];
   for (uint32_t k = 0; k < 4; ++k) {
     first_child_.push_back(kNone);
     area_.push_back(areas[k]);
@@ -39,6 +50,14 @@ uint32_t RadiosityTextures::Split(uint32_t node, const std::array<float, 4>& are
   return first;
 }
 
+void RadiosityTextures::Prune(uint32_t node) {
+  const uint32_t first = first_child_[node];
+  if (first == kNone) return;
+  for (uint32_t k = 0; k < 4; ++k) Prune(first + k);
+  first_child_[node] = kNone;
+  free_blocks_.push_back(first);
+}
+
 void RadiosityTextures::Reflect(uint32_t node, glm::vec3 delta) {
   radiosity_[node] += delta;
   next_unshot_[node] = delta;
@@ -48,7 +67,8 @@ void RadiosityTextures::Reflect(uint32_t node, glm::vec3 delta) {
 
 size_t RadiosityTextures::bytes() const {
   return first_child_.capacity() * sizeof(uint32_t) + area_.capacity() * sizeof(float) +
-         (radiosity_.capacity() + unshot_.capacity() + next_unshot_.capacity()) * sizeof(glm::vec3);
+         (radiosity_.capacity() + unshot_.capacity() + next_unshot_.capacity()) * sizeof(glm::vec3) +
+         free_blocks_.capacity() * sizeof(uint32_t);
 }
 
 }  // namespace hrad

@@ -37,15 +37,20 @@ class RadiosityTextures {
   // One root node per polygon, with B = U = the polygon's emission.
   explicit RadiosityTextures(const Hierarchy& hierarchy);
 
-  size_t node_count() const { return first_child_.size(); }
+  // Nodes in use: the arrays' size less the blocks Prune() freed.
+  size_t node_count() const { return first_child_.size() - 4 * free_blocks_.size(); }
   bool IsLeaf(uint32_t node) const { return first_child_[node] == kNone; }
   uint32_t first_child(uint32_t node) const { return first_child_[node]; }
   float area(uint32_t node) const { return area_[node]; }
 
   // Splits a leaf into four nodes with its values (a piecewise-constant
   // refinement, exact); `areas` of the children in Subdivide()'s order.
-  // Returns the first child's id.
+  // Returns the first child's id. Reuses a block that Prune() freed before
+  // growing the arrays.
   uint32_t Split(uint32_t node, const std::array<float, 4>& areas);
+  // Frees every node below `node`, which becomes a leaf keeping its values
+  // (the mean of what it held); the freed ids are reused by Split().
+  void Prune(uint32_t node);
 
   glm::vec3& radiosity(uint32_t node) { return radiosity_[node]; }
   glm::vec3 radiosity(uint32_t node) const { return radiosity_[node]; }
@@ -67,6 +72,7 @@ class RadiosityTextures {
   std::vector<uint32_t> first_child_;
   std::vector<float> area_;
   std::vector<glm::vec3> radiosity_, unshot_, next_unshot_;
+  std::vector<uint32_t> free_blocks_;  // first ids of blocks of four that Prune() freed
 };
 
 }  // namespace hrad

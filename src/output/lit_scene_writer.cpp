@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <glm/common.hpp>
+#include <glm/geometric.hpp>
 
 #include "scene/gltf_stream_writer.h"
 
@@ -92,6 +93,33 @@ class LitSceneWriter {
     leaf.radiosity = patch.radiosity;
     leaf.area = patch.area;
     leaves_.push_back(leaf);
+  }
+
+  // A simplified cluster as its bounding box (six outward-facing quads),
+  // with its radiosity at every corner; a material per distinct mean
+  // reflectance. A flat box gets a thickness of a thousandth of its
+  // diagonal, so that no face is degenerate.
+  void VisitCluster(const SimplifiedCluster& cluster) {
+    if (!error_.ok()) return;
+    if (!leaves_.empty()) FlushPolygon();
+    glm::vec3 lo = cluster.lo, hi = cluster.hi;
+    const float pad = 0.0005f * glm::length(hi - lo);
+    for (int a = 0; a < 3; ++a) {
+      if (hi[a] - lo[a] < 2.f * pad) lo[a] -= pad, hi[a] += pad;
+    }
+    const uint32_t base = static_cast<uint32_t>(chunk_.positions.size());
+    for (uint32_t i = 0; i < 8; ++i) {
+      chunk_.positions.push_back({i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z});
+      attributes_.radiosity.push_back(cluster.radiosity);
+      attributes_.color.push_back(glm::clamp(cluster.radiosity / white_, 0.f, 1.f));
+    }
+    const std::array<float, 3> key{cluster.reflectance.x, cluster.reflectance.y, cluster.reflectance.z};
+    auto [it, fresh] = cluster_material_.emplace(key, static_cast<uint32_t>(chunk_.materials.size()));
+    if (fresh) chunk_.materials.push_back(Material{"hrad_simplified_cluster", cluster.reflectance, glm::vec3(0.f)});
+    static constexpr uint32_t kFaces[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4},
+                                              {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
+    for (const auto& f : kFaces) chunk_.AddQuad(base + f[0], base + f[1], base + f[2], base + f[3], it->second);
+    if (chunk_.polygons.size() >= polygons_per_chunk_) FlushChunk();
   }
 
   Status Finish() {
@@ -221,6 +249,7 @@ class LitSceneWriter {
     chunk_ = Scene{};
     attributes_ = ChunkAttributes{};
     chunk_material_.clear();
+    cluster_material_.clear();
   }
 
   const Scene& scene_;
@@ -234,6 +263,7 @@ class LitSceneWriter {
   Scene chunk_;
   ChunkAttributes attributes_;
   std::map<uint32_t, uint32_t> chunk_material_;  // scene material -> chunk material
+  std::map<std::array<float, 3>, uint32_t> cluster_material_;  // a simplified cluster's reflectance -> chunk material
   uint32_t chunk_index_ = 0;
 
   // The input polygon being gathered, and scratch space for it.
@@ -247,11 +277,8 @@ class LitSceneWriter {
   std::map<LineKey, std::vector<Interval>> lines_;
 };
 
-}  // namespace
-
-Status WriteLitScene(const Scene& scene, const Solution& solution, const std::string& path,
-                     uint32_t polygons_per_chunk) {
-  // The exposure: the brightest non-emitter leaf maps to 1.
+// The exposure: the brightest non-emitter leaf or simplified cluster maps to 1.
+float WhitePoint(const Scene& scene, const Solution& solution) {
   float white_non_emitter = 0.f, white_all = 0.f;
   solution.ForEachLeaf([&](const LeafPatch& patch) {
     const float b = MaxChannel(patch.radiosity);
@@ -260,12 +287,30 @@ Status WriteLitScene(const Scene& scene, const Solution& solution, const std::st
     if (patch.polygon < scene.polygon_count() && !scene.MaterialOf(patch.polygon).IsEmitter())
       white_non_emitter = std::max(white_non_emitter, b);
   });
-  const float white = white_non_emitter > 0.f ? white_non_emitter : white_all > 0.f ? white_all : 1.f;
+  solution.ForEachSimplifiedCluster([&](const SimplifiedCluster& c) {  // they hold no emitter
+    if (std::isfinite(MaxChannel(c.radiosity))) white_non_emitter = std::max(white_non_emitter, MaxChannel(c.radiosity));
+  });
+  return white_non_emitter > 0.f ? white_non_emitter : white_all > 0.f ? white_all : 1.f;
+}
 
+}  // namespace
+
+Status WriteLitScene(const Scene& scene, const Solution& solution, const std::string& path,
+                     uint32_t polygons_per_chunk) {
+  const float white = WhitePoint(scene, solution);
   auto writer = GltfStreamWriter::Create(path);
   if (!writer.ok()) return writer.status();
   LitSceneWriter lit(scene, path, **writer, polygons_per_chunk, white);
   solution.ForEachLeaf([&](const LeafPatch& patch) { lit.Visit(patch); });
+  return lit.Finish();
+}
+
+Status WriteSimplifiedClusters(const Scene& scene, const Solution& solution, const std::string& path) {
+  const float white = WhitePoint(scene, solution);
+  auto writer = GltfStreamWriter::Create(path);
+  if (!writer.ok()) return writer.status();
+  LitSceneWriter lit(scene, path, **writer, 65536, white);
+  solution.ForEachSimplifiedCluster([&](const SimplifiedCluster& c) { lit.VisitCluster(c); });
   return lit.Finish();
 }
 

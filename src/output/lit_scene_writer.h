@@ -15,7 +15,8 @@
 // parameter coordinates), not across polygons. Cameras are copied. The scene
 // is streamed through GltfStreamWriter in chunks, so memory stays at one chunk
 // (about `polygons_per_chunk` leaf polygons) plus one input polygon's leaves.
-// Output is deterministic.
+// Polygons inside a simplified cluster (SolverOptions::simplify_view) are
+// written whole, with the cluster's radiosity. Output is deterministic.
 #pragma once
 
 #include <cstdint>
@@ -32,5 +33,12 @@ namespace hrad {
 // does not fit the scene (InvalidInput).
 Status WriteLitScene(const Scene& scene, const Solution& solution, const std::string& path,
                      uint32_t polygons_per_chunk = 65536);
+
+// The simplified clusters of `solution` as the paper displays them: each
+// its bounding box, six outward-facing quads with its radiosity
+// (_RADIOSITY, COLOR_0 with WriteLitScene's exposure) and its mean
+// reflectance (material "hrad_simplified_cluster"); cameras copied. Errors
+// as WriteLitScene's.
+Status WriteSimplifiedClusters(const Scene& scene, const Solution& solution, const std::string& path);
 
 }  // namespace hrad

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <unordered_map>
 
@@ -54,6 +55,10 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
     cluster_b_[c] = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
   }
   cluster_u_ = cluster_b_;
+  if (options.simplify_view) {
+    simplified_.assign(nc, 0);
+    self_coefficient_.assign(nc, 0.f);
+  }
   HierLink root;
   root.receiver = root.emitter = hierarchy_.root();
   root.set_must_refine(true);  // its coefficient is known once its children were seen
@@ -110,7 +115,7 @@ glm::vec3 ShootingSolver::Unshot(NodeId node) const {
 }
 
 bool ShootingSolver::Splittable(NodeId node) const {
-  if (node.is_cluster()) return hierarchy_.cluster(node.index()).child_count > 0;
+  if (node.is_cluster()) return hierarchy_.cluster(node.index()).child_count > 0 && !IsSimplified(node.index());
   const uint32_t e = node.index();
   if (!hierarchy_.IsLeaf(e)) return true;
   if (static_cast<double>(hierarchy_.Area(e)) < 4.0 * min_area_) return false;
@@ -206,11 +211,16 @@ ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
   // BFA on the unshot power that this link would carry.
   const double bfa =
       static_cast<double>(rho_r * MaxChannel(Unshot(s)) * l.unoccluded * EffectiveArea(hierarchy_, r));
-  const bool want = l.must_refine() || bfa > epsilon_watts_;
+  // A simplified cluster is a point by choice: near it the point model does
+  // not hold, and refining the other end could never make it hold (the
+  // other end would be split down to its smallest elements).
+  const bool must_refine =
+      l.must_refine() && !(r.is_cluster() && IsSimplified(r.index())) && !(s.is_cluster() && IsSimplified(s.index()));
+  const bool want = must_refine || bfa > epsilon_watts_;
   const bool split_r = Splittable(r), split_s = Splittable(s);
   if (!want || (!split_r && !split_s)) return Step::kGather;
   if (split_r != split_s) return split_r ? Step::kSplitReceiver : Step::kSplitEmitter;
-  if (l.must_refine() && r.is_cluster() != s.is_cluster())
+  if (must_refine && r.is_cluster() != s.is_cluster())
     return r.is_cluster() ? Step::kSplitReceiver : Step::kSplitEmitter;
   return hierarchy_.Radius(r) >= hierarchy_.Radius(s) ? Step::kSplitReceiver : Step::kSplitEmitter;
 }
@@ -268,7 +278,13 @@ void ShootingSolver::Expand(uint32_t id, Step step, std::vector<std::pair<uint32
       }
     }
     if (found == kNoLink) {
-      if (l.is_self()) l.set_must_refine(true);
+      if (l.is_self() && IsSimplified(l.receiver.index())) {
+        // A volumetric element: its contents' mutual light, as measured
+        // before they went.
+        l.unoccluded = self_coefficient_[l.receiver.index()];
+      } else if (l.is_self()) {
+        l.set_must_refine(true);
+      }
       found = NewLink(l);
       if (!l.is_self()) fresh.push_back(found);
     }
@@ -443,7 +459,10 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
       }
       l.unoccluded = static_cast<float>(unocc);
       l.visibility = unocc > 0.0 ? static_cast<float>(std::min(1.0, coef / unocc)) : 1.f;
-      if (l.is_self()) l.set_must_refine(false);
+      if (l.is_self()) {
+        l.set_must_refine(false);
+        if (!self_coefficient_.empty()) self_coefficient_[l.receiver.index()] = l.coefficient();
+      }
       if (any_kept) {
         // Passive: its children stay, with the siblings of a kept one kept
         // for consistency, but for empty ones and links from sources (made
@@ -482,6 +501,7 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
 
 void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vector<DirectionalIrradiance>& dirs,
                                   glm::vec3 uniform) {
+  if (IsSimplified(c)) return ShootSimplified(c, work, dirs, uniform);
   const ClusterNode& cl = hierarchy_.cluster(c);
   const std::span<const NodeId> kids = hierarchy_.children(cl);
   std::vector<std::vector<Item>> down(kids.size());
@@ -546,6 +566,132 @@ bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3
   return referenced || Referenced(e);
 }
 
+void ShootingSolver::ShootSimplified(uint32_t c, std::vector<Item>& work,
+                                     const std::vector<DirectionalIrradiance>& dirs, glm::vec3 uniform) {
+  std::vector<std::vector<Item>> down;  // no receiver splits: the cluster is a leaf
+  Gathered g;
+  Arrive(NodeId::Cluster(c), work, down, g);
+  // A volumetric element of the isotropic model: from every direction it
+  // receives over a quarter of its area, so its surfaces' mean irradiance
+  // is a quarter of the irradiance of a surface facing the emitter.
+  glm::vec3 h = uniform + g.uniform;
+  for (const DirectionalIrradiance& d : dirs) h += 0.25f * d.irradiance;
+  for (const DirectionalIrradiance& d : g.dirs) h += 0.25f * d.irradiance;
+  const NodeId node = NodeId::Cluster(c);
+  const glm::vec3 delta = hierarchy_.Reflectance(node) * h;
+  cluster_b_[c] += delta;
+  cluster_next_u_[c] = delta;
+  max_delta_ = std::max(max_delta_, static_cast<double>(MaxChannel(delta)));
+  reflected_power_ += static_cast<double>(hierarchy_.NodeArea(node) * MaxChannel(delta));
+  Finalize(work);
+}
+
+double ShootingSolver::ProjectedPixels(uint32_t c) const {
+  const Camera& view = *options_.simplify_view;
+  const NodeId node = NodeId::Cluster(c);
+  const double r = hierarchy_.Radius(node);
+  const double d = glm::length(hierarchy_.Center(node) - view.eye);
+  if (d <= r) return std::numeric_limits<double>::infinity();  // the eye is inside
+  // The bounding sphere's disk on the image: radius f tan(asin(r / d)).
+  const double f = options_.simplify_height / (2.0 * std::tan(0.5 * static_cast<double>(view.yfov)));
+  const double radius = f * r / std::sqrt(d * d - r * r);
+  return M_PI * radius * radius;
+}
+
+void ShootingSolver::SimplifyClusters() {
+  const size_t nc = hierarchy_.cluster_count();
+  std::vector<uint8_t> emits(nc, 0);
+  for (size_t i = nc; i-- > 0;) {  // pre-order ids: children after their parent
+    for (NodeId k : hierarchy_.children(hierarchy_.cluster(static_cast<uint32_t>(i))))
+      if (k.is_cluster() ? emits[k.index()] != 0 : IsSource(k)) emits[i] = 1;
+  }
+  std::vector<uint32_t> stack{0}, inside;
+  while (!stack.empty()) {
+    const uint32_t c = stack.back();
+    stack.pop_back();
+    if (c != 0 && !emits[c] && ProjectedPixels(c) < options_.simplify_pixels) {
+      // The cluster and every cluster inside it are marked (a link may name
+      // an inner cluster); only the outermost is shot as an element.
+      inside.assign(1, c);
+      while (!inside.empty()) {
+        const uint32_t x = inside.back();
+        inside.pop_back();
+        simplified_[x] = 1;
+        for (NodeId k : hierarchy_.children(hierarchy_.cluster(x))) {
+          if (k.is_cluster()) {
+            inside.push_back(k.index());
+          } else {
+            ++simplified_polygons_;
+          }
+        }
+      }
+      ++simplified_clusters_;
+      continue;
+    }
+    for (NodeId k : hierarchy_.children(hierarchy_.cluster(c)))
+      if (k.is_cluster()) stack.push_back(k.index());
+  }
+  // Every stored link that names a node inside a simplified cluster lies
+  // below a link splitting that cluster (as receiver, as emitter, or its
+  // self-link): those lose their children, which are made again at the
+  // cluster when next refined.
+  std::vector<uint32_t> links{root_link_};
+  while (!links.empty()) {
+    const uint32_t id = links.back();
+    links.pop_back();
+    const HierLink& l = links_[id];
+    if (l.first_child == kNoLink) continue;
+    const Step split = StoredSplit(l, Step::kGather);
+    const NodeId end = split == Step::kSplitEmitter ? l.emitter : l.receiver;
+    if (end.is_cluster() && IsSimplified(end.index())) {
+      FreeChildren(id);
+      continue;
+    }
+    for (uint32_t c = l.first_child; c != kNoLink; c = links_[c].next_sibling()) links.push_back(c);
+  }
+  // Their contents go: subdivisions and textures below the polygons.
+  for (uint32_t c = 0; c < nc; ++c) {
+    if (!simplified_[c]) continue;
+    for (NodeId k : hierarchy_.children(hierarchy_.cluster(c))) {
+      if (k.is_cluster()) continue;  // marked too, its polygons pruned in its turn
+      if (!hierarchy_.IsLeaf(k.index())) hierarchy_.Collapse(k.index());
+      textures_.Prune(k.index());
+    }
+  }
+}
+
+void ShootingSolver::SimplifiedOutput(std::vector<SimplifiedCluster>& clusters,
+                                      std::vector<uint32_t>& polygon_cluster) const {
+  clusters.clear();
+  polygon_cluster.assign(scene_.polygon_count(), kNoChild);
+  if (simplified_.empty()) return;
+  std::vector<uint32_t> stack{0}, inside;
+  while (!stack.empty()) {
+    const uint32_t c = stack.back();
+    stack.pop_back();
+    const ClusterNode& cl = hierarchy_.cluster(c);
+    if (!simplified_[c]) {
+      for (NodeId k : hierarchy_.children(cl))
+        if (k.is_cluster()) stack.push_back(k.index());
+      continue;
+    }
+    const auto index = static_cast<uint32_t>(clusters.size());
+    clusters.push_back({cl.lo, cl.hi, cluster_b_[c], hierarchy_.Reflectance(NodeId::Cluster(c))});
+    inside.assign(1, c);
+    while (!inside.empty()) {
+      const uint32_t x = inside.back();
+      inside.pop_back();
+      for (NodeId k : hierarchy_.children(hierarchy_.cluster(x))) {
+        if (k.is_cluster()) {
+          inside.push_back(k.index());
+        } else {
+          polygon_cluster[hierarchy_.element(k.index()).polygon] = index;
+        }
+      }
+    }
+  }
+}
+
 bool ShootingSolver::CollapseUnreferenced(uint32_t e) {
   bool referenced = Referenced(e);
   const uint32_t first = hierarchy_.element(e).first_child;
@@ -567,6 +713,9 @@ double ShootingSolver::Iterate() {
   std::vector<Item> work{{root_link_, 0}};
   std::vector<DirectionalIrradiance> dirs;
   ShootCluster(0, work, dirs, glm::vec3(0.f));
+  // Cluster simplification once the direct light and its first bounce were
+  // shot at full resolution (and every cluster's self-link refined once).
+  if (iteration_ == 2 && options_.simplify_view) SimplifyClusters();
   // Subdivisions made only to emit from (after their polygon was walked).
   if (options_.texture_replacement)
     for (uint32_t p = 0; p < scene_.polygon_count(); ++p) CollapseUnreferenced(p);
@@ -614,6 +763,8 @@ void ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
   stats.epsilon = options_.epsilon;
   stats.mem_budget_bytes = options_.memory_budget_bytes;
   stats.mem_resident_peak_bytes = resident_peak_;
+  stats.simplified_clusters = simplified_clusters_;
+  stats.simplified_polygons = simplified_polygons_;
   stats.cutoff_depth = min_cutoff_ == UINT32_MAX ? -1 : static_cast<int>(min_cutoff_);
 }
 
@@ -627,6 +778,22 @@ std::string ShootingSolver::CheckLinkHierarchy() const {
   auto node_ok = [&](NodeId n) {
     return n.is_cluster() ? n.index() < hierarchy_.cluster_count() : n.index() < hierarchy_.element_count();
   };
+  // What simplification removed: clusters inside a simplified one, and the
+  // polygons (with their elements) of any simplified cluster.
+  std::vector<uint8_t> inside_cluster(hierarchy_.cluster_count(), 0), inside_polygon(scene_.polygon_count(), 0);
+  for (uint32_t c = 0; c < hierarchy_.cluster_count(); ++c) {
+    if (!IsSimplified(c)) continue;
+    for (NodeId k : hierarchy_.children(hierarchy_.cluster(c))) {
+      if (k.is_cluster()) {
+        inside_cluster[k.index()] = 1;
+      } else {
+        inside_polygon[k.index()] = 1;
+      }
+    }
+  }
+  auto removed = [&](NodeId n) {
+    return n.is_cluster() ? inside_cluster[n.index()] != 0 : inside_polygon[hierarchy_.element(n.index()).polygon] != 0;
+  };
   while (!stack.empty()) {
     const uint32_t id = stack.back();
     stack.pop_back();
@@ -635,6 +802,8 @@ std::string ShootingSolver::CheckLinkHierarchy() const {
     ++reached;
     const HierLink& l = links_[id];
     if (!node_ok(l.receiver) || !node_ok(l.emitter)) return "link " + std::to_string(id) + " names no node";
+    if (removed(l.receiver) || removed(l.emitter))
+      return "link " + std::to_string(id) + " names a node inside a simplified cluster";
     if (iteration_ >= 1 && id != root_link_ && IsSource(l.emitter))
       return "link " + std::to_string(id) + " from a source is stored";
     auto count = [&](NodeId n) {

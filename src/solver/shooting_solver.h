@@ -60,7 +60,8 @@ class ShootingSolver {
   // The link hierarchy's invariants: every stored link reachable from the
   // root exactly once, no free or dangling child, no stored link from a
   // source after the first iteration, children split one end of their
-  // parent, element reference counts matching the links. "" or the fault.
+  // parent, element reference counts matching the links, no link naming a
+  // node inside a simplified cluster. "" or the fault.
   std::string CheckLinkHierarchy() const;
 
   // Bytes, exactly accounted: links (the pool, its per-slot state and the
@@ -70,11 +71,21 @@ class ShootingSolver {
   size_t links_bytes() const;
   size_t hierarchy_bytes() const;
   size_t texture_bytes() const { return textures_.bytes(); }
-  size_t cluster_state_bytes() const { return 3 * cluster_b_.capacity() * sizeof(glm::vec3); }
+  size_t cluster_state_bytes() const {
+    return 3 * cluster_b_.capacity() * sizeof(glm::vec3) + simplified_.capacity() +
+           self_coefficient_.capacity() * sizeof(float);
+  }
   // What the budget holds: the bytes allocated for links (with the cache),
   // elements and textures, i.e. links_bytes() + hierarchy_bytes().
   size_t ResidentBytes() const;
   size_t resident_peak_bytes() const { return resident_peak_; }
+
+  // The clusters simplified for SolverOptions::simplify_view, and for every
+  // input polygon the index of the one that holds it (kNoChild: none).
+  bool IsSimplified(uint32_t cluster) const { return !simplified_.empty() && simplified_[cluster] != 0; }
+  void SimplifiedOutput(std::vector<SimplifiedCluster>& clusters, std::vector<uint32_t>& polygon_cluster) const;
+  uint64_t simplified_polygons() const { return simplified_polygons_; }
+  uint64_t simplified_clusters() const { return simplified_clusters_; }
 
   Hierarchy TakeHierarchy() { return std::move(hierarchy_); }
   RadiosityTextures TakeTextures() { return std::move(textures_); }
@@ -112,6 +123,11 @@ class ShootingSolver {
   // Returns whether a link refers to `e` or below after its links are final.
   bool ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3 inherited);
   bool CollapseUnreferenced(uint32_t e);
+  // Cluster simplification (section 5.3), after the first iteration.
+  void SimplifyClusters();
+  double ProjectedPixels(uint32_t cluster) const;
+  void ShootSimplified(uint32_t c, std::vector<Item>& work, const std::vector<DirectionalIrradiance>& dirs,
+                       glm::vec3 uniform);
 
   uint32_t NewLink(const HierLink& link);
   void FreeLink(uint32_t id);           // and its stored subtree
@@ -143,6 +159,13 @@ class ShootingSolver {
   std::vector<uint32_t> element_texture_;
   std::vector<uint32_t> refs_;
   std::vector<glm::vec3> cluster_b_, cluster_u_, cluster_next_u_;
+  // With a simplification view, per cluster: whether it was simplified, and
+  // its self-link's coefficient (the mean irradiance over its surfaces per
+  // unit of its own unshot radiosity), recorded whenever that link is
+  // refined and kept for the volumetric element it becomes.
+  std::vector<uint8_t> simplified_;
+  std::vector<float> self_coefficient_;
+  uint64_t simplified_polygons_ = 0, simplified_clusters_ = 0;
   int iteration_ = 0;
   double epsilon_watts_ = 0.0;
   double min_area_ = 0.0;

@@ -72,6 +72,10 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   const auto start = std::chrono::steady_clock::now();
   SolveStats stats;
 
+  if (options.simplify_view && options.algorithm != Algorithm::kShoot)
+    return Status::InvalidInput("cluster simplification for a view needs the shooting solver");
+  if (options.simplify_view && (!(options.simplify_pixels > 0.0) || options.simplify_height < 1))
+    return Status::InvalidInput("cluster simplification needs a positive pixel count and image height");
   if (options.algorithm == Algorithm::kShoot && options.gather != GatherMethod::kJacobi)
     return Status::InvalidInput("the shooting solver shoots each iteration's unshot radiosity (Jacobi): no Gauss-Seidel");
   auto visibility = Visibility::Build(scene);
@@ -88,7 +92,11 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     stats.mem_hierarchy_bytes = solver.hierarchy_bytes();
     stats.mem_textures_bytes = solver.texture_bytes();
     stats.mem_links_bytes = solver.links_bytes();
-    solution = MakeTextureSolution(solver.TakeHierarchy(), solver.TakeTextures());
+    std::vector<SimplifiedCluster> simplified;
+    std::vector<uint32_t> polygon_cluster;
+    solver.SimplifiedOutput(simplified, polygon_cluster);
+    solution = MakeTextureSolution(solver.TakeHierarchy(), solver.TakeTextures(), std::move(simplified),
+                                   std::move(polygon_cluster));
   } else {
     HrcSolver solver(scene, **visibility, options);
     solver.Run(stats, callbacks);

@@ -8,10 +8,15 @@ namespace {
 
 class TextureSolution final : public Solution {
  public:
-  TextureSolution(Hierarchy hierarchy, RadiosityTextures textures)
-      : hierarchy_(std::move(hierarchy)), textures_(std::move(textures)) {}
+  TextureSolution(Hierarchy hierarchy, RadiosityTextures textures, std::vector<SimplifiedCluster> clusters,
+                  std::vector<uint32_t> polygon_cluster)
+      : hierarchy_(std::move(hierarchy)),
+        textures_(std::move(textures)),
+        clusters_(std::move(clusters)),
+        polygon_cluster_(std::move(polygon_cluster)) {}
 
   glm::vec3 RadiosityAt(uint32_t polygon, float u, float v) const override {
+    if (const SimplifiedCluster* c = ClusterOf(polygon)) return c->radiosity;
     const bool quad = hierarchy_.scene().IsQuad(polygon);
     ElementNode place = hierarchy_.element(polygon);
     place.first_child = kNoChild;
@@ -37,10 +42,11 @@ class TextureSolution final : public Solution {
       ElementNode root = hierarchy_.element(p);
       root.first_child = kNoChild;
       stack.assign(1, {p, root});
+      const SimplifiedCluster* cluster = ClusterOf(p);
       while (!stack.empty()) {
         const auto [t, place] = stack.back();
         stack.pop_back();
-        if (!textures_.IsLeaf(t)) {
+        if (!cluster && !textures_.IsLeaf(t)) {
           for (uint32_t k = 4; k-- > 0;)
             stack.push_back({textures_.first_child(t) + k, Hierarchy::ChildPlacement(place, k, quad)});
           continue;
@@ -50,27 +56,41 @@ class TextureSolution final : public Solution {
         patch.polygon = p;
         patch.corners.assign(c.begin(), c.begin() + n);
         Hierarchy::PlacementParams(place, n == 4, patch.params);
-        patch.radiosity = textures_.radiosity(t);
+        patch.radiosity = cluster ? cluster->radiosity : textures_.radiosity(t);
         // Irradiance is not kept (a temporary of the push): B = E + rho H.
         const glm::vec3 rho = m.reflectance;
         const glm::vec3 reflected = patch.radiosity - m.emission;
         patch.irradiance = glm::vec3(rho.x > 0.f ? reflected.x / rho.x : 0.f, rho.y > 0.f ? reflected.y / rho.y : 0.f,
                                      rho.z > 0.f ? reflected.z / rho.z : 0.f);
-        patch.area = textures_.area(t);
+        patch.area = cluster ? hierarchy_.Area(p) : textures_.area(t);
         visit(patch);
       }
     }
   }
 
+  void ForEachSimplifiedCluster(const std::function<void(const SimplifiedCluster&)>& visit) const override {
+    for (const SimplifiedCluster& c : clusters_) visit(c);
+  }
+
  private:
+  const SimplifiedCluster* ClusterOf(uint32_t polygon) const {
+    if (polygon >= polygon_cluster_.size() || polygon_cluster_[polygon] == kNoChild) return nullptr;
+    return &clusters_[polygon_cluster_[polygon]];
+  }
+
   Hierarchy hierarchy_;
   RadiosityTextures textures_;
+  std::vector<SimplifiedCluster> clusters_;
+  std::vector<uint32_t> polygon_cluster_;
 };
 
 }  // namespace
 
-std::unique_ptr<Solution> MakeTextureSolution(Hierarchy hierarchy, RadiosityTextures textures) {
-  return std::make_unique<TextureSolution>(std::move(hierarchy), std::move(textures));
+std::unique_ptr<Solution> MakeTextureSolution(Hierarchy hierarchy, RadiosityTextures textures,
+                                              std::vector<SimplifiedCluster> clusters,
+                                              std::vector<uint32_t> polygon_cluster) {
+  return std::make_unique<TextureSolution>(std::move(hierarchy), std::move(textures), std::move(clusters),
+                                           std::move(polygon_cluster));
 }
 
 }  // namespace hrad

@@ -275,5 +275,39 @@ TEST_F(CliTest, ShootingSolverWithMemoryBudget) {
   EXPECT_NE(r.err.find("no Gauss-Seidel"), std::string::npos) << r.err;
 }
 
+// Cluster simplification for a view: one cluster of the Cornell box at an
+// absurd pixel count (the box's clusters are large in its own view), its
+// box written, the lit scene still every input polygon; misuse refused.
+TEST_F(CliTest, ShootingSolverSimplifiesClustersForAView) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  RunResult r = Run("-q solve " + Path("c.glb") + " --algorithm shoot --view scene --view-pixels 1e6 -o " +
+                    Path("lit.glb") + " --boxes " + Path("boxes.glb") + " --stats " + Path("s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json s = nlohmann::json::parse(ReadFile(Path("s.json")));
+  const uint64_t clusters = s["simplified_clusters"].get<uint64_t>();
+  EXPECT_GE(clusters, 1u);
+  EXPECT_GT(s["simplified_polygons"].get<uint64_t>(), 0u);
+  r = Run("info " + Path("boxes.glb") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["input_polygons"].get<uint64_t>(), 6 * clusters);
+  r = Run("info " + Path("lit.glb") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GE(nlohmann::json::parse(r.out)["input_polygons"].get<uint64_t>(), 17u);
+  // Nothing is small at a tenth of a pixel: no cluster simplified.
+  r = Run("-q solve " + Path("c.glb") + " --algorithm shoot --view scene --view-pixels 0.1 --stats " + Path("s0.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(Path("s0.json")))["simplified_clusters"].get<uint64_t>(), 0u);
+  r = Run("solve " + Path("c.glb") + " --view scene");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--view needs --algorithm shoot"), std::string::npos) << r.err;
+  r = Run("solve " + Path("c.glb") + " --algorithm shoot --boxes " + Path("b.glb"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--boxes needs --view"), std::string::npos) << r.err;
+  r = Run("solve " + Path("c.glb") + " --algorithm shoot --view 1,2,3");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("1,2,3"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(Path("b.glb")));
+}
+
 }  // namespace
 }  // namespace hrad

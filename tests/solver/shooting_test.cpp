@@ -3,6 +3,7 @@
 // and the memory budget.
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <map>
 
 #include <gtest/gtest.h>
@@ -12,6 +13,7 @@
 #include "reference/path_tracer.h"
 #include "reference/reference_points.h"
 #include "geometry/polygon.h"
+#include "scene/mesh_builder.h"
 #include "scene/procedural.h"
 #include "solver/shooting_solver.h"
 #include "visibility/visibility.h"
@@ -210,6 +212,147 @@ TEST(ShootingTest, ResidentMemoryStaysWithinTheBudget) {
     for (size_t p = 0; p < m.size(); ++p) total += m[p].y, total_ref += r[p].y;
     EXPECT_NEAR(total / total_ref, 1.0, 0.1);
   }
+}
+
+double PolygonArea(const Scene& scene, uint32_t p) {
+  const auto c = scene.Corners(p);
+  return geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
+}
+
+// A long room (8 x 3 x 8 m) lit from the ceiling, with a 4 x 4 grid of
+// 0.3 m cubes on its floor and a camera at one end looking down it: the far
+// cubes are a few hundred pixels, the near ones tens of thousands.
+Scene MakeRoomOfCubes() {
+  Scene s;
+  const uint32_t white = s.AddMaterial({"white", glm::vec3(0.7f), glm::vec3(0.f)});
+  const uint32_t red = s.AddMaterial({"red", glm::vec3(0.6f, 0.1f, 0.1f), glm::vec3(0.f)});
+  const uint32_t light = s.AddMaterial({"light", glm::vec3(0.f), glm::vec3(40.f)});
+  const glm::vec3 centre(4.f, 1.5f, 4.f);
+  // A quad facing the room's centre.
+  auto inward = [&](glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d, uint32_t m) {
+    if (glm::dot(glm::cross(b - a, c - a), centre - a) < 0.f) std::swap(b, d);
+    s.AddQuad(s.AddVertex(a), s.AddVertex(b), s.AddVertex(c), s.AddVertex(d), m);
+  };
+  const float X = 8.f, Y = 3.f, Z = 8.f;
+  inward({0, 0, 0}, {X, 0, 0}, {X, 0, Z}, {0, 0, Z}, white);  // floor
+  inward({0, Y, 0}, {X, Y, 0}, {X, Y, Z}, {0, Y, Z}, white);  // ceiling
+  inward({0, 0, 0}, {0, Y, 0}, {0, Y, Z}, {0, 0, Z}, red);
+  inward({X, 0, 0}, {X, Y, 0}, {X, Y, Z}, {X, 0, Z}, white);
+  inward({0, 0, 0}, {X, 0, 0}, {X, Y, 0}, {0, Y, 0}, white);
+  inward({0, 0, Z}, {X, 0, Z}, {X, Y, Z}, {0, Y, Z}, white);
+  inward({3.5f, Y - 0.01f, 3.5f}, {4.5f, Y - 0.01f, 3.5f}, {4.5f, Y - 0.01f, 4.5f}, {3.5f, Y - 0.01f, 4.5f}, light);
+  MeshBuilder mb(s);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      const glm::dvec3 lo(1.0 + 2.0 * i, 0.0, 1.0 + 2.0 * j);
+      mb.Box(lo, lo + glm::dvec3(0.3), (i + j) % 2 ? white : red, kBoxBottom);
+    }
+  Camera cam;
+  cam.eye = {4.f, 1.5f, 0.2f};
+  cam.target = {4.f, 1.2f, 8.f};
+  cam.yfov = 1.f;
+  s.cameras.push_back(cam);
+  return s;
+}
+
+// Cluster simplification (section 5.3): a view that simplifies nothing
+// changes nothing; one that simplifies the far cubes keeps the link
+// hierarchy's invariants, shows each simplified cluster's radiosity on its
+// polygons, frees their textures and keeps the room's light.
+TEST(ShootingTest, ClusterSimplificationForAView) {
+  Scene scene = MakeRoomOfCubes();
+  ASSERT_TRUE(ValidateScene(scene, "room").ok());
+  SolverOptions plain = Shoot();
+  plain.epsilon = 4e-5;  // fine enough that the cubes are subdivided
+  SolveStats s0;
+  auto base = Solve(scene, plain, &s0);
+  ASSERT_TRUE(base.ok());
+  const auto m0 = PolygonMeans(scene, **base);
+
+  SolverOptions none = plain;
+  none.simplify_view = scene.cameras[0];
+  none.simplify_pixels = 1e-9;
+  SolveStats s1;
+  auto same = Solve(scene, none, &s1);
+  ASSERT_TRUE(same.ok());
+  EXPECT_EQ(s1.simplified_clusters, 0u);
+  const auto m1 = PolygonMeans(scene, **same);
+  for (size_t p = 0; p < m0.size(); ++p) EXPECT_EQ(m0[p], m1[p]) << "polygon " << p;
+
+  SolverOptions view = plain;
+  view.simplify_view = scene.cameras[0];
+  view.simplify_pixels = 10000;
+  auto visibility = Visibility::Build(scene);
+  ASSERT_TRUE(visibility.ok());
+  ShootingSolver solver(scene, **visibility, view);
+  std::vector<uint32_t> subdivided_before;  // polygons with a texture finer than the polygon, after iteration 1
+  for (int it = 1; it <= 6; ++it) {
+    solver.Iterate();
+    EXPECT_EQ(solver.CheckLinkHierarchy(), "") << "iteration " << it;
+    if (it == 1)
+      for (uint32_t p = 0; p < scene.polygon_count(); ++p)
+        if (!solver.textures().IsLeaf(p)) subdivided_before.push_back(p);
+  }
+  EXPECT_GT(solver.simplified_clusters(), 0u);
+  EXPECT_LT(solver.simplified_polygons(), scene.polygon_count() / 2);  // the walls and nearest cubes stay
+  std::vector<SimplifiedCluster> boxes;
+  std::vector<uint32_t> polygon_cluster;
+  solver.SimplifiedOutput(boxes, polygon_cluster);
+  ASSERT_EQ(boxes.size(), solver.simplified_clusters());
+  // Each box is small in the view (its bounding sphere, computed here from
+  // the box), and the polygons it holds lost their textures.
+  const Camera& cam = scene.cameras[0];
+  const double f = view.simplify_height / (2.0 * std::tan(0.5 * static_cast<double>(cam.yfov)));
+  for (const SimplifiedCluster& b : boxes) {
+    const double r = 0.5 * static_cast<double>(glm::length(b.hi - b.lo));
+    const double d = static_cast<double>(glm::length(0.5f * (b.lo + b.hi) - cam.eye));
+    const double radius = f * r / std::sqrt(d * d - r * r);
+    EXPECT_LT(M_PI * radius * radius, view.simplify_pixels);
+  }
+  size_t inside = 0, pruned = 0;
+  for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
+    if (polygon_cluster[p] == kNoChild) continue;
+    ++inside;
+    EXPECT_FALSE(scene.MaterialOf(p).IsEmitter());
+    EXPECT_TRUE(solver.textures().IsLeaf(p)) << "polygon " << p << " keeps its texture";
+    EXPECT_TRUE(solver.hierarchy().IsLeaf(p)) << "polygon " << p << " keeps its subdivision";
+    pruned += std::count(subdivided_before.begin(), subdivided_before.end(), p);
+  }
+  EXPECT_EQ(inside, solver.simplified_polygons());
+  EXPECT_GT(pruned, 0u);  // textures were there to free
+
+  SolveStats s2;
+  auto simplified = Solve(scene, view, &s2);
+  ASSERT_TRUE(simplified.ok());
+  EXPECT_EQ(s2.simplified_clusters, solver.simplified_clusters());
+  EXPECT_EQ(s2.simplified_polygons, solver.simplified_polygons());
+  EXPECT_LT(s2.texture_nodes, s0.texture_nodes);
+  std::vector<SimplifiedCluster> clusters;
+  (*simplified)->ForEachSimplifiedCluster([&](const SimplifiedCluster& c) { clusters.push_back(c); });
+  ASSERT_EQ(clusters.size(), boxes.size());
+  // Every polygon of a simplified cluster shows that cluster's radiosity.
+  const auto m2 = PolygonMeans(scene, **simplified);
+  for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
+    if (polygon_cluster[p] == kNoChild) continue;
+    EXPECT_EQ(glm::vec3(m2[p]), clusters[polygon_cluster[p]].radiosity) << "polygon " << p;
+    EXPECT_EQ((*simplified)->RadiosityAt(p, 0.25f, 0.25f), clusters[polygon_cluster[p]].radiosity);
+  }
+  // The room's light: the walls' power within 3% of the solve without
+  // simplification, all polygons' together within 5%.
+  double walls = 0.0, walls0 = 0.0, all = 0.0, all0 = 0.0;
+  for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
+    const double a = PolygonArea(scene, p);
+    if (p < 6) walls += a * m2[p].y, walls0 += a * m0[p].y;
+    if (p != 6) all += a * m2[p].y, all0 += a * m0[p].y;
+  }
+  std::printf("simplification: %llu clusters, %llu of %zu polygons (%zu had textures), texture nodes %llu vs %llu, "
+              "walls %.4f, all %.4f\n",
+              static_cast<unsigned long long>(s2.simplified_clusters),
+              static_cast<unsigned long long>(s2.simplified_polygons), scene.polygon_count(), pruned,
+              static_cast<unsigned long long>(s2.texture_nodes), static_cast<unsigned long long>(s0.texture_nodes),
+              walls / walls0, all / all0);
+  EXPECT_NEAR(walls / walls0, 1.0, 0.03);
+  EXPECT_NEAR(all / all0, 1.0, 0.05);
 }
 
 }  // namespace
