@@ -158,7 +158,10 @@ float TransferEvaluator::ClusterKernel(NodeId receiver, NodeId emitter, bool* mu
     cos_r = std::max(0.f, glm::dot(nr, w));
     if (std::abs(glm::dot(nr, ce - cr)) < re) *must_refine = true;  // the emitter straddles the receiver's plane
   }
-  return cos_r * projected_emitter / (static_cast<float>(M_PI) * dist2 + projected_emitter);
+  // Coincident centres with an emitter seen edge-on: nothing (0/0 before;
+  // the link is must_refine then, its centres being closer than its radii).
+  const float denominator = static_cast<float>(M_PI) * dist2 + projected_emitter;
+  return denominator > 0.f ? cos_r * projected_emitter / denominator : 0.f;
 }
 
 float TransferEvaluator::Unoccluded(NodeId receiver, NodeId emitter) const {
