@@ -26,7 +26,7 @@ struct SolveArgs {
   std::string algorithm = "hrc";
   std::string gather = "jacobi";
   std::optional<std::string> memory;
-  std::optional<std::string> view, boxes_path;
+  std::optional<std::string> view, boxes_path, iteration_log;
   std::optional<std::string> stats_path, image_path, camera, output_path;
   SolverOptions options;
   RenderOptions render;
@@ -93,6 +93,7 @@ Status CheckOutputs(const SolveArgs& args) {
   HRAD_RETURN_IF_ERROR(check(args.boxes_path, {".glb", ".gltf"}));
   if (args.boxes_path && !args.view) return Status::InvalidInput("--boxes needs --view (the clusters it simplifies)");
   HRAD_RETURN_IF_ERROR(check(args.stats_path, {}));
+  HRAD_RETURN_IF_ERROR(check(args.iteration_log, {}));
   return Status::Ok();
 }
 
@@ -128,7 +129,23 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   // iteration's links and residual, not a percentage.
   Progress progress("solving", 0, global.ProgressEnabled());
   SolveCallbacks callbacks;
+  std::ofstream log;
+  if (args.iteration_log) {
+    log.open(*args.iteration_log);
+    if (!log) return ReportError(Status::IoError(*args.iteration_log + ": cannot write the iteration log"));
+  }
   callbacks.on_iteration = [&](const IterationReport& r) {
+    if (log.is_open()) {
+      nlohmann::ordered_json j;
+      j["iteration"] = r.iteration;
+      j["links"] = r.links;
+      j["links_refined"] = r.links_refined;
+      j["rays"] = r.rays;
+      j["residual"] = r.residual;
+      j["elapsed_s"] = r.elapsed_s;
+      j["resident_bytes"] = r.resident_bytes;
+      log << j.dump() << "\n" << std::flush;
+    }
     char detail[128];
     std::snprintf(detail, sizeof detail, "it %d links %llu (+%llu refined) residual %.2e", r.iteration,
                   static_cast<unsigned long long>(r.links), static_cast<unsigned long long>(r.links_refined),
@@ -211,6 +228,8 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
   sub->add_option("--max-iterations", args->options.max_iterations, "iteration limit")->capture_default_str();
   sub->add_option("--seed", args->options.seed, "seed of the visibility samples")->capture_default_str();
   sub->add_option("--stats", args->stats_path, "write the statistics as JSON");
+  sub->add_option("--iteration-log", args->iteration_log,
+                  "write one JSON line per iteration (links, rays, residual, elapsed time, resident bytes)");
   sub->add_option("-o,--output", args->output_path,
                   "write the lit scene (.glb or .gltf; per-vertex _RADIOSITY and COLOR_0, doc/gltf.md)");
   sub->add_option("--image", args->image_path, "render the solution (.png tone-mapped, .pfm linear)");

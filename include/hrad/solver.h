@@ -127,6 +127,8 @@ struct IterationReport {
   int iteration = 0;
   uint64_t links = 0;
   uint64_t links_refined = 0;
+  uint64_t rays = 0;            // occlusion rays so far
+  uint64_t resident_bytes = 0;  // shooting: allocated links, elements and textures now
   double residual = 0.0;
   double elapsed_s = 0.0;
 };

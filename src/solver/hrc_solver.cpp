@@ -340,6 +340,7 @@ void HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
       r.iteration = it;
       r.links = links_.size();
       r.links_refined = refined;
+      r.rays = rays_;
       r.residual = residual;
       r.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       callbacks.on_iteration(r);

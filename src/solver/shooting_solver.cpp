@@ -25,6 +25,9 @@ constexpr size_t kElementBytes = sizeof(ElementNode) + sizeof(float) + 2 * sizeo
 // of traversal state.
 constexpr size_t kLinkBytes = sizeof(HierLink) + sizeof(uint32_t) + 3;
 constexpr size_t kCacheSlotBytes = 16;
+// The share of epsilon above which a link whose coefficient is not known
+// (must_refine) is refined, on a bound of its power (see Decide()).
+constexpr double kUnknownShare = 0.1;
 
 }  // namespace
 
@@ -40,6 +43,7 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
   emitted_power_ = EmittedPower(scene);
   epsilon_watts_ = options.epsilon * emitted_power_;
+  shot_last_ = emitted_power_;
   min_area_ = MinElementArea(hierarchy_, options);
   const size_t n = hierarchy_.element_count();
   polygons_ = static_cast<uint32_t>(n);
@@ -55,10 +59,8 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
     cluster_b_[c] = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
   }
   cluster_u_ = cluster_b_;
-  if (options.simplify_view) {
-    simplified_.assign(nc, 0);
-    self_coefficient_.assign(nc, 0.f);
-  }
+  self_transfer_.assign(nc, SelfTransfer{});
+  if (options.simplify_view) simplified_.assign(nc, 0);
   HierLink root;
   root.receiver = root.emitter = hierarchy_.root();
   root.set_must_refine(true);  // its coefficient is known once its children were seen
@@ -80,15 +82,27 @@ size_t ShootingSolver::hierarchy_bytes() const {
          textures_.bytes();
 }
 
+size_t ShootingSolver::LiveBytes() const {
+  return links_.live() * kLinkBytes + cache_.bytes() + hierarchy_bytes();
+}
+
+size_t ShootingSolver::OnTheFlyReserve() const {
+  const size_t measured = transient_links_ * kLinkBytes;
+  return std::max(options_.memory_budget_bytes / 10, measured + measured / 8);
+}
+
 void ShootingSolver::EstimateCutoff() {
   cutoff_ = UINT32_MAX;
   if (options_.memory_budget_bytes == 0 || last_demand_.empty()) return;
   // The deepest level whose links, with all the levels above, fit in what
-  // the budget leaves after the hierarchy (a tenth kept for the links used
-  // on the fly during the traversal), from the demand measured last time.
+  // the budget leaves after the hierarchy, the cache and the links the
+  // last traversal used on the fly (the most alive at once beyond those it
+  // stored, with an eighth for the pool's growth step; at least a tenth of
+  // the budget), from the demand measured last time.
   const size_t hierarchy = hierarchy_bytes();
   const double fixed = static_cast<double>(cache_.bytes());
-  const double room = 0.9 * static_cast<double>(options_.memory_budget_bytes) - static_cast<double>(hierarchy) - fixed;
+  const double room = static_cast<double>(options_.memory_budget_bytes) - static_cast<double>(OnTheFlyReserve()) -
+                      static_cast<double>(hierarchy) - fixed;
   double used = 0.0;
   cutoff_ = 0;
   for (size_t d = 0; d < last_demand_.size(); ++d) {
@@ -119,9 +133,13 @@ bool ShootingSolver::Splittable(NodeId node) const {
   const uint32_t e = node.index();
   if (!hierarchy_.IsLeaf(e)) return true;
   if (static_cast<double>(hierarchy_.Area(e)) < 4.0 * min_area_) return false;
-  // The budget holds the hierarchy too: no new elements or texture nodes past it.
+  // The budget holds the hierarchy too: no new elements or texture nodes
+  // past it. Measured on the live links, as the creation criterion: the
+  // link pool's capacity keeps the high-water mark of the links used on
+  // the fly, and measured on it no element was ever made again after the
+  // second iteration (SH at 16 MiB: 11.6% of the light lost, against 6%).
   if (options_.memory_budget_bytes > 0 &&
-      ResidentBytes() + 4 * (kElementBytes + RadiosityTextures::kBytesPerNode) > options_.memory_budget_bytes)
+      LiveBytes() + 4 * (kElementBytes + RadiosityTextures::kBytesPerNode) > options_.memory_budget_bytes)
     return false;
   return true;
 }
@@ -175,6 +193,7 @@ uint32_t ShootingSolver::NewLink(const HierLink& link) {
   }
   visit_[id] = kNotVisited;
   kept_[id] = 0;
+  live_peak_ = std::max(live_peak_, links_.live());
   Reference(link.receiver, +1);
   if (link.emitter != link.receiver) Reference(link.emitter, +1);
   NoteResident();
@@ -202,20 +221,36 @@ void ShootingSolver::FreeLink(uint32_t id) {
 ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
   const NodeId r = l.receiver, s = l.emitter;
   const float rho_r = MaxChannel(hierarchy_.Reflectance(r));
+  // A link whose point model does not hold (must_refine) is refined only
+  // if it could carry more than kUnknownShare x epsilon: its coefficient is
+  // at most 1 (the emitter filling the receiver's hemisphere), so
+  // rho_R U_S A'_R bounds its power. A self-link is refined blind once,
+  // then starts from its recorded transfer (self_transfer_). Without these
+  // every cluster's self-link and the overlapping pairs below it were
+  // refined down to the polygons in every iteration, however little light
+  // was left to shoot (SH: 6.3 M rays against 1.9 M at a share of 1, 2.9 M
+  // at 0.1; RMS error 0.469, 0.532, 0.476).
+  //
+  // The power is this shot's and the ones still to come (to_come_): every
+  // later shot from an emitter crosses its links at about the level decided
+  // now (stored links are reused, and coarsened as its unshot falls), and
+  // coarse links lose light; deciding on this shot's power alone made each
+  // bounce coarser than the last (SH reflected 2.3% less light than with
+  // the standard solver).
   if (l.is_self()) {
-    const double bfa = static_cast<double>(rho_r * MaxChannel(cluster_u_[r.index()]) * l.unoccluded *
-                                           hierarchy_.NodeArea(r));
-    const bool want = l.must_refine() || bfa > epsilon_watts_;
+    const double power =
+        to_come_ * static_cast<double>(rho_r * MaxChannel(cluster_u_[r.index()]) * hierarchy_.NodeArea(r));
+    const bool want = l.must_refine() || power * static_cast<double>(l.unoccluded) > epsilon_watts_;
     return want && Splittable(r) ? Step::kSplitSelf : Step::kGather;
   }
   // BFA on the unshot power that this link would carry.
-  const double bfa =
-      static_cast<double>(rho_r * MaxChannel(Unshot(s)) * l.unoccluded * EffectiveArea(hierarchy_, r));
+  const double power = to_come_ * static_cast<double>(rho_r * MaxChannel(Unshot(s)) * EffectiveArea(hierarchy_, r));
+  const double bfa = power * static_cast<double>(l.unoccluded);
   // A simplified cluster is a point by choice: near it the point model does
   // not hold, and refining the other end could never make it hold (the
   // other end would be split down to its smallest elements).
-  const bool must_refine =
-      l.must_refine() && !(r.is_cluster() && IsSimplified(r.index())) && !(s.is_cluster() && IsSimplified(s.index()));
+  const bool must_refine = l.must_refine() && power > kUnknownShare * epsilon_watts_ &&
+                           !(r.is_cluster() && IsSimplified(r.index())) && !(s.is_cluster() && IsSimplified(s.index()));
   const bool want = must_refine || bfa > epsilon_watts_;
   const bool split_r = Splittable(r), split_s = Splittable(s);
   if (!want || (!split_r && !split_s)) return Step::kGather;
@@ -278,12 +313,17 @@ void ShootingSolver::Expand(uint32_t id, Step step, std::vector<std::pair<uint32
       }
     }
     if (found == kNoLink) {
-      if (l.is_self() && IsSimplified(l.receiver.index())) {
-        // A volumetric element: its contents' mutual light, as measured
-        // before they went.
-        l.unoccluded = self_coefficient_[l.receiver.index()];
-      } else if (l.is_self()) {
-        l.set_must_refine(true);
+      if (l.is_self()) {
+        // Its transfer as last measured (a simplified cluster's: its
+        // contents' mutual light before they went); refined blind only the
+        // first time.
+        const SelfTransfer& t = self_transfer_[l.receiver.index()];
+        if (t.unoccluded >= 0.f) {
+          l.unoccluded = t.unoccluded;
+          l.visibility = t.visibility;
+        } else {
+          l.set_must_refine(true);
+        }
       }
       found = NewLink(l);
       if (!l.is_self()) fresh.push_back(found);
@@ -429,8 +469,9 @@ bool ShootingSolver::Creatable(const HierLink& l, uint32_t depth) const {
   if (depth > cutoff_) return false;
   // Live links, not the pool's capacity: a capacity grown by the links used
   // on the fly stays after they are freed, and its free slots are reused.
-  const size_t live = links_.live() * kLinkBytes + cache_.bytes() + hierarchy_bytes();
-  return options_.memory_budget_bytes == 0 || live <= options_.memory_budget_bytes;
+  // What is stored must leave the room that the links used on the fly
+  // took last time.
+  return options_.memory_budget_bytes == 0 || LiveBytes() + OnTheFlyReserve() <= options_.memory_budget_bytes;
 }
 
 void ShootingSolver::Finalize(const std::vector<Item>& work) {
@@ -461,7 +502,7 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
       l.visibility = unocc > 0.0 ? static_cast<float>(std::min(1.0, coef / unocc)) : 1.f;
       if (l.is_self()) {
         l.set_must_refine(false);
-        if (!self_coefficient_.empty()) self_coefficient_[l.receiver.index()] = l.coefficient();
+        self_transfer_[l.receiver.index()] = {l.unoccluded, l.visibility};
       }
       if (any_kept) {
         // Passive: its children stay, with the siblings of a kept one kept
@@ -704,9 +745,19 @@ bool ShootingSolver::CollapseUnreferenced(uint32_t e) {
 
 double ShootingSolver::Iterate() {
   ++iteration_;
+  // The power still to come through a link is this shot's times the
+  // geometric series of the shots' ratio, 1 / (1 - ratio) (see Decide()).
+  // Sources shoot once (the first iteration).
+  if (iteration_ >= 2) {
+    shot_before_ = shot_last_;
+    shot_last_ = reflected_power_;
+    const double ratio = shot_before_ > 0.0 ? shot_last_ / shot_before_ : 0.0;
+    to_come_ = 1.0 / (1.0 - std::clamp(ratio, 0.0, 0.9));
+  }
   max_delta_ = 0.0;
   reflected_power_ = 0.0;
   last_demand_ = std::move(demand_);
+  live_peak_ = links_.live();
   demand_.clear();
   EstimateCutoff();
   min_cutoff_ = std::min(min_cutoff_, cutoff_);
@@ -721,6 +772,7 @@ double ShootingSolver::Iterate() {
     for (uint32_t p = 0; p < scene_.polygon_count(); ++p) CollapseUnreferenced(p);
   textures_.SwapUnshot();
   cluster_u_.swap(cluster_next_u_);
+  transient_links_ = live_peak_ - links_.live();
   NoteResident();
   return max_delta_;
 }
@@ -747,6 +799,8 @@ void ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
       IterationReport r;
       r.iteration = it;
       r.links = links_.live();
+      r.rays = rays_;
+      r.resident_bytes = ResidentBytes();
       r.residual = residual;
       r.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       callbacks.on_iteration(r);

@@ -73,7 +73,7 @@ class ShootingSolver {
   size_t texture_bytes() const { return textures_.bytes(); }
   size_t cluster_state_bytes() const {
     return 3 * cluster_b_.capacity() * sizeof(glm::vec3) + simplified_.capacity() +
-           self_coefficient_.capacity() * sizeof(float);
+           self_transfer_.capacity() * sizeof(SelfTransfer);
   }
   // What the budget holds: the bytes allocated for links (with the cache),
   // elements and textures, i.e. links_bytes() + hierarchy_bytes().
@@ -141,6 +141,10 @@ class ShootingSolver {
   void Reference(NodeId node, int change);  // counts links naming a subdivided element
   void NoteResident();
   void EstimateCutoff();
+  // The live links (not the pool's capacity), the cache and the hierarchy.
+  size_t LiveBytes() const;
+  // Bytes of the budget kept for the links used on the fly (not stored).
+  size_t OnTheFlyReserve() const;
 
   const Scene& scene_;
   SolverOptions options_;
@@ -159,22 +163,34 @@ class ShootingSolver {
   std::vector<uint32_t> element_texture_;
   std::vector<uint32_t> refs_;
   std::vector<glm::vec3> cluster_b_, cluster_u_, cluster_next_u_;
-  // With a simplification view, per cluster: whether it was simplified, and
-  // its self-link's coefficient (the mean irradiance over its surfaces per
-  // unit of its own unshot radiosity), recorded whenever that link is
-  // refined and kept for the volumetric element it becomes.
+  // Per cluster, its self-link's transfer (the mean irradiance over its
+  // surfaces per unit of its own unshot radiosity), recorded whenever that
+  // link is refined: a self-link made again (not stored) starts from it
+  // instead of being refined blind, and a simplified cluster keeps it.
+  // unoccluded < 0: never measured.
+  struct SelfTransfer {
+    float unoccluded = -1.f;
+    float visibility = 1.f;
+  };
+  std::vector<SelfTransfer> self_transfer_;
+  // With a simplification view, per cluster: whether it was simplified.
   std::vector<uint8_t> simplified_;
-  std::vector<float> self_coefficient_;
   uint64_t simplified_polygons_ = 0, simplified_clusters_ = 0;
   int iteration_ = 0;
   double epsilon_watts_ = 0.0;
   double min_area_ = 0.0;
   double max_delta_ = 0.0;
   double reflected_power_ = 0.0;  // this iteration's shot (W, largest channel)
+  // The two last shots' powers (the sources' emission for the first), and
+  // the factor 1 / (1 - their ratio) on the power that a link carries.
+  double shot_before_ = 0.0, shot_last_ = 0.0, to_come_ = 1.0;
   double emitted_power_ = 0.0;
   uint32_t cutoff_ = UINT32_MAX;
   uint32_t min_cutoff_ = UINT32_MAX;  // the shallowest cut-off of the solve
   std::vector<uint64_t> demand_, last_demand_;  // links that want storing, per depth
+  // The most links alive at once in this traversal, and in the last one
+  // the most beyond those it stored (the links used on the fly).
+  size_t live_peak_ = 0, transient_links_ = 0;
   uint64_t rays_ = 0;
   size_t resident_peak_ = 0;
 };

@@ -255,9 +255,23 @@ namespace {
 TEST_F(CliTest, ShootingSolverWithMemoryBudget) {
   ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
   RunResult r = Run("-q solve " + Path("c.glb") + " --algorithm shoot --memory 200KiB -o " + Path("lit.glb") +
-                    " --stats " + Path("s.json"));
+                    " --stats " + Path("s.json") + " --iteration-log " + Path("it.jsonl"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   nlohmann::json s = nlohmann::json::parse(ReadFile(Path("s.json")));
+  // One line per iteration, rays counted up to the total.
+  std::istringstream lines(ReadFile(Path("it.jsonl")));
+  std::string line;
+  int iterations = 0;
+  uint64_t rays = 0;
+  while (std::getline(lines, line)) {
+    nlohmann::json j = nlohmann::json::parse(line);
+    EXPECT_EQ(j["iteration"].get<int>(), ++iterations);
+    EXPECT_GE(j["rays"].get<uint64_t>(), rays);
+    rays = j["rays"].get<uint64_t>();
+    EXPECT_LE(j["resident_bytes"].get<double>(), 1.1 * 204800);
+  }
+  EXPECT_EQ(iterations, s["iterations"].get<int>());
+  EXPECT_EQ(rays, s["rays"].get<uint64_t>());
   EXPECT_EQ(s["mem_budget_bytes"].get<uint64_t>(), 204800u);
   EXPECT_LE(s["mem_resident_peak_bytes"].get<double>(), 1.1 * 204800);
   EXPECT_GT(s["texture_nodes"].get<uint64_t>(), s["input_polygons"].get<uint64_t>());
