@@ -103,7 +103,7 @@ def main():
     p.add_argument("--hrad", default=os.path.join(table1.REPO_ROOT, "build", "tools", "hrad"))
     p.add_argument("--presets", default="SH", help="comma-separated hall presets (ignored with --scene)")
     p.add_argument("--scene", help="solve this scene instead of generated halls")
-    p.add_argument("--memory", default="", help="comma-separated budgets for the shooting runs ('' : one run, no budget)")
+    p.add_argument("--memory", default="", help="comma-separated budgets for the shooting runs, 'none' for a run without one ('' : one run, no budget)")
     p.add_argument("--reference", help="hrad reference JSON of the scene: report RMS errors")
     p.add_argument("--solve-args", default="", help="extra arguments for every solve, e.g. '--epsilon 1e-3'")
     p.add_argument("--out", required=True)
@@ -131,7 +131,7 @@ def main():
     for name, scene in scenes:
         standard = solve(args, scene, f"{name}-standard", extra)
         runs = [standard]
-        for budget in [b for b in args.memory.split(",") if b] or [None]:
+        for budget in [None if b == "none" else b for b in args.memory.split(",") if b] or [None]:
             label = f"{name}-shoot" + (f"-{budget}" if budget else "")
             runs.append(solve(args, scene, label, extra + ["--algorithm", "shoot"] + (["--memory", budget] if budget else [])))
         everything += runs
