@@ -228,8 +228,8 @@ ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
   // then starts from its recorded transfer (self_transfer_). Without these
   // every cluster's self-link and the overlapping pairs below it were
   // refined down to the polygons in every iteration, however little light
-  // was left to shoot (SH: 6.3 M rays against 1.9 M at a share of 1, 2.9 M
-  // at 0.1; RMS error 0.469, 0.532, 0.476).
+  // was left to shoot (SH, before to_come_: 6.3 M rays against 1.9 M at a
+  // share of 1, 2.9 M at 0.1; RMS error 0.469, 0.532, 0.476).
   //
   // The power is this shot's and the ones still to come (to_come_): every
   // later shot from an emitter crosses its links at about the level decided
@@ -454,6 +454,7 @@ void ShootingSolver::Arrive(NodeId receiver, std::vector<Item>& work, std::vecto
         if (index < 0) {
           work.push_back({child, item.depth + 1});
         } else {
+          HRAD_CHECK(static_cast<size_t>(index) < down.size());  // a simplified cluster is never split
           down[static_cast<size_t>(index)].push_back({child, item.depth + 1});
         }
       }
