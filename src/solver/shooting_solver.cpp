@@ -640,6 +640,23 @@ double ShootingSolver::ProjectedPixels(uint32_t c) const {
   return M_PI * radius * radius;
 }
 
+template <typename OnCluster, typename OnPolygon>
+void ShootingSolver::WalkCluster(uint32_t c, OnCluster on_cluster, OnPolygon on_polygon) const {
+  std::vector<uint32_t> stack{c};
+  while (!stack.empty()) {
+    const uint32_t x = stack.back();
+    stack.pop_back();
+    on_cluster(x);
+    for (NodeId k : hierarchy_.children(hierarchy_.cluster(x))) {
+      if (k.is_cluster()) {
+        stack.push_back(k.index());
+      } else {
+        on_polygon(hierarchy_.element(k.index()).polygon);
+      }
+    }
+  }
+}
+
 void ShootingSolver::SimplifyClusters() {
   const size_t nc = hierarchy_.cluster_count();
   std::vector<uint8_t> emits(nc, 0);
@@ -647,27 +664,16 @@ void ShootingSolver::SimplifyClusters() {
     for (NodeId k : hierarchy_.children(hierarchy_.cluster(static_cast<uint32_t>(i))))
       if (k.is_cluster() ? emits[k.index()] != 0 : IsSource(k)) emits[i] = 1;
   }
-  std::vector<uint32_t> stack{0}, inside;
+  // The largest small clusters, top down. Every cluster inside one is
+  // marked too (a stored link may name an inner cluster); only the
+  // outermost is shot as an element.
+  std::vector<uint32_t> stack{0};
   while (!stack.empty()) {
     const uint32_t c = stack.back();
     stack.pop_back();
     if (c != 0 && !emits[c] && ProjectedPixels(c) < options_.simplify_pixels) {
-      // The cluster and every cluster inside it are marked (a link may name
-      // an inner cluster); only the outermost is shot as an element.
-      inside.assign(1, c);
-      while (!inside.empty()) {
-        const uint32_t x = inside.back();
-        inside.pop_back();
-        simplified_[x] = 1;
-        for (NodeId k : hierarchy_.children(hierarchy_.cluster(x))) {
-          if (k.is_cluster()) {
-            inside.push_back(k.index());
-          } else {
-            ++simplified_polygons_;
-          }
-        }
-      }
-      ++simplified_clusters_;
+      outermost_simplified_.push_back(c);
+      WalkCluster(c, [&](uint32_t x) { simplified_[x] = 1; }, [&](uint32_t) { ++simplified_polygons_; });
       continue;
     }
     for (NodeId k : hierarchy_.children(hierarchy_.cluster(c)))
@@ -691,14 +697,13 @@ void ShootingSolver::SimplifyClusters() {
     }
     for (uint32_t c = l.first_child; c != kNoLink; c = links_[c].next_sibling()) links.push_back(c);
   }
-  // Their contents go: subdivisions and textures below the polygons.
-  for (uint32_t c = 0; c < nc; ++c) {
-    if (!simplified_[c]) continue;
-    for (NodeId k : hierarchy_.children(hierarchy_.cluster(c))) {
-      if (k.is_cluster()) continue;  // marked too, its polygons pruned in its turn
-      if (!hierarchy_.IsLeaf(k.index())) hierarchy_.Collapse(k.index());
-      textures_.Prune(k.index());
-    }
+  // Their contents go (no link refers to them now): subdivisions and
+  // textures below the polygons.
+  for (uint32_t c : outermost_simplified_) {
+    WalkCluster(c, [](uint32_t) {}, [&](uint32_t p) {
+      if (!hierarchy_.IsLeaf(p)) hierarchy_.Collapse(p);
+      textures_.Prune(p);
+    });
   }
 }
 
@@ -706,31 +711,11 @@ void ShootingSolver::SimplifiedOutput(std::vector<SimplifiedCluster>& clusters,
                                       std::vector<uint32_t>& polygon_cluster) const {
   clusters.clear();
   polygon_cluster.assign(scene_.polygon_count(), kNoChild);
-  if (simplified_.empty()) return;
-  std::vector<uint32_t> stack{0}, inside;
-  while (!stack.empty()) {
-    const uint32_t c = stack.back();
-    stack.pop_back();
-    const ClusterNode& cl = hierarchy_.cluster(c);
-    if (!simplified_[c]) {
-      for (NodeId k : hierarchy_.children(cl))
-        if (k.is_cluster()) stack.push_back(k.index());
-      continue;
-    }
+  for (uint32_t c : outermost_simplified_) {
     const auto index = static_cast<uint32_t>(clusters.size());
+    const ClusterNode& cl = hierarchy_.cluster(c);
     clusters.push_back({cl.lo, cl.hi, cluster_b_[c], hierarchy_.Reflectance(NodeId::Cluster(c))});
-    inside.assign(1, c);
-    while (!inside.empty()) {
-      const uint32_t x = inside.back();
-      inside.pop_back();
-      for (NodeId k : hierarchy_.children(hierarchy_.cluster(x))) {
-        if (k.is_cluster()) {
-          inside.push_back(k.index());
-        } else {
-          polygon_cluster[hierarchy_.element(k.index()).polygon] = index;
-        }
-      }
-    }
+    WalkCluster(c, [](uint32_t) {}, [&](uint32_t p) { polygon_cluster[p] = index; });
   }
 }
 
@@ -818,7 +803,7 @@ void ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
   stats.epsilon = options_.epsilon;
   stats.mem_budget_bytes = options_.memory_budget_bytes;
   stats.mem_resident_peak_bytes = resident_peak_;
-  stats.simplified_clusters = simplified_clusters_;
+  stats.simplified_clusters = simplified_clusters();
   stats.simplified_polygons = simplified_polygons_;
   stats.cutoff_depth = min_cutoff_ == UINT32_MAX ? -1 : static_cast<int>(min_cutoff_);
 }

@@ -73,6 +73,7 @@ class ShootingSolver {
   size_t texture_bytes() const { return textures_.bytes(); }
   size_t cluster_state_bytes() const {
     return 3 * cluster_b_.capacity() * sizeof(glm::vec3) + simplified_.capacity() +
+           outermost_simplified_.capacity() * sizeof(uint32_t) +
            self_transfer_.capacity() * sizeof(SelfTransfer);
   }
   // What the budget holds: the bytes allocated for links (with the cache),
@@ -85,7 +86,7 @@ class ShootingSolver {
   bool IsSimplified(uint32_t cluster) const { return !simplified_.empty() && simplified_[cluster] != 0; }
   void SimplifiedOutput(std::vector<SimplifiedCluster>& clusters, std::vector<uint32_t>& polygon_cluster) const;
   uint64_t simplified_polygons() const { return simplified_polygons_; }
-  uint64_t simplified_clusters() const { return simplified_clusters_; }
+  uint64_t simplified_clusters() const { return outermost_simplified_.size(); }
 
   Hierarchy TakeHierarchy() { return std::move(hierarchy_); }
   RadiosityTextures TakeTextures() { return std::move(textures_); }
@@ -125,6 +126,10 @@ class ShootingSolver {
   bool CollapseUnreferenced(uint32_t e);
   // Cluster simplification (section 5.3), after the first iteration.
   void SimplifyClusters();
+  // Calls on_cluster(x) for `c` and every cluster below it, on_polygon(p)
+  // for every input polygon below it.
+  template <typename OnCluster, typename OnPolygon>
+  void WalkCluster(uint32_t c, OnCluster on_cluster, OnPolygon on_polygon) const;
   double ProjectedPixels(uint32_t cluster) const;
   void ShootSimplified(uint32_t c, std::vector<Item>& work, const std::vector<DirectionalIrradiance>& dirs,
                        glm::vec3 uniform);
@@ -175,7 +180,8 @@ class ShootingSolver {
   std::vector<SelfTransfer> self_transfer_;
   // With a simplification view, per cluster: whether it was simplified.
   std::vector<uint8_t> simplified_;
-  uint64_t simplified_polygons_ = 0, simplified_clusters_ = 0;
+  std::vector<uint32_t> outermost_simplified_;  // the clusters shot as elements, top down
+  uint64_t simplified_polygons_ = 0;
   int iteration_ = 0;
   double epsilon_watts_ = 0.0;
   double min_area_ = 0.0;
