@@ -74,7 +74,12 @@ size_t ShootingSolver::ResidentBytes() const { return links_bytes() + hierarchy_
 void ShootingSolver::NoteResident() { resident_peak_ = std::max(resident_peak_, ResidentBytes()); }
 
 size_t ShootingSolver::links_bytes() const {
-  return links_.bytes() + visit_.capacity() + kept_.capacity() + cache_.bytes();
+  // The batch map's nodes hold a key, a value and a next pointer (libstdc++).
+  const size_t scratch = scratch_todo_.capacity() * sizeof(uint32_t) +
+                         scratch_mirrored_.capacity() * sizeof(std::pair<uint32_t, uint32_t>) +
+                         scratch_batch_.bucket_count() * sizeof(void*) +
+                         scratch_batch_.size() * (sizeof(void*) + sizeof(uint64_t) + sizeof(uint64_t));
+  return links_.bytes() + visit_.capacity() + kept_.capacity() + cache_.bytes() + scratch;
 }
 
 size_t ShootingSolver::hierarchy_bytes() const {
@@ -347,10 +352,18 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   // the cut-off, or from a source), or the other direction (reciprocity);
   // then the other direction in this batch (a self-link's split makes both
   // directions of every pair of children at once).
-  std::vector<uint32_t> todo;
-  std::vector<std::pair<uint32_t, uint32_t>> mirrored;  // (link, the link it reverses)
-  std::unordered_map<uint64_t, uint32_t> batch;          // pair key -> link, for the batch
+  // Scratch kept across calls (this runs once per round of every node).
+  std::vector<uint32_t>& todo = scratch_todo_;
+  std::vector<std::pair<uint32_t, uint32_t>>& mirrored = scratch_mirrored_;  // (link, the link it reverses)
+  std::unordered_map<uint64_t, uint32_t>& batch = scratch_batch_;          // pair key -> link, for the batch
+  todo.clear(), mirrored.clear(), batch.clear();
   auto pair_key = [](uint64_t r, uint64_t e) { return r * 0x9E3779B97F4A7C15ull ^ (e + 0x632BE59BD9B4E019ull); };
+  // Reciprocity: A'_r K_re = A'_e K_er, visibility shared.
+  auto reverse_of = [&](HierLink& l, float unoccluded, float visibility, bool must_refine) {
+    l.unoccluded = unoccluded * EffectiveArea(hierarchy_, l.emitter) / EffectiveArea(hierarchy_, l.receiver);
+    l.visibility = visibility;
+    l.set_must_refine(must_refine);
+  };
   for (uint32_t id : fresh) {
     HierLink& l = links_[id];
     const uint64_t kr = NodeKey(l.receiver), ke = NodeKey(l.emitter);
@@ -359,9 +372,7 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
       l.visibility = same->visibility;
       l.set_must_refine(same->must_refine);
     } else if (auto c = cache_.Find(ke, kr)) {
-      l.unoccluded = c->unoccluded * EffectiveArea(hierarchy_, l.emitter) / EffectiveArea(hierarchy_, l.receiver);
-      l.visibility = c->visibility;
-      l.set_must_refine(c->must_refine);
+      reverse_of(l, c->unoccluded, c->visibility, c->must_refine);
     } else if (auto it = batch.find(pair_key(ke, kr)); it != batch.end()) {
       mirrored.push_back({id, it->second});
     } else {
@@ -389,11 +400,8 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     pool_->ParallelFor(todo.size(), 2, body);
   }
   for (const auto& [id, other] : mirrored) {
-    HierLink& l = links_[id];
     const HierLink& o = links_[other];
-    l.unoccluded = o.unoccluded * EffectiveArea(hierarchy_, l.emitter) / EffectiveArea(hierarchy_, l.receiver);
-    l.visibility = o.visibility;
-    l.set_must_refine(o.must_refine());
+    reverse_of(links_[id], o.unoccluded, o.visibility, o.must_refine());
   }
   for (uint32_t id : todo) {
     const HierLink& l = links_[id];

@@ -24,6 +24,7 @@
 
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "hierarchy/hierarchy.h"
@@ -198,6 +199,11 @@ class ShootingSolver {
   // the most beyond those it stored (the links used on the fly).
   size_t live_peak_ = 0, transient_links_ = 0;
   uint64_t rays_ = 0;
+  // EvaluateFresh()'s scratch (the links to evaluate, the reverses of
+  // others in the batch, the batch's pairs).
+  std::vector<uint32_t> scratch_todo_;
+  std::vector<std::pair<uint32_t, uint32_t>> scratch_mirrored_;
+  std::unordered_map<uint64_t, uint32_t> scratch_batch_;
   size_t resident_peak_ = 0;
 };
 
