@@ -57,9 +57,11 @@ class TextureSolution final : public Solution {
         patch.corners.assign(c.begin(), c.begin() + n);
         Hierarchy::PlacementParams(place, n == 4, patch.params);
         patch.radiosity = cluster ? cluster->radiosity : textures_.radiosity(t);
-        // Irradiance is not kept (a temporary of the push): B = E + rho H.
-        const glm::vec3 rho = m.reflectance;
-        const glm::vec3 reflected = patch.radiosity - m.emission;
+        // Irradiance is not kept (a temporary of the push): B = E + rho H,
+        // with a simplified cluster's own mean reflectance (it holds no
+        // emitter) for the polygons inside it.
+        const glm::vec3 rho = cluster ? cluster->reflectance : m.reflectance;
+        const glm::vec3 reflected = patch.radiosity - (cluster ? glm::vec3(0.f) : m.emission);
         patch.irradiance = glm::vec3(rho.x > 0.f ? reflected.x / rho.x : 0.f, rho.y > 0.f ? reflected.y / rho.y : 0.f,
                                      rho.z > 0.f ? reflected.z / rho.z : 0.f);
         patch.area = cluster ? hierarchy_.Area(p) : textures_.area(t);

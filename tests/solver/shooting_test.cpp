@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <algorithm>
 #include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -337,6 +338,9 @@ TEST(ShootingTest, ClusterSimplificationForAView) {
     EXPECT_EQ(glm::vec3(m2[p]), clusters[polygon_cluster[p]].radiosity) << "polygon " << p;
     EXPECT_EQ((*simplified)->RadiosityAt(p, 0.25f, 0.25f), clusters[polygon_cluster[p]].radiosity);
   }
+  size_t patches = 0;
+  (*simplified)->ForEachLeaf([&](const LeafPatch& patch) { patches += polygon_cluster[patch.polygon] != kNoChild; });
+  EXPECT_EQ(patches, s2.simplified_polygons);  // one patch each
   // The room's light: the walls' power within 3% of the solve without
   // simplification, all polygons' together within 5%.
   double walls = 0.0, walls0 = 0.0, all = 0.0, all0 = 0.0;
@@ -353,6 +357,34 @@ TEST(ShootingTest, ClusterSimplificationForAView) {
               walls / walls0, all / all0);
   EXPECT_NEAR(walls / walls0, 1.0, 0.03);
   EXPECT_NEAR(all / all0, 1.0, 0.05);
+}
+
+// A simplified cluster of polygons of different materials (the Cornell
+// box's walls, seen from its camera at a pixel count that simplifies one
+// of its two clusters): its polygons' irradiance is the cluster's own, its
+// radiosity over its mean reflectance, not each material's view of it.
+TEST(ShootingTest, SimplifiedClusterIrradianceIsTheClusters) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolverOptions o = Shoot();
+  o.simplify_view = scene.cameras[0];
+  o.simplify_pixels = 1e6;
+  SolveStats s;
+  auto solution = Solve(scene, o, &s);
+  ASSERT_TRUE(solution.ok());
+  ASSERT_EQ(s.simplified_clusters, 1u);
+  SimplifiedCluster k{};
+  (*solution)->ForEachSimplifiedCluster([&](const SimplifiedCluster& c) { k = c; });
+  std::set<uint32_t> materials;
+  size_t inside = 0;
+  (*solution)->ForEachLeaf([&](const LeafPatch& patch) {
+    if (patch.radiosity != k.radiosity) return;
+    materials.insert(scene.polygon_material[patch.polygon]);
+    ++inside;
+    for (int ch = 0; ch < 3; ++ch) EXPECT_FLOAT_EQ(patch.irradiance[ch] * k.reflectance[ch], k.radiosity[ch]);
+  });
+  EXPECT_EQ(inside, s.simplified_polygons);
+  EXPECT_GT(materials.size(), 1u);  // else the polygon's material would give the same answer
 }
 
 }  // namespace
