@@ -115,12 +115,8 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     if (args.options.algorithm != Algorithm::kShoot)
       return ReportError(Status::InvalidInput("--view needs --algorithm shoot (cluster simplification, doc/shooting.md)"));
     const std::optional<std::string> spec = *args.view == "scene" ? std::nullopt : args.view;
-    Expected<Camera> view = ChooseCamera(*scene, args.scene, spec);
-    if (!view.ok()) {
-      std::string message = view.status().message();  // ParseCamera names --camera
-      if (message.rfind("--camera: ", 0) == 0) message.erase(0, 10);
-      return ReportError(Status::InvalidInput("--view '" + *args.view + "': " + message));
-    }
+    Expected<Camera> view = ChooseCamera(*scene, args.scene, spec, "--view");
+    if (!view.ok()) return ReportError(view.status());
     args.options.simplify_view = *view;
     args.options.simplify_height = args.render.height;
   }

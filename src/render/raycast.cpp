@@ -75,11 +75,11 @@ Expected<Camera> ParseCamera(const std::string& text) {
       v.push_back(std::stof(item, &used));
       if (used != item.size()) throw std::invalid_argument(item);
     } catch (const std::exception&) {
-      return Status::InvalidInput("--camera: '" + item + "' is not a number");
+      return Status::InvalidInput("'" + item + "' is not a number");
     }
   }
   if (v.size() != 10)
-    return Status::InvalidInput("--camera: expected 10 numbers eye(3),target(3),up(3),fov_degrees, got " +
+    return Status::InvalidInput("expected 10 numbers eye(3),target(3),up(3),fov_degrees, got " +
                                 std::to_string(v.size()));
   Camera c;
   c.name = "command line";
@@ -88,18 +88,23 @@ Expected<Camera> ParseCamera(const std::string& text) {
   c.up = {v[6], v[7], v[8]};
   c.yfov = v[9] * static_cast<float>(M_PI) / 180.f;
   for (float x : v)
-    if (!std::isfinite(x)) return Status::InvalidInput("--camera: numbers must be finite");
-  if (!(v[9] > 0.f && v[9] < 179.f)) return Status::InvalidInput("--camera: field of view must be in (0, 179) degrees");
+    if (!std::isfinite(x)) return Status::InvalidInput("numbers must be finite");
+  if (!(v[9] > 0.f && v[9] < 179.f)) return Status::InvalidInput("field of view must be in (0, 179) degrees");
   const glm::vec3 f = c.target - c.eye;
   if (glm::length(f) == 0.f || glm::length(glm::cross(f, c.up)) == 0.f)
-    return Status::InvalidInput("--camera: eye equals target, or up is parallel to the view direction");
+    return Status::InvalidInput("eye equals target, or up is parallel to the view direction");
   return c;
 }
 
-Expected<Camera> ChooseCamera(const Scene& scene, const std::string& source, const std::optional<std::string>& spec) {
-  if (spec) return ParseCamera(*spec);
+Expected<Camera> ChooseCamera(const Scene& scene, const std::string& source, const std::optional<std::string>& spec,
+                              const std::string& flag) {
+  if (spec) {
+    Expected<Camera> camera = ParseCamera(*spec);
+    if (!camera.ok()) return camera.status().WithPrefix(flag + " '" + *spec + "'");
+    return camera;
+  }
   if (scene.cameras.empty())
-    return Status::InvalidInput(source + ": the scene has no camera; give one with --camera eye,target,up,fov");
+    return Status::InvalidInput(source + ": the scene has no camera; give one with " + flag + " eye,target,up,fov");
   return scene.cameras.front();
 }
 

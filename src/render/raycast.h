@@ -37,11 +37,14 @@ Image RenderView(const Visibility& visibility, const Camera& camera, const Rende
 // between the view ray and the surface normal), in the range [0, 1].
 Shader PreviewShader(const Scene& scene);
 
-// Parses "ex,ey,ez,tx,ty,tz,ux,uy,uz,fov_degrees" (10 numbers).
+// Parses "ex,ey,ez,tx,ty,tz,ux,uy,uz,fov_degrees" (10 numbers); errors say
+// what is wrong, not which option gave the text (callers add that).
 Expected<Camera> ParseCamera(const std::string& text);
 
-// The camera to render: `spec` if given (ParseCamera), else the scene's first
-// camera, else an error naming `source`.
-Expected<Camera> ChooseCamera(const Scene& scene, const std::string& source, const std::optional<std::string>& spec);
+// The camera to render: `spec` if given (ParseCamera; its errors prefixed
+// with `flag` and the text), else the scene's first camera, else an error
+// naming `source` and `flag`.
+Expected<Camera> ChooseCamera(const Scene& scene, const std::string& source, const std::optional<std::string>& spec,
+                              const std::string& flag = "--camera");
 
 }  // namespace hrad

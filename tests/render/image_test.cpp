@@ -85,6 +85,11 @@ TEST(ChooseCameraTest, FallsBackToSceneCameraOrFails) {
   Scene scene;
   EXPECT_NE(ChooseCamera(scene, "s.glb", std::nullopt).status().message().find("s.glb: the scene has no camera"),
             std::string::npos);
+  // A bad spec is named with the option that gave it.
+  EXPECT_EQ(ChooseCamera(scene, "s.glb", std::string("1,2"), "--view").status().message().rfind("--view '1,2': ", 0),
+            0u);
+  EXPECT_NE(ChooseCamera(scene, "s.glb", std::nullopt, "--view").status().message().find("give one with --view"),
+            std::string::npos);
   Camera cam;
   cam.name = "first";
   scene.cameras.push_back(cam);
