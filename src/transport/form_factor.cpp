@@ -340,6 +340,46 @@ FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver,
   return result;
 }
 
+namespace {
+
+// The part of a convex polygon on the front of the plane through `o` with
+// normal `n` (corners within `slack` of the plane count as on it), by
+// Sutherland-Hodgman; up to one corner more than the input.
+struct Clipped {
+  std::array<glm::vec3, 8> corners;
+  size_t count = 0;
+  std::span<const glm::vec3> span() const { return {corners.data(), count}; }
+};
+
+Clipped ClipToFront(std::span<const glm::vec3> polygon, const glm::dvec3& n, const glm::dvec3& o, double slack) {
+  Clipped out;
+  auto side = [&](const glm::vec3& p) {
+    const double d = glm::dot(n, glm::dvec3(p) - o);
+    return std::abs(d) <= slack ? 0.0 : d;
+  };
+  glm::vec3 a = polygon.back();
+  double da = side(a);
+  for (const glm::vec3& b : polygon) {
+    const double db = side(b);
+    if ((da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0))
+      out.corners[out.count++] = glm::vec3(glm::dvec3(a) + (da / (da - db)) * (glm::dvec3(b) - glm::dvec3(a)));
+    if (db >= 0.0) out.corners[out.count++] = b;
+    a = b;
+    da = db;
+  }
+  return out;
+}
+
+}  // namespace
+
+int GradedRuleOrder(double gap) {
+  if (gap > 3.5) return 2;
+  if (gap > 1.0) return 3;
+  if (gap > 0.25) return 4;
+  if (gap > 0.1) return 6;
+  return 0;
+}
+
 FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
                             const FormFactorOptions& options) {
   if (options.far_field_ratio > 0.0 && receiver.size() >= 3 && emitter.size() >= 3) {
@@ -352,6 +392,58 @@ FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const
       r.far_field = true;
       return r;
     }
+  }
+  if (options.graded_rules && (receiver.size() == 3 || receiver.size() == 4) && emitter.size() >= 3) {
+    // A point of R sees only the part of E in front of R's plane (the same
+    // part for every point of R), and only the points of R in front of E's
+    // plane see E at all. With both clipped so, the kernel is smooth over R'
+    // away from E': no horizon crosses either.
+    const double slack = 1e-6 * std::max(Diameter(receiver), Diameter(emitter));
+    const Clipped e = ClipToFront(emitter, glm::dvec3(geometry::Normal(receiver)), glm::dvec3(receiver[0]), slack);
+    const Clipped r = ClipToFront(receiver, glm::dvec3(geometry::Normal(emitter)), glm::dvec3(emitter[0]), slack);
+    const double area_r = geometry::Area(receiver);
+    if (e.count < 3 || r.count < 3 || !(geometry::Area(e.span()) > 0.0) || !(geometry::Area(r.span()) > 0.0) ||
+        !(area_r > 0.0)) {
+      FormFactorResult none;
+      none.rule_order = -1;  // nothing faces: exactly 0
+      return none;
+    }
+    const glm::dvec3 centre(geometry::Centroid(r.span()));
+    double radius = 0.0;
+    for (const glm::vec3& p : r.span()) radius = std::max(radius, glm::length(glm::dvec3(p) - centre));
+    const int order = GradedRuleOrder((DistanceToPolygon(centre, e.span()) - radius) / Diameter(r.span()));
+    const bool r_whole = r.count == receiver.size() && std::equal(receiver.begin(), receiver.end(), r.corners.begin());
+    const bool e_whole = e.count == emitter.size() && std::equal(emitter.begin(), emitter.end(), e.corners.begin());
+    if (order == 0 && r_whole && e_whole) return PolygonToPolygonFormFactor(receiver, emitter, options);
+    // F over R' (a fan of triangles where clipping left five corners, each
+    // weighted by its area) by the rule, or nearer by the quadrature, which with the
+    // horizons gone needs no cells along them.
+    FormFactorResult result;
+    auto part = [&](std::span<const glm::vec3> piece) {
+      if (order > 0) {
+        result.evaluations += order * order;
+        return RuleFormFactor(piece, e.span(), order);
+      }
+      const FormFactorResult q = PolygonToPolygonFormFactor(piece, e.span(), options);
+      result.evaluations += q.evaluations;
+      result.error += q.error * geometry::Area(piece) / area_r;
+      result.converged = result.converged && q.converged;
+      return q.value;
+    };
+    double sum = 0.0;
+    if (r_whole) {
+      sum = part(receiver) * area_r;
+    } else if (r.count <= 4) {  // a convex triangle or quad still
+      sum = part(r.span()) * geometry::Area(r.span());
+    } else {
+      for (size_t k = 1; k + 1 < r.count; ++k) {
+        const std::array<glm::vec3, 3> tri = {r.corners[0], r.corners[k], r.corners[k + 1]};
+        sum += part(tri) * geometry::Area(tri);
+      }
+    }
+    result.value = std::clamp(sum / area_r, 0.0, 1.0);
+    result.rule_order = order;
+    return result;
   }
   return PolygonToPolygonFormFactor(receiver, emitter, options);
 }

@@ -56,6 +56,11 @@ struct FormFactorOptions {
   // FormFactor() uses the far field when the centroids are more than
   // far_field_ratio times the larger polygon diameter apart; <= 0: never.
   double far_field_ratio = 10.0;
+  // Nearer, FormFactor() uses one fixed Gauss rule where the point form
+  // factor is smooth over R (see GradedRuleOrder), the adaptive quadrature
+  // only where E is closer than half of R's diameter or the two do not
+  // wholly face each other; false: always the adaptive quadrature.
+  bool graded_rules = true;
 };
 
 struct FormFactorResult {
@@ -70,6 +75,9 @@ struct FormFactorResult {
   double error = 0.0;
   int evaluations = 0;  // point-kernel evaluations (0 for the far field)
   bool far_field = false;
+  // FormFactor's fixed rule: its order; -1 where the two do not face each
+  // other at all (value exactly 0); 0 for the quadrature or the far field.
+  int rule_order = 0;
   bool converged = true;  // false if a quadrature limit stopped it first
 };
 
@@ -93,8 +101,21 @@ double RuleFormFactor(std::span<const glm::vec3> receiver, std::span<const glm::
 // Distance from `x` to the convex polygon (its nearest point, edges included).
 double DistanceToPolygon(const glm::dvec3& x, std::span<const glm::vec3> polygon);
 
+// The order of the fixed rule on R that is as accurate as the adaptive
+// quadrature at its default tolerance, from the gap = distance from R's
+// centroid to E / R's diameter: 2 beyond 4, 4 beyond 1, 6 beyond 1/2; 0
+// nearer (no fixed rule will do). The kernel varies over R as diameter /
+// distance, so a rule exact for polynomials of degree 2 order - 1 loses
+// about (1 / gap)^(2 order). FormFactorTest.GradedRulesMatchTheAdaptive-
+// Quadrature measures it on random pairs that face each other: worst 0.09%
+// (order 2), 0.02% (4 and 6). Only for such pairs: where one straddles or
+// partly faces away from the other the kernel has a kink (its horizon).
+int GradedRuleOrder(double gap);
+
 // The far field when the polygons are far apart for their size (see
-// FormFactorOptions::far_field_ratio), PolygonToPolygonFormFactor otherwise.
+// FormFactorOptions::far_field_ratio), else the fixed rule of
+// GradedRuleOrder where there is one (FormFactorOptions::graded_rules; its
+// result has no error estimate: `error` 0), else PolygonToPolygonFormFactor.
 FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
                             const FormFactorOptions& options = {});
 

@@ -169,12 +169,15 @@ float TransferEvaluator::Unoccluded(NodeId receiver, NodeId emitter) const {
     bool must_refine = false;
     return ClusterKernel(receiver, emitter, &must_refine);
   }
-  const uint32_t r = receiver.index(), e = emitter.index();
-  if (hierarchy_.element(r).polygon == hierarchy_.element(e).polygon) return 0.f;
-  std::array<glm::vec3, 4> cr, ce;
-  const int nr = hierarchy_.Corners(r, cr), ne = hierarchy_.Corners(e, ce);
-  const double ff = transport::FormFactor(Span(cr, nr), Span(ce, ne), options_.form_factor).value;
+  const double ff = SurfaceFormFactor(receiver.index(), emitter.index()).value;
   return ff > 0.0 ? static_cast<float>(ff) : 0.f;
+}
+
+transport::FormFactorResult TransferEvaluator::SurfaceFormFactor(uint32_t receiver, uint32_t emitter) const {
+  if (hierarchy_.element(receiver).polygon == hierarchy_.element(emitter).polygon) return {};
+  std::array<glm::vec3, 4> cr, ce;
+  const int nr = hierarchy_.Corners(receiver, cr), ne = hierarchy_.Corners(emitter, ce);
+  return transport::FormFactor(Span(cr, nr), Span(ce, ne), options_.form_factor);
 }
 
 double TransferEvaluator::PointKernel(const glm::dvec3& x, const glm::dvec3& n, NodeId emitter) const {
@@ -205,9 +208,6 @@ TransferEvaluator::Leaf TransferEvaluator::PrepareLeaf(uint32_t element) const {
   Leaf leaf;
   leaf.element = element;
   leaf.corner_count = hierarchy_.Corners(element, leaf.corners);
-  const std::span<const glm::vec3> c = Span(leaf.corners, leaf.corner_count);
-  leaf.diameter = transport::Diameter(c);
-  leaf.centre = glm::dvec3(geometry::Centroid(c));
   return leaf;
 }
 
@@ -217,15 +217,9 @@ float TransferEvaluator::LeafUnoccluded(const Leaf& leaf, NodeId emitter) const 
   if (hierarchy_.element(leaf.element).polygon == hierarchy_.element(emitter.index()).polygon) return 0.f;
   std::array<glm::vec3, 4> ce;
   const int ne = hierarchy_.Corners(emitter.index(), ce);
-  // A fixed Gauss rule whose order grows as the emitter comes nearer (the
-  // kernel's variation over the leaf grows as diameter / distance), the
-  // adaptive quadrature where it touches or nearly touches.
-  const double gap = transport::DistanceToPolygon(leaf.centre, Span(ce, ne)) / leaf.diameter;
-  const std::span<const glm::vec3> r = Span(leaf.corners, leaf.corner_count), e = Span(ce, ne);
-  if (gap > 3.0) return static_cast<float>(transport::RuleFormFactor(r, e, 2));
-  if (gap > 1.0) return static_cast<float>(transport::RuleFormFactor(r, e, 4));
-  if (gap > 0.5) return static_cast<float>(transport::RuleFormFactor(r, e, 6));
-  return Unoccluded(receiver, emitter);
+  const double ff =
+      transport::FormFactor(Span(leaf.corners, leaf.corner_count), Span(ce, ne), options_.form_factor).value;
+  return ff > 0.0 ? static_cast<float>(ff) : 0.f;
 }
 
 Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
@@ -234,7 +228,9 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
 
   // Surface to surface: the accurate kernel (Unoccluded).
   if (!receiver.is_cluster() && !emitter.is_cluster()) {
-    const float ff = Unoccluded(receiver, emitter);
+    const transport::FormFactorResult f = SurfaceFormFactor(receiver.index(), emitter.index());
+    t.kernel_evaluations = static_cast<uint32_t>(f.evaluations);
+    const float ff = f.value > 0.0 ? static_cast<float>(f.value) : 0.f;
     if (!(ff > 0.f)) return t;
     t.visibility = Visibility(receiver, emitter, &t.rays);
     t.unoccluded = ff;

@@ -60,7 +60,8 @@ struct Transfer {
   // The model is not valid at this distance (bounding spheres overlap or a
   // cluster straddles a surface's plane): the link must be refined.
   bool must_refine = false;
-  uint32_t rays = 0;  // occlusion rays cast
+  uint32_t rays = 0;                // occlusion rays cast
+  uint32_t kernel_evaluations = 0;  // point form factors of a surface pair's quadrature (its cost)
 };
 
 class TransferEvaluator {
@@ -85,18 +86,13 @@ class TransferEvaluator {
   // bounding sphere of a cluster (0 inside).
   double DistanceTo(const glm::dvec3& x, NodeId emitter) const;
 
-  // Unoccluded() from a small leaf element, cheaper: fixed Gauss rules on
-  // the leaf (2 x 2 beyond three leaf diameters from its centroid, 4 x 4
-  // beyond one, 6 x 6 beyond half of one), Unoccluded() itself nearer. For
-  // the leaf kernel correction, which needs one per leaf and inherited link.
-  // PrepareLeaf() computes the leaf's geometry once for many emitters.
-  // Thread-safe.
+  // Unoccluded() from a leaf element whose corners PrepareLeaf() found once
+  // for many emitters. For the leaf kernel correction, which needs one per
+  // leaf and inherited link. Thread-safe.
   struct Leaf {
     uint32_t element;
     std::array<glm::vec3, 4> corners;
     int corner_count;
-    double diameter;
-    glm::dvec3 centre;
   };
   Leaf PrepareLeaf(uint32_t element) const;
   float LeafUnoccluded(const Leaf& leaf, NodeId emitter) const;
@@ -105,6 +101,8 @@ class TransferEvaluator {
   // The centre-to-centre kernel of a link with a cluster at either end;
   // sets *must_refine where the model does not hold.
   float ClusterKernel(NodeId receiver, NodeId emitter, bool* must_refine) const;
+  // FormFactor between two elements (0 on the same polygon).
+  transport::FormFactorResult SurfaceFormFactor(uint32_t receiver, uint32_t emitter) const;
   float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const;
   // Visibility sample points on `node` that can exchange light with `other`.
   void SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out) const;

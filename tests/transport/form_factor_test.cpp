@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <numbers>
 #include <vector>
 
@@ -56,7 +57,8 @@ TEST(FormFactorTest, ParallelOpposedSquaresMatchHowell) {
   for (auto [a, b, c] : std::vector<std::array<float, 3>>{{1, 1, 1}, {1, 2, 1}, {2, 1, 0.5f}, {1, 1, 0.1f}}) {
     Quad r = Rect({0, 0, 0}, {a, 0, 0}, {0, b, 0});
     Quad e = Rect({0, 0, c}, {0, b, 0}, {a, 0, 0});
-    FormFactorResult f = FormFactor(r, e);
+    // The adaptive quadrature, whose error estimate must bound its error ...
+    FormFactorResult f = PolygonToPolygonFormFactor(r, e);
     double ref = HowellParallel(a, b, c);
     std::printf("parallel %gx%g at %g: F = %.6f, Howell %.6f, rel err %.2e, est err %.1e, %d evaluations\n",
                 static_cast<double>(a), static_cast<double>(b), static_cast<double>(c), f.value, ref,
@@ -64,7 +66,10 @@ TEST(FormFactorTest, ParallelOpposedSquaresMatchHowell) {
     EXPECT_LT(RelErr(f.value, ref), 1e-3);
     EXPECT_GE(f.error, std::abs(f.value - ref));
     EXPECT_TRUE(f.converged);
-    EXPECT_FALSE(f.far_field);
+    // ... and what FormFactor picks (a graded rule for all but the closest).
+    FormFactorResult picked = FormFactor(r, e);
+    EXPECT_LT(RelErr(picked.value, ref), 1e-3);
+    EXPECT_FALSE(picked.far_field);
   }
 }
 
@@ -86,6 +91,33 @@ TEST(FormFactorTest, PerpendicularRectanglesSharingAnEdgeMatchHowell) {
       EXPECT_GE(f.error, std::abs(f.value - ref));
       EXPECT_TRUE(f.converged);
     }
+  }
+}
+
+// A floor that reaches behind a wall standing on it: the wall sees only the
+// floor's part in front of it, and only that part sees the wall; both are
+// Howell's perpendicular rectangles. The kernel's horizon crosses the floor
+// along the wall's foot, which FormFactor clips away before integrating
+// (the adaptive quadrature alone is shown beside it).
+TEST(FormFactorTest, FloorReachingBehindAWallCountsOnlyItsFrontPart) {
+  for (auto [l, w, h, b] : std::vector<std::array<float, 4>>{{1, 1, 1, 1}, {1, 2, 0.5f, 0.3f}, {2, 0.5f, 1, 2}}) {
+    Quad floor = Rect({0, -b, 0}, {l, 0, 0}, {0, w + b, 0});
+    Quad wall = Rect({0, 0, 0}, {0, 0, h}, {l, 0, 0});  // faces +y
+    const double to_floor = HowellPerpendicular(l, h, w);
+    const double to_wall = HowellPerpendicular(l, w, h) * static_cast<double>(w / (w + b));
+    FormFactorOptions adaptive;
+    adaptive.graded_rules = false;
+    const FormFactorResult f = FormFactor(wall, floor), g = FormFactor(floor, wall);
+    std::printf("wall on floor l=%g w=%g h=%g b=%g: F(wall->floor) %.6f (Howell %.6f, adaptive alone %.6f), "
+                "F(floor->wall) %.6f (Howell %.6f, adaptive alone %.6f), %d + %d evaluations\n",
+                static_cast<double>(l), static_cast<double>(w), static_cast<double>(h), static_cast<double>(b),
+                f.value, to_floor, FormFactor(wall, floor, adaptive).value, g.value, to_wall,
+                FormFactor(floor, wall, adaptive).value, f.evaluations, g.evaluations);
+    // The front part alone is the plain perpendicular pair, where the
+    // adaptive quadrature at its default tolerance is within 0.2% of Howell
+    // (its error estimate misses part of the contact edge's layer).
+    EXPECT_LT(RelErr(f.value, to_floor), 2e-3);
+    EXPECT_LT(RelErr(g.value, to_wall), 2e-3);
   }
 }
 
@@ -403,6 +435,94 @@ TEST(RuleFormFactorTest, DistanceToPolygonInsideOutsideAndOnTheEdge) {
   EXPECT_NEAR(DistanceToPolygon({1.0, 0.3, 0.0}, sq), 0.0, 1e-12);    // on an edge
   const std::array<glm::vec3, 3> tri = {glm::vec3(0, 0, 0), glm::vec3(1, 0, 0), glm::vec3(0, 1, 0)};
   EXPECT_NEAR(DistanceToPolygon({1.0, 1.0, 0.0}, tri), std::sqrt(0.5), 1e-12);  // beyond the hypotenuse
+}
+
+}  // namespace
+}  // namespace hrad::transport
+
+namespace hrad::transport {
+namespace {
+
+// F by brute force: the midpoint rule on an n x n grid of R's parameter
+// square (no error control; for references on pairs with a kink).
+double MidpointFormFactor(std::span<const glm::vec3> r, std::span<const glm::vec3> e, int n) {
+  std::array<glm::dvec3, 4> p;
+  for (size_t i = 0; i < 4; ++i) p[i] = glm::dvec3(r[std::min(i, r.size() - 1)]);
+  const glm::dvec3 normal(geometry::Normal(r));
+  double sum = 0.0, area = 0.0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double u = (i + 0.5) / n, v = (j + 0.5) / n;
+      const glm::dvec3 x = (1 - u) * (1 - v) * p[0] + u * (1 - v) * p[1] + u * v * p[2] + (1 - u) * v * p[3];
+      const glm::dvec3 du = (1 - v) * (p[1] - p[0]) + v * (p[2] - p[3]);
+      const glm::dvec3 dv = (1 - u) * (p[3] - p[0]) + u * (p[2] - p[1]);
+      const double jacobian = glm::length(glm::cross(du, dv));
+      sum += jacobian * PointToPolygonFormFactor(x, normal, e);
+      area += jacobian;
+    }
+  return sum / area;
+}
+
+// Whether any corner of `a` lies behind the plane of `b`.
+bool PartlyBehind(std::span<const glm::vec3> a, std::span<const glm::vec3> b) {
+  const glm::dvec3 n(geometry::Normal(b));
+  for (const glm::vec3& p : a)
+    if (glm::dot(n, glm::dvec3(p - b[0])) < 0.0) return true;
+  return false;
+}
+
+// FormFactor's graded fixed rules on random pairs of triangles and
+// parallelograms at every distance and facing any way. Pairs that face each
+// other wholly: against the adaptive quadrature at a tolerance far below its
+// default, each rule within 0.1% (of F, or of 1e-3 of the largest possible
+// F). Pairs that straddle each other's planes, clipped first: against a
+// 300 x 300 midpoint grid (the adaptive quadrature on the unclipped pair is
+// no reference there: its cells along the horizon's kink stop its error
+// estimate, not its error, and it was measured up to 88% off), the rules
+// within 0.1% and the quadrature on the clipped parts within 1%. Pairs that
+// do not face at all are exactly 0.
+TEST(FormFactorTest, GradedRulesMatchTheAdaptiveQuadrature) {
+  Rng rng(7);
+  FormFactorOptions exact;
+  exact.rel_tol = 1e-7;
+  exact.abs_tol = 1e-13;
+  exact.graded_rules = false;
+  exact.far_field_ratio = 0.0;
+  FormFactorOptions graded;
+  graded.far_field_ratio = 0.0;
+  std::map<std::pair<bool, int>, int> seen;
+  std::map<std::pair<bool, int>, double> worst;
+  for (int pair = 0; pair < 12000; ++pair) {
+    std::vector<glm::vec3> r = RandomPolygon(rng, {0, 0, 0});
+    glm::vec3 dir(rng.Range(-1, 1), rng.Range(-1, 1), rng.Range(-1, 1));
+    if (!(glm::length(dir) > 0.1f)) continue;
+    const float reach = rng.Range(0.2f, 8.f) * static_cast<float>(Diameter(r));
+    std::vector<glm::vec3> e = RandomPolygon(rng, glm::normalize(dir) * reach);
+    const FormFactorResult f = FormFactor(r, e, graded);
+    if (f.rule_order == -1) {
+      EXPECT_EQ(f.value, 0.0);
+      ++seen[{false, -1}];
+      continue;
+    }
+    const bool straddling = PartlyBehind(e, r) || PartlyBehind(r, e);
+    const std::pair<bool, int> kind{straddling, f.rule_order};
+    if (!straddling && f.rule_order == 0) continue;  // the adaptive quadrature itself
+    if (straddling && seen[kind] >= 30) continue;    // the grid is slow
+    const double ref = straddling ? MidpointFormFactor(r, e, 300) : PolygonToPolygonFormFactor(r, e, exact).value;
+    const double scale = std::min(1.0, geometry::Area(e) / geometry::Area(r));
+    worst[kind] = std::max(worst[kind], std::abs(f.value - ref) / std::max(ref, 1e-3 * scale));
+    ++seen[kind];
+  }
+  EXPECT_GE((seen[{false, -1}]), 1000);
+  for (bool straddling : {false, true})
+    for (int order : {0, 2, 3, 4, 6}) {
+      if (!straddling && order == 0) continue;
+      const std::pair<bool, int> kind{straddling, order};
+      std::printf("%s, rule order %d: %d pairs, worst %.3g\n", straddling ? "straddling" : "facing", order,
+                  seen[kind], worst[kind]);
+      EXPECT_GE(seen[kind], 20) << "order " << order;
+      EXPECT_LT(worst[kind], order == 0 ? 1e-2 : 1e-3) << "order " << order;
+    }
 }
 
 }  // namespace
