@@ -25,6 +25,10 @@ constexpr size_t kElementBytes = sizeof(ElementNode) + sizeof(float) + 2 * sizeo
 // of traversal state.
 constexpr size_t kLinkBytes = sizeof(HierLink) + sizeof(uint32_t) + 3;
 constexpr size_t kCacheSlotBytes = 16;
+// An occlusion ray costs about as much as this many point form factors
+// (SH hall, 2 cores: 294 M kernels in the first 20 s of a solve at 8 MiB,
+// about 15 M a second, against 2 to 3 M incoherent rays a second).
+constexpr uint32_t kRayCost = 8;
 // The share of epsilon above which a link whose coefficient is not known
 // (must_refine) is refined, on a bound of its power (see Decide()).
 constexpr double kUnknownShare = 0.1;
@@ -75,7 +79,7 @@ void ShootingSolver::NoteResident() { resident_peak_ = std::max(resident_peak_, 
 
 size_t ShootingSolver::links_bytes() const {
   // The batch map's nodes hold a key, a value and a next pointer (libstdc++).
-  const size_t scratch = scratch_todo_.capacity() * sizeof(uint32_t) +
+  const size_t scratch = (scratch_todo_.capacity() + scratch_cost_.capacity()) * sizeof(uint32_t) +
                          scratch_mirrored_.capacity() * sizeof(std::pair<uint32_t, uint32_t>) +
                          scratch_batch_.bucket_count() * sizeof(void*) +
                          scratch_batch_.size() * (sizeof(void*) + sizeof(uint64_t) + sizeof(uint64_t));
@@ -381,6 +385,8 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     }
   }
   std::atomic<uint64_t> rays{0};
+  std::vector<uint32_t>& cost = scratch_cost_;
+  cost.resize(todo.size());
   auto body = [&](size_t begin, size_t end) {
     uint64_t local = 0;
     for (size_t i = begin; i < end; ++i) {
@@ -390,6 +396,7 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
       l.visibility = t.visibility;
       l.set_must_refine(t.must_refine);
       local += t.rays;
+      cost[i] = t.kernel_evaluations + kRayCost * t.rays;
     }
     rays += local;
   };
@@ -403,9 +410,9 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     const HierLink& o = links_[other];
     reverse_of(links_[id], o.unoccluded, o.visibility, o.must_refine());
   }
-  for (uint32_t id : todo) {
-    const HierLink& l = links_[id];
-    cache_.Store(NodeKey(l.receiver), NodeKey(l.emitter), {l.unoccluded, l.visibility, l.must_refine()});
+  for (size_t i = 0; i < todo.size(); ++i) {
+    const HierLink& l = links_[todo[i]];
+    cache_.Store(NodeKey(l.receiver), NodeKey(l.emitter), {l.unoccluded, l.visibility, l.must_refine()}, cost[i]);
   }
   rays_ += rays.load();
   fresh.clear();

@@ -202,6 +202,7 @@ class ShootingSolver {
   // EvaluateFresh()'s scratch (the links to evaluate, the reverses of
   // others in the batch, the batch's pairs).
   std::vector<uint32_t> scratch_todo_;
+  std::vector<uint32_t> scratch_cost_;  // per todo link, what its evaluation cost (TransferCache::Store)
   std::vector<std::pair<uint32_t, uint32_t>> scratch_mirrored_;
   std::unordered_map<uint64_t, uint32_t> scratch_batch_;
   size_t resident_peak_ = 0;

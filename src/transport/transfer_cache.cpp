@@ -1,5 +1,7 @@
 #include "transport/transfer_cache.h"
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace hrad {
@@ -18,6 +20,7 @@ uint64_t TransferCache::Key(uint64_t r, uint64_t e) {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   z ^= z >> 31;
+  z &= kHashMask;
   return z == 0 ? 1 : z;
 }
 
@@ -25,16 +28,18 @@ std::optional<CachedTransfer> TransferCache::Find(uint64_t receiver_key, uint64_
   if (slots_.empty()) return std::nullopt;
   const uint64_t k = Key(receiver_key, emitter_key);
   const Slot& s = slots_[k & mask_];
-  if (s.key != k) return std::nullopt;
+  if ((s.key & kHashMask) != k) return std::nullopt;
   ++hits_;
   return CachedTransfer{s.unoccluded, std::abs(s.visibility), std::signbit(s.visibility)};
 }
 
-void TransferCache::Store(uint64_t receiver_key, uint64_t emitter_key, const CachedTransfer& t) {
+void TransferCache::Store(uint64_t receiver_key, uint64_t emitter_key, const CachedTransfer& t, uint64_t cost) {
   if (slots_.empty()) return;
   const uint64_t k = Key(receiver_key, emitter_key);
+  const uint64_t cost_class = std::min<uint64_t>(std::bit_width(cost), 15);
   Slot& s = slots_[k & mask_];
-  s.key = k;
+  if (s.key != 0 && (s.key & kHashMask) != k && (s.key >> kClassShift) > cost_class) return;  // keep the dearer
+  s.key = k | cost_class << kClassShift;
   s.unoccluded = t.unoccluded;
   s.visibility = t.must_refine ? -t.visibility : t.visibility;
 }

@@ -7,8 +7,15 @@
 // when the first evaluation is still in the cache (the reverse through
 // reciprocity, A'_r K_rs = A'_s K_sr).
 //
-// Direct-mapped: a slot per hash of the pair, overwritten on collision, so
-// its memory is fixed (16 bytes a slot) and counted against the budget.
+// Direct-mapped: a slot per hash of the pair, so its memory is fixed (16
+// bytes a slot) and counted against the budget. On a collision the slot
+// keeps the dearer transfer (its cost class, log2 of what evaluating it
+// again costs, in the key's top bits): most of a hall's form-factor time is
+// a few pairs that touch (about 1,700 point kernels each against 4 to 36
+// for the rest), and a small cache that every cheap pair overwrote would
+// hold none of them by the next iteration. Transfers never go stale (keys
+// name places, and a place's geometry and visibility seed do not change),
+// so a slot may keep its pair for the whole solve.
 // Keyed by a 64-bit hash of the two nodes' place keys (cluster ids,
 // Hierarchy::PlaceKey for elements), which survive elements being
 // collapsed and made again under other ids.
@@ -32,13 +39,18 @@ class TransferCache {
   explicit TransferCache(size_t slots);
   // The transfer stored for (receiver, emitter) keys, if it is still here.
   std::optional<CachedTransfer> Find(uint64_t receiver_key, uint64_t emitter_key) const;
-  void Store(uint64_t receiver_key, uint64_t emitter_key, const CachedTransfer& t);
+  // `cost`: what evaluating it again would cost, in any one unit (the
+  // solver's: point kernels plus rays); a slot holding a dearer transfer
+  // (by cost class) keeps it.
+  void Store(uint64_t receiver_key, uint64_t emitter_key, const CachedTransfer& t, uint64_t cost);
   size_t bytes() const { return slots_.capacity() * sizeof(Slot); }
   uint64_t hits() const { return hits_; }
 
  private:
+  static constexpr int kClassShift = 60;  // the key's top 4 bits: cost class
+  static constexpr uint64_t kHashMask = (uint64_t{1} << kClassShift) - 1;
   struct Slot {
-    uint64_t key = 0;  // 0: empty
+    uint64_t key = 0;  // hash (low 60 bits, 0: empty) | cost class << 60
     float unoccluded = 0.f;
     float visibility = 0.f;  // negative: must_refine, magnitude the visibility
   };
