@@ -370,6 +370,94 @@ Clipped ClipToFront(std::span<const glm::vec3> polygon, const glm::dvec3& n, con
   return out;
 }
 
+// F times area over the pieces of R' against E' (both clipped to each
+// other's front): each piece takes the fixed rule its gap allows; a piece
+// too near for one is halved across its longest extent while it is
+// elongated (diameter^2 > 4 area) and more than twice as long as E' (a 1 cm
+// x 6 m skirting strip touched by a 2 cm door frame would otherwise send
+// the quadrature's cells, elongated like the strip, to its depth limit; one
+// touched along its length needs no halving: its cells lie along the
+// contact), and the adaptive quadrature runs on what is left near.
+class ReceiverPieces {
+ public:
+  ReceiverPieces(std::span<const glm::vec3> emitter, const FormFactorOptions& options)
+      : emitter_(emitter), options_(options) {
+    const double d = Diameter(emitter);
+    emitter_diameter2_ = d * d;
+  }
+
+  // REQUIRES: piece is convex and planar with 3 to 8 corners.
+  double Integrate(std::span<const glm::vec3> piece, int depth, FormFactorResult& result) {
+    const double area = geometry::Area(piece);
+    if (!(area > 0.0)) return 0.0;
+    const glm::dvec3 centre(geometry::Centroid(piece));
+    double radius = 0.0, diameter2 = 0.0;
+    size_t far_a = 0, far_b = 0;
+    for (size_t i = 0; i < piece.size(); ++i) {
+      radius = std::max(radius, glm::length(glm::dvec3(piece[i]) - centre));
+      for (size_t j = i + 1; j < piece.size(); ++j) {
+        const glm::dvec3 d = glm::dvec3(piece[i]) - glm::dvec3(piece[j]);
+        if (glm::dot(d, d) > diameter2) diameter2 = glm::dot(d, d), far_a = i, far_b = j;
+      }
+    }
+    const double gap = (DistanceToPolygon(centre, emitter_) - radius) / std::sqrt(diameter2);
+    const int order = GradedRuleOrder(gap);
+    if (order > 0) {
+      result.rule_order = std::max(result.rule_order, order);
+      return OverFan(piece, [&](std::span<const glm::vec3> p) {
+        result.evaluations += order * order;
+        return RuleFormFactor(p, emitter_, order);
+      });
+    }
+    if (diameter2 > 4.0 * area && diameter2 > 4.0 * emitter_diameter2_ && depth < kMaxDepth && piece.size() < 8) {
+      // Halve across the diameter, at its middle.
+      const glm::dvec3 a(piece[far_a]), b(piece[far_b]);
+      const glm::dvec3 axis = glm::normalize(b - a), middle = 0.5 * (a + b);
+      const double slack = 1e-9 * std::sqrt(diameter2);
+      const Clipped lo = ClipToFront(piece, -axis, middle, slack), hi = ClipToFront(piece, axis, middle, slack);
+      double sum = 0.0;
+      if (lo.count >= 3) sum += Integrate(lo.span(), depth + 1, result);
+      if (hi.count >= 3) sum += Integrate(hi.span(), depth + 1, result);
+      return sum;
+    }
+    used_quadrature_ = true;
+    return OverFan(piece, [&](std::span<const glm::vec3> p) {
+      // The pieces share the one evaluation limit.
+      FormFactorOptions capped = options_;
+      capped.max_evaluations = std::max(options_.max_evaluations - result.evaluations, 0);
+      const FormFactorResult q = PolygonToPolygonFormFactor(p, emitter_, capped);
+      result.evaluations += q.evaluations;
+      result.error += q.error * geometry::Area(p);
+      result.converged = result.converged && q.converged;
+      return q.value;
+    });
+  }
+
+ private:
+  static constexpr int kMaxDepth = 24;
+
+  // F times area over a convex polygon: itself if it has 3 or 4 corners,
+  // else a fan of triangles from its first corner.
+  template <typename F>
+  static double OverFan(std::span<const glm::vec3> piece, F&& form_factor) {
+    if (piece.size() <= 4) return form_factor(piece) * geometry::Area(piece);
+    double sum = 0.0;
+    for (size_t k = 1; k + 1 < piece.size(); ++k) {
+      const std::array<glm::vec3, 3> tri = {piece[0], piece[k], piece[k + 1]};
+      sum += form_factor(std::span<const glm::vec3>(tri)) * geometry::Area(tri);
+    }
+    return sum;
+  }
+
+  std::span<const glm::vec3> emitter_;
+  const FormFactorOptions& options_;
+  double emitter_diameter2_ = 0.0;
+  bool used_quadrature_ = false;
+
+ public:
+  bool used_quadrature() const { return used_quadrature_; }
+};
+
 }  // namespace
 
 int GradedRuleOrder(double gap) {
@@ -402,47 +490,19 @@ FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const
     const Clipped e = ClipToFront(emitter, glm::dvec3(geometry::Normal(receiver)), glm::dvec3(receiver[0]), slack);
     const Clipped r = ClipToFront(receiver, glm::dvec3(geometry::Normal(emitter)), glm::dvec3(emitter[0]), slack);
     const double area_r = geometry::Area(receiver);
-    if (e.count < 3 || r.count < 3 || !(geometry::Area(e.span()) > 0.0) || !(geometry::Area(r.span()) > 0.0) ||
-        !(area_r > 0.0)) {
+    // (A part of R below 1e-9 of it is a sliver left by rounding.)
+    if (e.count < 3 || r.count < 3 || !(geometry::Area(e.span()) > 0.0) || !(area_r > 0.0) ||
+        !(geometry::Area(r.span()) > 1e-9 * area_r)) {
       FormFactorResult none;
       none.rule_order = -1;  // nothing faces: exactly 0
       return none;
     }
-    const glm::dvec3 centre(geometry::Centroid(r.span()));
-    double radius = 0.0;
-    for (const glm::vec3& p : r.span()) radius = std::max(radius, glm::length(glm::dvec3(p) - centre));
-    const int order = GradedRuleOrder((DistanceToPolygon(centre, e.span()) - radius) / Diameter(r.span()));
-    const bool r_whole = r.count == receiver.size() && std::equal(receiver.begin(), receiver.end(), r.corners.begin());
-    const bool e_whole = e.count == emitter.size() && std::equal(emitter.begin(), emitter.end(), e.corners.begin());
-    if (order == 0 && r_whole && e_whole) return PolygonToPolygonFormFactor(receiver, emitter, options);
-    // F over R' (a fan of triangles where clipping left five corners, each
-    // weighted by its area) by the rule, or nearer by the quadrature, which with the
-    // horizons gone needs no cells along them.
     FormFactorResult result;
-    auto part = [&](std::span<const glm::vec3> piece) {
-      if (order > 0) {
-        result.evaluations += order * order;
-        return RuleFormFactor(piece, e.span(), order);
-      }
-      const FormFactorResult q = PolygonToPolygonFormFactor(piece, e.span(), options);
-      result.evaluations += q.evaluations;
-      result.error += q.error * geometry::Area(piece) / area_r;
-      result.converged = result.converged && q.converged;
-      return q.value;
-    };
-    double sum = 0.0;
-    if (r_whole) {
-      sum = part(receiver) * area_r;
-    } else if (r.count <= 4) {  // a convex triangle or quad still
-      sum = part(r.span()) * geometry::Area(r.span());
-    } else {
-      for (size_t k = 1; k + 1 < r.count; ++k) {
-        const std::array<glm::vec3, 3> tri = {r.corners[0], r.corners[k], r.corners[k + 1]};
-        sum += part(tri) * geometry::Area(tri);
-      }
-    }
+    ReceiverPieces pieces(e.span(), options);
+    const double sum = pieces.Integrate(r.span(), 0, result);
+    if (pieces.used_quadrature()) result.rule_order = 0;  // the rules' order only where no piece needed more
     result.value = std::clamp(sum / area_r, 0.0, 1.0);
-    result.rule_order = order;
+    result.error /= area_r;
     return result;
   }
   return PolygonToPolygonFormFactor(receiver, emitter, options);

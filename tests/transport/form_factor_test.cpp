@@ -121,6 +121,31 @@ TEST(FormFactorTest, FloorReachingBehindAWallCountsOnlyItsFrontPart) {
   }
 }
 
+// A sliver: a floor strip 1 cm x 6 m, and a wall piece 1 cm tall and 2 cm
+// long standing on its long edge, halfway along (a hall's skirting meets a
+// door frame so). Reference by form-factor algebra on Howell C-14: with the
+// strip cut into the parts before, under and after the piece, and equal
+// strip width and wall height (so that the two cross terms of a shared-edge
+// pair are equal by the 90-degree symmetry about the edge),
+//   A_1 F_{1->E} = (A_{12} F_{12->W12} - A_1 F_{1->W1} - A_2 F_{2->E}) / 2.
+TEST(FormFactorTest, SliverTouchingAShortPieceMatchesHowellAlgebra) {
+  const double w = 0.01, length = 6.0, start = 3.0, l = 0.02;
+  auto shared = [&](double len) { return len * w * HowellPerpendicular(len, w, w); };  // A F, shared edge len
+  auto cross = [&](double before) { return 0.5 * (shared(before + l) - shared(before) - shared(l)); };
+  const double ref = (cross(start) + shared(l) + cross(length - start - l)) / (length * w);
+  const float fw = static_cast<float>(w);
+  Quad strip = Rect({0, 0, 0}, {0, 0, static_cast<float>(length)}, {fw, 0, 0});  // faces +y
+  Quad piece = Rect({fw, 0, static_cast<float>(start)}, {0, 0, static_cast<float>(l)}, {0, fw, 0});  // faces -x
+  const FormFactorResult f = FormFactor(strip, piece);
+  FormFactorOptions adaptive;
+  adaptive.graded_rules = false;
+  const FormFactorResult alone = FormFactor(strip, piece, adaptive);
+  std::printf("sliver: F = %.6g, Howell algebra %.6g, rel err %.2e, %d evaluations (adaptive alone %.6g, %d)\n",
+              f.value, ref, RelErr(f.value, ref), f.evaluations, alone.value, alone.evaluations);
+  EXPECT_LT(RelErr(f.value, ref), 2e-3);
+  EXPECT_LT(f.evaluations, 5000);
+}
+
 TEST(FormFactorTest, TriangleReceiverMatchesHalfOfASquare) {
   // By symmetry of the opposed squares about the diagonal, either half of the
   // receiver square has the square's form factor.
