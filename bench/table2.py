@@ -8,11 +8,17 @@ and prints a Markdown table laid out like the paper's Table 2 with the gains
 against the standard run:
 
     gain_links = 1 - mem_links(shoot) / mem_links(standard)
-    gain_hier  = 1 - mem_hierarchy(shoot) / mem_hierarchy(standard)   (elements + textures)
-    gain_mem   = 1 - (links + hierarchy)(shoot) / (links + hierarchy)(standard)
+    gain_hier  = 1 - hier(shoot) / hier(standard)
+    gain_mem   = 1 - (links + hier)(shoot) / (links + hier)(standard)
+    hier       = mem_hierarchy - mem_polygons    (elements + textures, excluding
+                                                  the input polygons' own records)
 
-("excluding initial memory", as the paper: geometry, clusters and the
-visibility structure are left out of gain_mem). With --reference REF.json
+"excluding initial memory" as the paper's Table 2 (its memhier excludes the
+initial polygons; geometry, clusters and the visibility structure are left
+out). The polygons' records (an element and its radiosity state, 56 bytes a
+polygon for the standard solver; an element and a texture root, 72 for the
+shooting one) are printed beside, and "gainmem all" counts them in as
+well: the whole of links + hierarchy. With --reference REF.json
 (from `hrad reference`) each lit result is also compared (`hrad compare`)
 and its RMS error reported beside the standard's. Python 3 standard library
 only; a benchmark, it asserts nothing.
@@ -71,9 +77,11 @@ def solve(args, scene, name, extra):
 def row(result, standard):
     s = result.get("stats")
     if not s:
-        return [result["name"], result["status"]] + [""] * 12
+        return [result["name"], result["status"]] + [""] * 14
     std = standard.get("stats")
-    links_h = s["mem_links_bytes"] + s["mem_hierarchy_bytes"]
+
+    def hier(x):  # the paper's memhier: without the input polygons' records
+        return x["mem_hierarchy_bytes"] - x.get("mem_polygons_bytes", 0)
 
     def gain(mine, theirs):
         return f"{100.0 * (1.0 - mine / theirs):.0f}%" if std and theirs > 0 else ""
@@ -82,13 +90,16 @@ def row(result, standard):
     return [
         result["name"],
         table1.mb(s["mem_links_bytes"]),
-        table1.mb(s["mem_hierarchy_bytes"]),
+        table1.mb(hier(s)),
+        table1.mb(s.get("mem_polygons_bytes", 0)),
         table1.count(s["links"]),
         table1.count(s["elements"]),
         table1.count(s.get("texture_nodes", 0)),
         gain(s["mem_links_bytes"], std["mem_links_bytes"]) if std else "",
-        gain(s["mem_hierarchy_bytes"], std["mem_hierarchy_bytes"]) if std else "",
-        gain(links_h, std["mem_links_bytes"] + std["mem_hierarchy_bytes"]) if std else "",
+        gain(hier(s), hier(std)) if std else "",
+        gain(s["mem_links_bytes"] + hier(s), std["mem_links_bytes"] + hier(std)) if std else "",
+        gain(s["mem_links_bytes"] + s["mem_hierarchy_bytes"], std["mem_links_bytes"] + std["mem_hierarchy_bytes"])
+        if std else "",
         table1.duration(s["time_s"]),
         table1.mb(s["mem_total_bytes"]),
         table1.mb(s["peak_rss_bytes"]),
@@ -126,8 +137,8 @@ def main():
                 continue
             scenes.append((preset, glb))
     everything = []
-    header = ["run", "memlink", "memhier tex", "links", "polysub", "texture nodes", "gainlink", "gainhier", "gainmem",
-              "time", "memtot", "peak RSS", "budget / resident peak", "RMS error"]
+    header = ["run", "memlink", "memhier tex", "polygons' records", "links", "polysub", "texture nodes", "gainlink",
+              "gainhier", "gainmem", "gainmem all", "time", "memtot", "peak RSS", "budget / resident peak", "RMS error"]
     for name, scene in scenes:
         standard = solve(args, scene, f"{name}-standard", extra)
         runs = [standard]

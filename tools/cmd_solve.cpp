@@ -41,6 +41,7 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["links"] = s.links;
   j["elements"] = s.elements;
   j["mem_hierarchy_bytes"] = s.mem_hierarchy_bytes;
+  j["mem_polygons_bytes"] = s.mem_polygons_bytes;
   j["mem_links_bytes"] = s.mem_links_bytes;
   j["mem_visibility_bytes"] = s.mem_visibility_bytes;
   j["time_s"] = s.time_s;

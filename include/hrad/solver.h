@@ -93,6 +93,11 @@ struct SolveStats {
   uint64_t links = 0;
   uint64_t elements = 0;             // surface elements incl. input polygons and subdivision
   uint64_t mem_hierarchy_bytes = 0;  // element pools and their radiosity state
+  // The part of mem_hierarchy_bytes that is one record per input polygon
+  // whatever the solve does (its element, and its radiosity state or texture
+  // root): the paper's memhier leaves it out ("excluding initial
+  // polygons"), and so do bench/table2.py's paper-style gains.
+  uint64_t mem_polygons_bytes = 0;
   uint64_t mem_links_bytes = 0;
   uint64_t mem_visibility_bytes = 0; // Embree BVH and buffers
   uint64_t mem_total_bytes = 0;      // all of the above

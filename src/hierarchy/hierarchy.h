@@ -143,6 +143,9 @@ class Hierarchy {
   // Bytes held by each pool, from capacities.
   size_t cluster_bytes() const;
   size_t element_bytes() const;
+  // The element pool's bytes for the input polygons alone (a node and its
+  // area each), part of element_bytes().
+  size_t polygon_element_bytes() const { return scene_->polygon_count() * (sizeof(ElementNode) + sizeof(float)); }
 
  private:
   uint32_t BuildClusters(std::span<uint32_t> polygons, const std::vector<glm::vec3>& centroids,

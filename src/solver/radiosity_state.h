@@ -30,6 +30,8 @@ struct RadiosityState {
   std::vector<uint32_t> cluster_first;
   std::vector<DirectionalIrradiance> cluster_irradiance;
 
+  // Per element: radiosity, irradiance and correction.
+  static constexpr size_t kBytesPerElement = 2 * sizeof(glm::vec3) + sizeof(float);
   size_t element_bytes() const {
     return (element_radiosity.capacity() + element_irradiance.capacity()) * sizeof(glm::vec3) +
            element_correction.capacity() * sizeof(float);

@@ -90,6 +90,8 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     // Memory, counted where it is allocated (pools know their sizes).
     stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.cluster_state_bytes();
     stats.mem_hierarchy_bytes = solver.hierarchy_bytes();
+    stats.mem_polygons_bytes =
+        solver.hierarchy().polygon_element_bytes() + scene.polygon_count() * RadiosityTextures::kBytesPerNode;
     stats.mem_textures_bytes = solver.texture_bytes();
     stats.mem_links_bytes = solver.links_bytes();
     std::vector<SimplifiedCluster> simplified;
@@ -102,6 +104,8 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     solver.Run(stats, callbacks);
     stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.state().cluster_bytes();
     stats.mem_hierarchy_bytes = solver.hierarchy().element_bytes() + solver.state().element_bytes();
+    stats.mem_polygons_bytes =
+        solver.hierarchy().polygon_element_bytes() + scene.polygon_count() * RadiosityState::kBytesPerElement;
     stats.mem_links_bytes = solver.links_bytes();
     solution.reset(new HierarchySolution(solver.TakeHierarchy(), solver.TakeState()));
   }

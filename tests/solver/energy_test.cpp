@@ -274,6 +274,9 @@ TEST(StatsTest, MemoryFiguresMatchAnIndependentCountAndStayBelowPeakRss) {
   const uint64_t per_element = sizeof(ElementNode) + 2 * sizeof(glm::vec3);
   EXPECT_GE(s.mem_hierarchy_bytes, s.elements * per_element);
   EXPECT_LE(s.mem_hierarchy_bytes, 2 * s.elements * per_element + scene.polygon_count() * sizeof(float) + 4096);
+  // The input polygons' own records within it: node, area, B, H, correction.
+  EXPECT_EQ(s.mem_polygons_bytes, scene.polygon_count() * 56u);
+  EXPECT_LT(s.mem_polygons_bytes, s.mem_hierarchy_bytes);
   EXPECT_EQ(s.mem_total_bytes, s.mem_init_bytes + s.mem_clusters_bytes + s.mem_hierarchy_bytes + s.mem_links_bytes +
                                    s.mem_visibility_bytes);
   EXPECT_LT(s.mem_total_bytes, s.peak_rss_bytes);
@@ -285,6 +288,20 @@ TEST(StatsTest, MemoryFiguresMatchAnIndependentCountAndStayBelowPeakRss) {
   EXPECT_LE(leaves, s.elements);
   EXPECT_EQ((s.elements - scene.polygon_count()) % 4, 0u);  // subdivision adds four at a time
   EXPECT_GT(s.rays, 0u);
+}
+
+// The shooting solver's input polygons cost an element (node and area) and
+// a texture root (child, area, B, U, U') each; the rest of its hierarchy
+// is at least the texture nodes below the roots.
+TEST(StatsTest, ShootingPolygonRecordsArePartOfItsHierarchy) {
+  Scene scene = MakeCornellBox();
+  SolverOptions options;
+  options.algorithm = Algorithm::kShoot;
+  SolveStats s;
+  ASSERT_TRUE(Solve(scene, options, &s).ok());
+  EXPECT_EQ(s.mem_polygons_bytes, scene.polygon_count() * (28u + 44u));
+  EXPECT_GE(s.mem_hierarchy_bytes, s.mem_polygons_bytes + (s.texture_nodes - scene.polygon_count()) * 44u);
+  EXPECT_GT(s.texture_nodes, scene.polygon_count());
 }
 
 }  // namespace
