@@ -154,6 +154,30 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   progress.Finish();
   if (!solution.ok()) return ReportError(solution.status());
   PrintTable(stats);
+  if (stats.mem_budget_bytes > 0 &&
+      static_cast<double>(stats.mem_resident_peak_bytes) > 1.1 * static_cast<double>(stats.mem_budget_bytes)) {
+    // The hierarchy cannot shrink below its input polygons' records, and the
+    // links used on the fly need room: a budget this close to the floor
+    // cannot be held (the solve is still right, only larger).
+    auto size = [](uint64_t bytes) {
+      char text[32];
+      const double b = static_cast<double>(bytes);
+      if (b >= 1048576.0) {
+        std::snprintf(text, sizeof text, "%.2f MiB", b / 1048576.0);
+      } else {
+        std::snprintf(text, sizeof text, "%.1f KiB", b / 1024.0);
+      }
+      return std::string(text);
+    };
+    std::fprintf(stderr,
+                 "hrad: warning: --memory %s was exceeded: links + hierarchy reached %s (%.0f%% over); "
+                 "the input polygons' records alone are %s\n",
+                 size(stats.mem_budget_bytes).c_str(), size(stats.mem_resident_peak_bytes).c_str(),
+                 100.0 * (static_cast<double>(stats.mem_resident_peak_bytes) /
+                              static_cast<double>(stats.mem_budget_bytes) -
+                          1.0),
+                 size(stats.mem_polygons_bytes).c_str());
+  }
 
   if (args.stats_path) {
     std::ofstream out(*args.stats_path);

@@ -71,6 +71,11 @@ class ShootingSolver {
   // and the textures; capacities.
   size_t links_bytes() const;
   size_t hierarchy_bytes() const;
+  // The least of the budget that is taken before any link is stored: the
+  // hierarchy as built (every input polygon's element and texture root),
+  // the transfer cache and the least reserve for links used on the fly (a
+  // tenth of the budget). Solve() refuses a budget below it.
+  size_t CommittedBytes() const { return hierarchy_bytes() + cache_.bytes() + options_.memory_budget_bytes / 10; }
   size_t texture_bytes() const { return textures_.bytes(); }
   size_t cluster_state_bytes() const {
     return 3 * cluster_b_.capacity() * sizeof(glm::vec3) + simplified_.capacity() +

@@ -1,6 +1,7 @@
 // Solve(): builds visibility, runs the chosen algorithm, measures, and
 // wraps the result as a Solution.
 #include <chrono>
+#include <cstdio>
 
 #include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
@@ -86,6 +87,17 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   std::unique_ptr<Solution> solution;
   if (options.algorithm == Algorithm::kShoot) {
     ShootingSolver solver(scene, **visibility, options);
+    if (options.memory_budget_bytes > 0 && solver.CommittedBytes() > options.memory_budget_bytes) {
+      char text[320];
+      std::snprintf(text, sizeof text,
+                    "a memory budget of %llu bytes is below what this scene takes before any link: %llu bytes, "
+                    "%.2f MiB (every input polygon's element and texture root, the transfer cache, a tenth of "
+                    "the budget for links used on the fly)",
+                    static_cast<unsigned long long>(options.memory_budget_bytes),
+                    static_cast<unsigned long long>(solver.CommittedBytes()),
+                    static_cast<double>(solver.CommittedBytes()) / 1048576.0);
+      return Status::InvalidInput(text);
+    }
     solver.Run(stats, callbacks);
     // Memory, counted where it is allocated (pools know their sizes).
     stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.cluster_state_bytes();

@@ -281,6 +281,20 @@ TEST_F(CliTest, ShootingSolverWithMemoryBudget) {
   r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 12XB");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("'12XB': unknown unit"), std::string::npos) << r.err;
+  // A budget below the polygons' records is refused; one above them but too
+  // small to hold the solve is exceeded, and the solve says so.
+  r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 1KB");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("a memory budget of 1000 bytes is below what this scene takes before any link"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("input polys"), std::string::npos) << "solved before refusing: " << r.err;
+  r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 4KB");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: --memory 3.9 KiB was exceeded"), std::string::npos) << r.err;
+  r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 400KB");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
   r = Run("solve " + Path("c.glb") + " --memory 1GiB");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--memory needs --algorithm shoot"), std::string::npos) << r.err;
