@@ -386,6 +386,9 @@ class ReceiverPieces {
     emitter_diameter2_ = d * d;
   }
 
+  // Whether any piece needed the adaptive quadrature.
+  bool used_quadrature() const { return used_quadrature_; }
+
   // REQUIRES: piece is convex and planar with 3 to 8 corners.
   double Integrate(std::span<const glm::vec3> piece, int depth, FormFactorResult& result) {
     const double area = geometry::Area(piece);
@@ -453,9 +456,6 @@ class ReceiverPieces {
   const FormFactorOptions& options_;
   double emitter_diameter2_ = 0.0;
   bool used_quadrature_ = false;
-
- public:
-  bool used_quadrature() const { return used_quadrature_; }
 };
 
 }  // namespace
@@ -481,7 +481,9 @@ FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const
       return r;
     }
   }
-  if (options.graded_rules && (receiver.size() == 3 || receiver.size() == 4) && emitter.size() >= 3) {
+  // (Clipping adds at most a corner, and Clipped holds eight.)
+  if (options.graded_rules && (receiver.size() == 3 || receiver.size() == 4) && emitter.size() >= 3 &&
+      emitter.size() < 8) {
     // A point of R sees only the part of E in front of R's plane (the same
     // part for every point of R), and only the points of R in front of E's
     // plane see E at all. With both clipped so, the kernel is smooth over R'

@@ -146,6 +146,21 @@ TEST(FormFactorTest, SliverTouchingAShortPieceMatchesHowellAlgebra) {
   EXPECT_LT(f.evaluations, 5000);
 }
 
+// An emitter of many corners (a regular 12-gon, any convex polygon is
+// allowed) takes the adaptive quadrature unclipped: the same value.
+TEST(FormFactorTest, ManyCorneredEmitterIsIntegrated) {
+  Quad floor = Rect({-1, -1, 0}, {2, 0, 0}, {0, 2, 0});
+  std::vector<glm::vec3> disk;
+  for (int k = 11; k >= 0; --k) {  // clockwise seen from above: faces down, to the floor
+    const double a = 2.0 * kPi * k / 12.0;
+    disk.push_back(glm::vec3(static_cast<float>(0.5 * std::cos(a)), static_cast<float>(0.5 * std::sin(a)), 1.f));
+  }
+  const FormFactorResult f = FormFactor(floor, disk);
+  EXPECT_EQ(f.rule_order, 0);
+  EXPECT_NEAR(f.value, PolygonToPolygonFormFactor(floor, disk).value, 1e-12);
+  EXPECT_GT(f.value, 0.01);
+}
+
 TEST(FormFactorTest, TriangleReceiverMatchesHalfOfASquare) {
   // By symmetry of the opposed squares about the diagonal, either half of the
   // receiver square has the square's form factor.
