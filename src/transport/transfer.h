@@ -12,8 +12,9 @@
 // irradiance is pushed down, using each surface's own cosine.
 //
 // Surface-to-surface links use transport::FormFactor (the exact Lambert
-// contour kernel integrated adaptively where the patches are close or touch,
-// the point-to-disk estimate far away).
+// contour kernel over each polygon clipped to the other's front: a fixed
+// Gauss rule graded by the gap, the adaptive quadrature where the patches
+// nearly touch, the point-to-disk estimate far away).
 #pragma once
 
 #include <array>
