@@ -158,7 +158,8 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
       static_cast<double>(stats.mem_resident_peak_bytes) > 1.1 * static_cast<double>(stats.mem_budget_bytes)) {
     // The hierarchy cannot shrink below its input polygons' records, and the
     // links used on the fly need room: a budget this close to the floor
-    // cannot be held (the solve is still right, only larger).
+    // cannot be held, and the textures it starves cost accuracy (SH at
+    // 6 MiB: 1.18x the budget, RMS 0.542 against 0.443 at 8 MiB).
     auto size = [](uint64_t bytes) {
       char text[32];
       const double b = static_cast<double>(bytes);
@@ -170,8 +171,8 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
       return std::string(text);
     };
     std::fprintf(stderr,
-                 "hrad: warning: --memory %s was exceeded: links + hierarchy reached %s (%.0f%% over); "
-                 "the input polygons' records alone are %s\n",
+                 "hrad: warning: --memory %s was exceeded: links + hierarchy reached %s (%.0f%% over), "
+                 "and the subdivision it starved may cost accuracy; the input polygons' records alone are %s\n",
                  size(stats.mem_budget_bytes).c_str(), size(stats.mem_resident_peak_bytes).c_str(),
                  100.0 * (static_cast<double>(stats.mem_resident_peak_bytes) /
                               static_cast<double>(stats.mem_budget_bytes) -
