@@ -21,9 +21,9 @@ namespace {
 // Per subdivided element: the node, its cached area, its texture node and
 // its reference count.
 constexpr size_t kElementBytes = sizeof(ElementNode) + sizeof(float) + 2 * sizeof(uint32_t);
-// Per link slot: the link, its free-list entry and flag, and its two bytes
-// of traversal state.
-constexpr size_t kLinkBytes = sizeof(HierLink) + sizeof(uint32_t) + 3;
+// Per link slot: the link, its free-list entry and flag, and its three
+// bytes of traversal state (visit, kept, cost).
+constexpr size_t kLinkBytes = sizeof(HierLink) + sizeof(uint32_t) + 4;
 constexpr size_t kCacheSlotBytes = 16;
 // An occlusion ray costs about as much as this many point form factors
 // (SH hall, 2 cores: 294 M kernels in the first 20 s of a solve at 8 MiB,
@@ -32,6 +32,13 @@ constexpr uint32_t kRayCost = 8;
 // The share of epsilon above which a link whose coefficient is not known
 // (must_refine) is refined, on a bound of its power (see Decide()).
 constexpr double kUnknownShare = 0.1;
+
+// A link's cost in one byte (ShootingSolver::cost_): 4 log2(1 + cost),
+// rounded, a quarter of an octave (the cache ranks by whole octaves).
+uint8_t EncodeCost(uint64_t cost) {
+  return static_cast<uint8_t>(std::min(255L, std::lround(4.0 * std::log2(1.0 + static_cast<double>(cost)))));
+}
+uint64_t DecodeCost(uint8_t code) { return static_cast<uint64_t>(std::exp2(code / 4.0) - 1.0); }
 
 }  // namespace
 
@@ -83,7 +90,7 @@ size_t ShootingSolver::links_bytes() const {
                          scratch_mirrored_.capacity() * sizeof(std::pair<uint32_t, uint32_t>) +
                          scratch_batch_.bucket_count() * sizeof(void*) +
                          scratch_batch_.size() * (sizeof(void*) + sizeof(uint64_t) + sizeof(uint64_t));
-  return links_.bytes() + visit_.capacity() + kept_.capacity() + cache_.bytes() + scratch;
+  return links_.bytes() + visit_.capacity() + kept_.capacity() + cost_.capacity() + cache_.bytes() + scratch;
 }
 
 size_t ShootingSolver::hierarchy_bytes() const {
@@ -196,12 +203,16 @@ void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
 uint32_t ShootingSolver::NewLink(const HierLink& link) {
   const uint32_t id = links_.Allocate(link);
   if (visit_.size() < links_.slot_count()) {
-    if (visit_.capacity() < links_.capacity()) visit_.reserve(links_.capacity()), kept_.reserve(links_.capacity());
+    if (visit_.capacity() < links_.capacity()) {
+      visit_.reserve(links_.capacity()), kept_.reserve(links_.capacity()), cost_.reserve(links_.capacity());
+    }
     visit_.resize(links_.slot_count(), kNotVisited);
     kept_.resize(links_.slot_count(), 0);
+    cost_.resize(links_.slot_count(), 0);
   }
   visit_[id] = kNotVisited;
   kept_[id] = 0;
+  cost_[id] = 0;
   live_peak_ = std::max(live_peak_, links_.live());
   Reference(link.receiver, +1);
   if (link.emitter != link.receiver) Reference(link.emitter, +1);
@@ -233,8 +244,13 @@ ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
   // A link whose point model does not hold (must_refine) is refined only
   // if it could carry more than kUnknownShare x epsilon: its coefficient is
   // at most 1 (the emitter filling the receiver's hemisphere), so
-  // rho_R U_S A'_R bounds its power. A self-link is refined blind once,
-  // then starts from its recorded transfer (self_transfer_). Without these
+  // rho_R U_S A'_R bounds its power. It is refined blind once; then its
+  // coefficient measured from its children decides as for any link
+  // (overlap_measured; in the cache where it is not stored), so the
+  // weaker later shots gather it whole: before this, the overlapping
+  // clusters of a hall were split down to their polygons in every shot
+  // (SH at 8 MiB: 70 s, 19.9 M rays; then 26 s, 9.3 M rays, RMS 0.443 ->
+  // 0.439). A self-link starts from its recorded transfer (self_transfer_). Without these
   // every cluster's self-link and the overlapping pairs below it were
   // refined down to the polygons in every iteration, however little light
   // was left to shoot (SH, before to_come_: 6.3 M rays against 1.9 M at a
@@ -253,7 +269,7 @@ ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
     return want && Splittable(r) ? Step::kSplitSelf : Step::kGather;
   }
   // BFA on the unshot power that this link would carry.
-  const double power = to_come_ * static_cast<double>(rho_r * MaxChannel(Unshot(s)) * EffectiveArea(hierarchy_, r));
+  const double power = CarriedPower(l);
   const double bfa = power * static_cast<double>(l.unoccluded);
   // A simplified cluster is a point by choice: near it the point model does
   // not hold, and refining the other end could never make it hold (the
@@ -264,9 +280,15 @@ ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
   const bool split_r = Splittable(r), split_s = Splittable(s);
   if (!want || (!split_r && !split_s)) return Step::kGather;
   if (split_r != split_s) return split_r ? Step::kSplitReceiver : Step::kSplitEmitter;
-  if (must_refine && r.is_cluster() != s.is_cluster())
+  if ((must_refine || l.overlap_measured()) && r.is_cluster() != s.is_cluster())
     return r.is_cluster() ? Step::kSplitReceiver : Step::kSplitEmitter;
   return hierarchy_.Radius(r) >= hierarchy_.Radius(s) ? Step::kSplitReceiver : Step::kSplitEmitter;
+}
+
+double ShootingSolver::CarriedPower(const HierLink& l) const {
+  const float rho_r = MaxChannel(hierarchy_.Reflectance(l.receiver));
+  return to_come_ *
+         static_cast<double>(rho_r * MaxChannel(Unshot(l.emitter)) * EffectiveArea(hierarchy_, l.receiver));
 }
 
 ShootingSolver::Step ShootingSolver::StoredSplit(const HierLink& l, Step decided) const {
@@ -363,10 +385,11 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   todo.clear(), mirrored.clear(), batch.clear();
   auto pair_key = [](uint64_t r, uint64_t e) { return r * 0x9E3779B97F4A7C15ull ^ (e + 0x632BE59BD9B4E019ull); };
   // Reciprocity: A'_r K_re = A'_e K_er, visibility shared.
-  auto reverse_of = [&](HierLink& l, float unoccluded, float visibility, bool must_refine) {
-    l.unoccluded = unoccluded * EffectiveArea(hierarchy_, l.emitter) / EffectiveArea(hierarchy_, l.receiver);
-    l.visibility = visibility;
-    l.set_must_refine(must_refine);
+  auto reverse_of = [&](HierLink& l, const CachedTransfer& t) {
+    l.unoccluded = t.unoccluded * EffectiveArea(hierarchy_, l.emitter) / EffectiveArea(hierarchy_, l.receiver);
+    l.visibility = t.visibility;
+    l.set_must_refine(t.must_refine);
+    l.set_overlap_measured(t.overlap_measured);
   };
   for (uint32_t id : fresh) {
     HierLink& l = links_[id];
@@ -375,8 +398,11 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
       l.unoccluded = same->unoccluded;
       l.visibility = same->visibility;
       l.set_must_refine(same->must_refine);
+      l.set_overlap_measured(same->overlap_measured);
+      cost_[id] = EncodeCost(same->cost);
     } else if (auto c = cache_.Find(ke, kr)) {
-      reverse_of(l, c->unoccluded, c->visibility, c->must_refine);
+      reverse_of(l, *c);
+      cost_[id] = EncodeCost(c->cost);
     } else if (auto it = batch.find(pair_key(ke, kr)); it != batch.end()) {
       mirrored.push_back({id, it->second});
     } else {
@@ -408,9 +434,10 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   }
   for (const auto& [id, other] : mirrored) {
     const HierLink& o = links_[other];
-    reverse_of(links_[id], o.unoccluded, o.visibility, o.must_refine());
+    reverse_of(links_[id], {o.unoccluded, o.visibility, o.must_refine(), o.overlap_measured()});
   }
   for (size_t i = 0; i < todo.size(); ++i) {
+    cost_[todo[i]] = EncodeCost(cost[i]);
     const HierLink& l = links_[todo[i]];
     cache_.Store(NodeKey(l.receiver), NodeKey(l.emitter), {l.unoccluded, l.visibility, l.must_refine()}, cost[i]);
   }
@@ -428,6 +455,12 @@ void ShootingSolver::GatherLink(const HierLink& l, Gathered& g) const {
   const glm::vec3 h = k * Unshot(l.emitter);
   if (!l.receiver.is_cluster()) {
     g.h += h;
+    return;
+  }
+  if (l.overlap_measured()) {
+    // No direction between overlapping ends: the power that the link
+    // carries, A'_R k U, spread over the cluster's surfaces alike.
+    g.uniform += 0.25f * h;
     return;
   }
   const glm::vec3 d = hierarchy_.Center(l.emitter) - hierarchy_.Center(l.receiver);
@@ -460,6 +493,7 @@ void ShootingSolver::Arrive(NodeId receiver, std::vector<Item>& work, std::vecto
         // Link removal: a stored refinement this link no longer needs.
         if (link.first_child != kNoLink) FreeChildren(item.link);
         GatherLink(link, g);
+        if (link.overlap_measured()) ++overlap_gathers_;
         visit_[item.link] = kGathered;
         continue;
       }
@@ -500,7 +534,7 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
       // averages its children's by effective area, a split emitter sums
       // them, a self-link sums its children's power over the cluster's area.
       double unocc = 0.0, coef = 0.0;
-      bool any_kept = false;
+      bool any_kept = false, any_unknown = false;
       for (uint32_t c = l.first_child; c != kNoLink; c = links_[c].next_sibling()) {
         const HierLink& k = links_[c];
         double w = 1.0;
@@ -513,12 +547,18 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
         unocc += w * static_cast<double>(k.unoccluded);
         coef += w * static_cast<double>(k.coefficient());
         any_kept = any_kept || kept_[c] != 0;
+        any_unknown = any_unknown || k.must_refine();
+        cost_[id] = EncodeCost(DecodeCost(cost_[id]) + DecodeCost(cost_[c]));
       }
       l.unoccluded = static_cast<float>(unocc);
       l.visibility = unocc > 0.0 ? static_cast<float>(std::min(1.0, coef / unocc)) : 1.f;
       if (l.is_self()) {
         l.set_must_refine(false);
         self_transfer_[l.receiver.index()] = {l.unoccluded, l.visibility};
+      } else if (l.must_refine() && !any_unknown) {
+        // Measured: from now on the link is refined by its power alone.
+        l.set_must_refine(false);
+        l.set_overlap_measured(true);
       }
       if (any_kept) {
         // Passive: its children stay, with the siblings of a kept one kept
@@ -549,6 +589,16 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
       keep = Creatable(links_[id], work[i].depth);
     }
     if (id == root_link_) keep = true;
+    // A measured overlap that is not stored is remembered in the cache if
+    // the next shot will gather it (its power falls by the shots' ratio):
+    // found there, it saves refining its whole subtree blind again. One
+    // that will be refined anyway would only push out its children.
+    if (!keep && visit_[id] == kRefined && links_[id].overlap_measured() &&
+        CarriedPower(links_[id]) * static_cast<double>(links_[id].unoccluded) * ShotRatio() <= epsilon_watts_) {
+      const HierLink& l = links_[id];
+      cache_.Store(NodeKey(l.receiver), NodeKey(l.emitter), {l.unoccluded, l.visibility, false, true},
+                   DecodeCost(cost_[id]));
+    }
     visit_[id] = kNotVisited;
     kept_[id] = keep ? 1 : 0;
   }
@@ -753,7 +803,8 @@ double ShootingSolver::Iterate() {
     shot_before_ = shot_last_;
     shot_last_ = reflected_power_;
     const double ratio = shot_before_ > 0.0 ? shot_last_ / shot_before_ : 0.0;
-    to_come_ = 1.0 / (1.0 - std::clamp(ratio, 0.0, 0.9));
+    shot_ratio_ = std::clamp(ratio, 0.0, 0.9);
+    to_come_ = 1.0 / (1.0 - shot_ratio_);
   }
   max_delta_ = 0.0;
   reflected_power_ = 0.0;

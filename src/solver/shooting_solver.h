@@ -93,6 +93,9 @@ class ShootingSolver {
   void SimplifiedOutput(std::vector<SimplifiedCluster>& clusters, std::vector<uint32_t>& polygon_cluster) const;
   uint64_t simplified_polygons() const { return simplified_polygons_; }
   uint64_t simplified_clusters() const { return outermost_simplified_.size(); }
+  // Links gathered whole at a measured overlap (HierLink::overlap_measured),
+  // over the solve.
+  uint64_t overlap_gathers() const { return overlap_gathers_; }
 
   Hierarchy TakeHierarchy() { return std::move(hierarchy_); }
   RadiosityTextures TakeTextures() { return std::move(textures_); }
@@ -111,6 +114,10 @@ class ShootingSolver {
   enum Visit : uint8_t { kNotVisited = 0, kGathered = 1, kRefined = 2, kSkipped = 3 };
 
   Step Decide(const HierLink& link) const;
+  // The power a link (not a self-link) would carry per unit coefficient,
+  // this shot's and those to come: the BFA oracle is this times unoccluded.
+  double CarriedPower(const HierLink& link) const;
+  double ShotRatio() const { return shot_ratio_; }
   // The split that the link's stored children show, or `decided` if none.
   Step StoredSplit(const HierLink& link, Step decided) const;
   // Makes the link's children for `step` (stored ones reused, missing ones
@@ -168,6 +175,11 @@ class ShootingSolver {
   TransferCache cache_;  // reciprocity across the traversal; its bytes are the budget's
   uint32_t root_link_ = kNoLink;
   std::vector<uint8_t> visit_, kept_;      // per link slot, during an iteration
+  // Per link slot, during an iteration: what its transfer cost to find
+  // (point kernels + kRayCost x rays; a cache hit its class's cost), with
+  // its children's for a refined link: the cache ranks by it. Encoded in a
+  // byte (EncodeCost in the .cpp).
+  std::vector<uint8_t> cost_;
   // Per element slot past the input polygons (polygon p is element p and
   // texture node p): its texture node, and how many links name it.
   uint32_t polygons_ = 0;
@@ -196,6 +208,7 @@ class ShootingSolver {
   // The two last shots' powers (the sources' emission for the first), and
   // the factor 1 / (1 - their ratio) on the power that a link carries.
   double shot_before_ = 0.0, shot_last_ = 0.0, to_come_ = 1.0;
+  double shot_ratio_ = 1.0;  // shot_last_ / shot_before_ in [0, 0.9]; 1 until the second shot
   double emitted_power_ = 0.0;
   uint32_t cutoff_ = UINT32_MAX;
   uint32_t min_cutoff_ = UINT32_MAX;  // the shallowest cut-off of the solve
@@ -204,6 +217,7 @@ class ShootingSolver {
   // the most beyond those it stored (the links used on the fly).
   size_t live_peak_ = 0, transient_links_ = 0;
   uint64_t rays_ = 0;
+  uint64_t overlap_gathers_ = 0;
   // EvaluateFresh()'s scratch (the links to evaluate, the reverses of
   // others in the batch, the batch's pairs).
   std::vector<uint32_t> scratch_todo_;

@@ -14,10 +14,10 @@
 
 namespace hrad {
 
-inline constexpr uint32_t kNoLink = 0x7FFFFFFFu;
+inline constexpr uint32_t kNoLink = 0x3FFFFFFFu;  // ids are 30 bits: two flags share the sibling word
 
 // 24 bytes: two node ids, the coefficient without visibility, the
-// visibility, the first child, the next sibling and one flag.
+// visibility, the first child, the next sibling and two flags.
 struct HierLink {
   NodeId receiver;
   NodeId emitter;  // receiver == emitter: a cluster's self-link
@@ -29,15 +29,24 @@ struct HierLink {
   uint32_t first_child = kNoLink;
 
   uint32_t next_sibling() const { return sibling_ & kNoLink; }
-  void set_next_sibling(uint32_t id) { sibling_ = (sibling_ & kMustRefine) | id; }
+  void set_next_sibling(uint32_t id) { sibling_ = (sibling_ & ~kNoLink) | id; }
   // The coefficient's model does not hold at this distance (Transfer::must_refine).
   bool must_refine() const { return (sibling_ & kMustRefine) != 0; }
-  void set_must_refine(bool on) { sibling_ = on ? (sibling_ | kMustRefine) : (sibling_ & kNoLink); }
+  void set_must_refine(bool on) { sibling_ = on ? (sibling_ | kMustRefine) : (sibling_ & ~kMustRefine); }
+  // The ends overlap (the point model does not hold), but the coefficient
+  // was measured from the link's children: it is the true mean, with no
+  // direction (gathered at a cluster, it lights the cluster's surfaces
+  // alike). Never set together with must_refine.
+  bool overlap_measured() const { return (sibling_ & kOverlapMeasured) != 0; }
+  void set_overlap_measured(bool on) {
+    sibling_ = on ? (sibling_ | kOverlapMeasured) : (sibling_ & ~kOverlapMeasured);
+  }
   float coefficient() const { return unoccluded * visibility; }
   bool is_self() const { return receiver == emitter; }
 
  private:
   static constexpr uint32_t kMustRefine = 0x80000000u;
+  static constexpr uint32_t kOverlapMeasured = 0x40000000u;
   uint32_t sibling_ = kNoLink;
 };
 static_assert(sizeof(HierLink) == 24, "links are the solver's bulk: keep them small");

@@ -30,7 +30,9 @@ std::optional<CachedTransfer> TransferCache::Find(uint64_t receiver_key, uint64_
   const Slot& s = slots_[k & mask_];
   if ((s.key & kHashMask) != k) return std::nullopt;
   ++hits_;
-  return CachedTransfer{s.unoccluded, std::abs(s.visibility), std::signbit(s.visibility)};
+  const uint64_t cost_class = s.key >> kClassShift;
+  return CachedTransfer{std::abs(s.unoccluded), std::abs(s.visibility), std::signbit(s.visibility),
+                        std::signbit(s.unoccluded), cost_class == 0 ? 0 : uint64_t{1} << (cost_class - 1)};
 }
 
 void TransferCache::Store(uint64_t receiver_key, uint64_t emitter_key, const CachedTransfer& t, uint64_t cost) {
@@ -40,7 +42,7 @@ void TransferCache::Store(uint64_t receiver_key, uint64_t emitter_key, const Cac
   Slot& s = slots_[k & mask_];
   if (s.key != 0 && (s.key & kHashMask) != k && (s.key >> kClassShift) > cost_class) return;  // keep the dearer
   s.key = k | cost_class << kClassShift;
-  s.unoccluded = t.unoccluded;
+  s.unoccluded = t.overlap_measured ? -t.unoccluded : t.unoccluded;
   s.visibility = t.must_refine ? -t.visibility : t.visibility;
 }
 

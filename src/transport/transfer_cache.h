@@ -5,7 +5,9 @@
 // directed, so a pair of nodes that exchange light both ways is evaluated
 // twice, at two places of the traversal far apart. Either is answered here
 // when the first evaluation is still in the cache (the reverse through
-// reciprocity, A'_r K_rs = A'_s K_sr).
+// reciprocity, A'_r K_rs = A'_s K_sr). So is a link between overlapping
+// nodes, which is only known from its children, refined blind: its
+// measured coefficient is kept with the cost of its whole subtree.
 //
 // Direct-mapped: a slot per hash of the pair, so its memory is fixed (16
 // bytes a slot) and counted against the budget. On a collision the slot
@@ -31,6 +33,10 @@ struct CachedTransfer {
   float unoccluded;
   float visibility;
   bool must_refine;
+  bool overlap_measured = false;  // HierLink::overlap_measured
+  // From Find(): what finding it again would cost, at least (the lower
+  // bound of the cost class it was stored with; 0 for class 0).
+  uint64_t cost = 0;
 };
 
 class TransferCache {
@@ -51,7 +57,7 @@ class TransferCache {
   static constexpr uint64_t kHashMask = (uint64_t{1} << kClassShift) - 1;
   struct Slot {
     uint64_t key = 0;  // hash (low 60 bits, 0: empty) | cost class << 60
-    float unoccluded = 0.f;
+    float unoccluded = 0.f;  // sign bit set: overlap_measured, magnitude the coefficient
     float visibility = 0.f;  // negative: must_refine, magnitude the visibility
   };
   static uint64_t Key(uint64_t r, uint64_t e);

@@ -28,6 +28,11 @@ SolverOptions Shoot() {
   return o;
 }
 
+double PolygonArea(const Scene& scene, uint32_t p) {
+  const auto c = scene.Corners(p);
+  return geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
+}
+
 // Area-averaged radiosity per input polygon.
 std::vector<glm::dvec3> PolygonMeans(const Scene& scene, const Solution& solution) {
   std::vector<glm::dvec3> power(scene.polygon_count(), glm::dvec3(0.0));
@@ -62,6 +67,51 @@ TEST(ShootingTest, FurnaceAgreesWithStandardSolverAndClosedForm) {
     }
   std::printf("furnace R=0.5: standard %.5f, shooting %.5f (polygon 0), %zu texture leaves, %d iterations\n",
               ma[0].x, mb[0].x, leaves, s2.iterations);
+}
+
+// A link whose ends overlap is refined blind the first time; then its
+// coefficient, measured from its children, decides, and the weaker later
+// shots gather it whole, spreading its power over the receiving cluster's
+// surfaces alike. A closed furnace of 4 x 4 quads a face (clusters that
+// touch) at rho = 0.8 (most of the light in the later shots) must still
+// agree with the standard solver, which never gathers such a link: both
+// are 2.4% above B = E / (1 - rho) from the clusters' isotropic model, and
+// agree to 0.1% in power, 0.9% at the worst polygon. Those gathers
+// delivering none of their power put the shooting solver 1.6% below the
+// standard one; 20% less or more, 0.35% below or 0.6% above and a polygon
+// 1.2% or 1.5% off; four times it, 380% above.
+TEST(ShootingTest, MeasuredOverlapsGatherTheirChildrensPower) {
+  Scene scene = MakeFurnace(0.8f, 1.f, 4);
+  ASSERT_TRUE(ValidateScene(scene, "furnace").ok());
+  auto visibility = Visibility::Build(scene);
+  ASSERT_TRUE(visibility.ok());
+  SolverOptions standard;
+  standard.tolerance = 1e-5;
+  SolveStats unused;
+  auto a = Solve(scene, standard, &unused);
+  ASSERT_TRUE(a.ok());
+  const auto ma = PolygonMeans(scene, **a);
+  SolverOptions o = Shoot();
+  o.tolerance = 1e-5;
+  ShootingSolver solver(scene, **visibility, o);
+  SolveStats stats;
+  solver.Run(stats, {});
+  EXPECT_TRUE(stats.converged);
+  EXPECT_GT(solver.overlap_gathers(), 1000u);
+  double worst = 0.0, power = 0.0, power_standard = 0.0;
+  for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
+    const double area = PolygonArea(scene, p);
+    for (int ch = 0; ch < 3; ++ch) {
+      const double b = static_cast<double>(solver.textures().radiosity(p)[ch]);
+      EXPECT_NEAR(b / ma[p][ch], 1.0, 0.012) << "polygon " << p;
+      EXPECT_NEAR(b / 5.0, 1.0, 0.05) << "polygon " << p;
+      worst = std::max(worst, std::abs(b / ma[p][ch] - 1.0));
+      power += area * b, power_standard += area * ma[p][ch];
+    }
+  }
+  EXPECT_NEAR(power / power_standard, 1.0, 0.003);
+  std::printf("furnace 4x4 R=0.8: %llu overlap gathers, power %.4f of the standard solver's, worst polygon %.4f off\n",
+              static_cast<unsigned long long>(solver.overlap_gathers()), power / power_standard, worst);
 }
 
 // The Cornell box against a small path-traced reference: the two solvers
@@ -213,11 +263,6 @@ TEST(ShootingTest, ResidentMemoryStaysWithinTheBudget) {
     for (size_t p = 0; p < m.size(); ++p) total += m[p].y, total_ref += r[p].y;
     EXPECT_NEAR(total / total_ref, 1.0, 0.1);
   }
-}
-
-double PolygonArea(const Scene& scene, uint32_t p) {
-  const auto c = scene.Corners(p);
-  return geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
 }
 
 // A long room (8 x 3 x 8 m) lit from the ceiling, with a 4 x 4 grid of

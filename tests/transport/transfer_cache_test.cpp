@@ -36,6 +36,31 @@ TEST(TransferCacheTest, ACollisionKeepsTheDearerTransfer) {
   EXPECT_EQ(cache.Find(5, 6)->unoccluded, 0.4f);
 }
 
+// Both flags come back as stored, each alone, with the magnitudes (they
+// share the sign bits), also for a zero coefficient; and the cost class
+// comes back as its lower bound.
+TEST(TransferCacheTest, FlagsAndCostClassRoundTrip) {
+  TransferCache cache(1024);
+  cache.Store(1, 2, {0.25f, 0.5f, false, true}, 1000);  // class 10: [512, 1024)
+  cache.Store(3, 4, {0.f, 0.75f, true, false}, 1);
+  cache.Store(5, 6, {0.f, 1.f, false, true}, 0);
+  const auto a = cache.Find(1, 2), b = cache.Find(3, 4), c = cache.Find(5, 6);
+  ASSERT_TRUE(a && b && c);
+  EXPECT_EQ(a->unoccluded, 0.25f);
+  EXPECT_EQ(a->visibility, 0.5f);
+  EXPECT_FALSE(a->must_refine);
+  EXPECT_TRUE(a->overlap_measured);
+  EXPECT_EQ(a->cost, 512u);
+  EXPECT_EQ(b->unoccluded, 0.f);
+  EXPECT_EQ(b->visibility, 0.75f);
+  EXPECT_TRUE(b->must_refine);
+  EXPECT_FALSE(b->overlap_measured);
+  EXPECT_EQ(b->cost, 1u);
+  EXPECT_EQ(c->unoccluded, 0.f);
+  EXPECT_TRUE(c->overlap_measured);
+  EXPECT_EQ(c->cost, 0u);
+}
+
 TEST(TransferCacheTest, NoSlotsStoresNothing) {
   TransferCache cache(0);
   cache.Store(1, 2, {0.25f, 0.5f, false}, 10);
