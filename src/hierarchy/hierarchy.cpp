@@ -15,12 +15,11 @@ namespace hrad {
 
 Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options) : scene_(&scene) {
   const auto n = static_cast<uint32_t>(scene.polygon_count());
-  // Input polygons are elements 0..n-1.
-  elements_.resize(n);
+  // Input polygons are elements 0..n-1 (implicit but for their first child).
+  root_child_.assign(n, kNoChild);
   element_area_.resize(n);
   std::vector<glm::vec3> centroids(n);
   for (uint32_t p = 0; p < n; ++p) {
-    elements_[p].polygon = p;
     auto c = scene.Corners(p);
     std::span<const glm::vec3> corners(c.data(), static_cast<size_t>(scene.VertexCount(p)));
     element_area_[p] = static_cast<float>(geometry::Area(corners));
@@ -127,46 +126,54 @@ ElementNode Hierarchy::ChildPlacement(const ElementNode& parent, uint32_t k, boo
   return c;
 }
 
+void Hierarchy::set_first_child(uint32_t e, uint32_t first) {
+  if (e < root_child_.size()) {
+    root_child_[e] = first;
+  } else {
+    subdivided(e).first_child = first;
+  }
+}
+
 uint32_t Hierarchy::Subdivide(uint32_t e) {
   HRAD_CHECK(IsLeaf(e));
-  const ElementNode parent = elements_[e];
+  const ElementNode parent = element(e);
   const bool quad = scene_->IsQuad(parent.polygon);
   uint32_t first;
   if (!free_blocks_.empty()) {
     first = free_blocks_.back();
     free_blocks_.pop_back();
   } else {
-    first = static_cast<uint32_t>(elements_.size());
+    first = static_cast<uint32_t>(element_count());
     // Grow by an eighth, not by doubling: the pool's capacity is what a
     // memory budget is held to.
     if (elements_.size() + 4 > elements_.capacity()) {
-      elements_.reserve(elements_.capacity() + elements_.capacity() / 8 + 64);
-      element_area_.reserve(elements_.capacity());
+      elements_.reserve(GrownCapacity());
+      element_area_.reserve(root_child_.size() + elements_.capacity());
     }
     elements_.resize(elements_.size() + 4);
     element_area_.resize(element_area_.size() + 4);
   }
   for (uint32_t k = 0; k < 4; ++k) {
-    elements_[first + k] = ChildPlacement(parent, k, quad);
+    subdivided(first + k) = ChildPlacement(parent, k, quad);
     std::array<glm::vec3, 4> c;
     const int n = Corners(first + k, c);
     element_area_[first + k] =
         static_cast<float>(geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(n))));
   }
-  elements_[e].first_child = first;
+  set_first_child(e, first);
   return first;
 }
 
 void Hierarchy::Collapse(uint32_t e) {
-  const uint32_t first = elements_[e].first_child;
+  const uint32_t first = first_child(e);
   if (first == kNoChild) return;
   for (uint32_t k = 0; k < 4; ++k) Collapse(first + k);
-  elements_[e].first_child = kNoChild;
+  set_first_child(e, kNoChild);
   free_blocks_.push_back(first);
 }
 
 uint64_t Hierarchy::PlaceKey(uint32_t e) const {
-  const ElementNode& el = elements_[e];
+  const ElementNode el = element(e);
   auto bits = [](float f) {
     uint32_t b;
     std::memcpy(&b, &f, sizeof b);
@@ -209,13 +216,12 @@ glm::vec3 Hierarchy::PointOnPolygon(uint32_t polygon, float u, float v) const {
   return p[0] + u * (p[1] - p[0]) + v * (p[2] - p[0]);
 }
 
-int Hierarchy::Corners(uint32_t e, std::array<glm::vec3, 4>& out) const {
-  return PlacementCorners(elements_[e], out);
-}
+int Hierarchy::Corners(uint32_t e, std::array<glm::vec3, 4>& out) const { return PlacementCorners(element(e), out); }
 
 glm::vec3 Hierarchy::Normal(uint32_t e) const {
-  auto c = scene_->Corners(elements_[e].polygon);
-  return geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene_->VertexCount(elements_[e].polygon))));
+  const uint32_t p = polygon_of(e);
+  auto c = scene_->Corners(p);
+  return geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene_->VertexCount(p))));
 }
 
 glm::vec3 Hierarchy::Center(NodeId node) const {
@@ -250,7 +256,7 @@ glm::vec3 Hierarchy::Reflectance(NodeId node) const {
     const ClusterNode& c = clusters_[node.index()];
     return c.area > 0.f ? c.rho_area / c.area : glm::vec3(0.f);
   }
-  return scene_->MaterialOf(elements_[node.index()].polygon).reflectance;
+  return scene_->MaterialOf(polygon_of(node.index())).reflectance;
 }
 
 glm::vec2 Hierarchy::ParamAt(uint32_t polygon, glm::vec3 point) const {
@@ -305,8 +311,15 @@ uint32_t Hierarchy::ChildAt(const ElementNode& el, bool quad, float u, float v) 
 uint32_t Hierarchy::LeafAt(uint32_t polygon, float u, float v) const {
   uint32_t e = polygon;
   const bool quad = scene_->IsQuad(polygon);
-  while (!IsLeaf(e)) e = elements_[e].first_child + ChildAt(elements_[e], quad, u, v);
+  while (!IsLeaf(e)) e = first_child(e) + ChildAt(element(e), quad, u, v);
   return e;
+}
+
+size_t Hierarchy::GrownCapacity() const { return elements_.capacity() + elements_.capacity() / 8 + 64; }
+
+size_t Hierarchy::SubdivideGrowthBytes() const {
+  if (!free_blocks_.empty() || elements_.size() + 4 <= elements_.capacity()) return 0;
+  return (GrownCapacity() - elements_.capacity()) * (sizeof(ElementNode) + sizeof(float));
 }
 
 size_t Hierarchy::cluster_bytes() const {
@@ -315,8 +328,8 @@ size_t Hierarchy::cluster_bytes() const {
 }
 
 size_t Hierarchy::element_bytes() const {
-  return elements_.capacity() * sizeof(ElementNode) + element_area_.capacity() * sizeof(float) +
-         free_blocks_.capacity() * sizeof(uint32_t);
+  return root_child_.capacity() * sizeof(uint32_t) + elements_.capacity() * sizeof(ElementNode) +
+         element_area_.capacity() * sizeof(float) + free_blocks_.capacity() * sizeof(uint32_t);
 }
 
 }  // namespace hrad

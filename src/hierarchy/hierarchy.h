@@ -6,7 +6,10 @@
 // subdivision appends four children at a time. A node's geometry is derived
 // on demand from the scene (an element stores only where it lies in the
 // parameter square of its polygon), so the pools stay small and can later be
-// written out whole. Radiosity and other solver state live in arrays the
+// written out whole. An input polygon's element is implicit (polygon i,
+// the whole square): it stores only its first child and its area, 8 bytes
+// against 28, because a hall has millions of polygons and most of them are
+// never subdivided. Radiosity and other solver state live in arrays the
 // solver owns, indexed by the same ids.
 //
 //   quad:     P(u,v) = (1-u)(1-v) p0 + u(1-v) p1 + uv p2 + (1-u)v p3
@@ -82,9 +85,17 @@ class Hierarchy {
   const Scene& scene() const { return *scene_; }
   NodeId root() const { return NodeId::Cluster(0); }
   size_t cluster_count() const { return clusters_.size(); }
-  size_t element_count() const { return elements_.size(); }
+  size_t element_count() const { return root_child_.size() + elements_.size(); }
   const ClusterNode& cluster(uint32_t i) const { return clusters_[i]; }
-  const ElementNode& element(uint32_t i) const { return elements_[i]; }
+  // By value: an input polygon's element is made on the fly.
+  ElementNode element(uint32_t i) const {
+    if (i < root_child_.size()) return ElementNode{.polygon = i, .first_child = root_child_[i]};
+    return elements_[i - root_child_.size()];
+  }
+  uint32_t first_child(uint32_t i) const {
+    return i < root_child_.size() ? root_child_[i] : elements_[i - root_child_.size()].first_child;
+  }
+  uint32_t polygon_of(uint32_t i) const { return i < root_child_.size() ? i : elements_[i - root_child_.size()].polygon; }
   std::span<const NodeId> children(const ClusterNode& c) const {
     return {cluster_children_.data() + c.first_child, c.child_count};
   }
@@ -104,9 +115,9 @@ class Hierarchy {
   // a leaf again; the freed ids are reused by later Subdivide() calls.
   // REQUIRES: nothing refers to the descendants any more.
   void Collapse(uint32_t element);
-  bool IsLeaf(uint32_t element) const { return elements_[element].first_child == kNoChild; }
+  bool IsLeaf(uint32_t element) const { return first_child(element) == kNoChild; }
   // Elements in use: the pool's size less the freed blocks.
-  size_t live_element_count() const { return elements_.size() - 4 * free_blocks_.size(); }
+  size_t live_element_count() const { return element_count() - 4 * free_blocks_.size(); }
   // Where child k (0..3) of an element lies, in the order Subdivide() makes
   // them (quads: (u,v) (u+h,v) (u+h,v+h) (u,v+h); triangles: three corners
   // keeping the orientation, the middle one flipped).
@@ -143,9 +154,12 @@ class Hierarchy {
   // Bytes held by each pool, from capacities.
   size_t cluster_bytes() const;
   size_t element_bytes() const;
-  // The element pool's bytes for the input polygons alone (a node and its
-  // area each), part of element_bytes().
-  size_t polygon_element_bytes() const { return scene_->polygon_count() * (sizeof(ElementNode) + sizeof(float)); }
+  // What the next Subdivide() would add to element_bytes() (the pool's
+  // growth step; 0 when a freed block or the capacity has room).
+  size_t SubdivideGrowthBytes() const;
+  // The element pool's bytes for the input polygons alone (a first child
+  // and an area each), part of element_bytes().
+  size_t polygon_element_bytes() const { return scene_->polygon_count() * (sizeof(uint32_t) + sizeof(float)); }
 
  private:
   uint32_t BuildClusters(std::span<uint32_t> polygons, const std::vector<glm::vec3>& centroids,
@@ -156,8 +170,13 @@ class Hierarchy {
   std::vector<NodeId> cluster_children_;
   std::vector<glm::vec3> cluster_samples_;
   std::vector<glm::vec3> cluster_sample_normals_;
-  std::vector<ElementNode> elements_;
-  std::vector<float> element_area_;  // area of each element, cached (read in every gather)
+  void set_first_child(uint32_t element, uint32_t first);
+  size_t GrownCapacity() const;  // the element pool's next capacity, by an eighth
+  ElementNode& subdivided(uint32_t element) { return elements_[element - root_child_.size()]; }
+
+  std::vector<uint32_t> root_child_;  // per input polygon: its element's first child
+  std::vector<ElementNode> elements_;  // the elements past the input polygons (id - polygon_count())
+  std::vector<float> element_area_;  // area of each element (every id), cached (read in every gather)
   std::vector<uint32_t> free_blocks_;  // first ids of blocks of four freed by Collapse()
 };
 

@@ -66,9 +66,14 @@ class RadiosityTextures {
 
   // Bytes of the node arrays, from capacities.
   size_t bytes() const;
+  // What the next Split() would add to bytes() (its arrays' growth step; 0
+  // when a freed block or the capacity has room).
+  size_t SplitGrowthBytes() const;
   static constexpr size_t kBytesPerNode = sizeof(uint32_t) + sizeof(float) + 3 * sizeof(glm::vec3);
 
  private:
+  size_t GrownCapacity() const;  // the arrays' next capacity, by an eighth
+
   std::vector<uint32_t> first_child_;
   std::vector<float> area_;
   std::vector<glm::vec3> radiosity_, unshot_, next_unshot_;

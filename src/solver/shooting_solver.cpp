@@ -154,10 +154,30 @@ bool ShootingSolver::Splittable(NodeId node) const {
   // link pool's capacity keeps the high-water mark of the links used on
   // the fly, and measured on it no element was ever made again after the
   // second iteration (SH at 16 MiB: 11.6% of the light lost, against 6%).
-  if (options_.memory_budget_bytes > 0 &&
-      LiveBytes() + 4 * (kElementBytes + RadiosityTextures::kBytesPerNode) > options_.memory_budget_bytes)
+  // The pools grow by an eighth: a split that makes one grow adds that step.
+  // The link pool's free slots (links used on the fly and freed) count as
+  // room up to a twentieth of the budget: past that the pool's capacity
+  // and the hierarchy together would overrun it. In the first shot, before
+  // any links used on the fly were measured, the least reserve for them
+  // (a tenth) is left: the Cornell box at 200 KB subdivided to 90% of its
+  // budget in the first shot and reached 1.105x in the second. Leaving the
+  // whole measured reserve (OnTheFlyReserve) in every shot starved SH at
+  // 8 MiB instead (RMS 0.439 -> 0.479).
+  const size_t budget = options_.memory_budget_bytes;
+  const size_t resident = ResidentBytes();
+  const size_t reserve = iteration_ <= 1 ? budget / 10 : 0;
+  if (budget > 0 && std::max(LiveBytes() + reserve, resident > budget / 20 ? resident - budget / 20 : 0) +
+                            SubdivisionGrowthBytes() + 4 * (kElementBytes + RadiosityTextures::kBytesPerNode) >
+                        budget)
     return false;
   return true;
+}
+
+size_t ShootingSolver::SubdivisionGrowthBytes() const {
+  size_t own = 0;
+  const size_t n = hierarchy_.element_count() - polygons_ + 4;
+  if (n > element_texture_.capacity()) own = (n + n / 8 + 64 - element_texture_.capacity()) * 2 * sizeof(uint32_t);
+  return hierarchy_.SubdivideGrowthBytes() + textures_.SplitGrowthBytes() + own;
 }
 
 void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {

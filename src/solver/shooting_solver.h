@@ -152,6 +152,9 @@ class ShootingSolver {
   void FreeChildren(uint32_t id);
   void ChildrenOf(NodeId node, std::vector<NodeId>& kids);
   bool Splittable(NodeId node) const;
+  // What splitting a leaf element now would add to the hierarchy's bytes
+  // by its pools' growth (elements, textures, this solver's arrays).
+  size_t SubdivisionGrowthBytes() const;
   bool IsSource(NodeId node) const;
   glm::vec3 Unshot(NodeId node) const;
   uint32_t TextureOf(uint32_t e) const { return e < polygons_ ? e : element_texture_[e - polygons_]; }

@@ -116,13 +116,52 @@ TEST(HierarchyTest, SubdividedTriangleCornersMatchThePolygon) {
   EXPECT_EQ(got, want);
 }
 
+// An input polygon's element is implicit: 8 bytes (first child, area), the
+// subdivided ones a node and an area each (28 bytes), and the growth step.
+// The implicit elements of input polygons read as stored ones: polygon p,
+// the whole parameter square; subdividing, collapsing and subdividing
+// again (the freed block reused) keep first_child and the leaves' places.
+TEST(HierarchyTest, InputPolygonElementsAreImplicitButBehaveAsStored) {
+  Scene s = Grid(3);
+  Hierarchy h(s);
+  for (uint32_t p = 0; p < s.polygon_count(); ++p) {
+    const ElementNode e = h.element(p);
+    EXPECT_EQ(e.polygon, p);
+    EXPECT_EQ(h.polygon_of(p), p);
+    EXPECT_EQ(e.u, 0.f);
+    EXPECT_EQ(e.v, 0.f);
+    EXPECT_EQ(e.s, 1.f);
+    EXPECT_EQ(e.flags, 0u);
+    EXPECT_TRUE(h.IsLeaf(p));
+  }
+  const uint32_t a = h.Subdivide(2);
+  EXPECT_EQ(h.first_child(2), a);
+  EXPECT_EQ(h.element(2).first_child, a);
+  const uint32_t b = h.Subdivide(a + 1);
+  EXPECT_EQ(h.element(a + 1).first_child, b);
+  EXPECT_EQ(h.polygon_of(b + 3), 2u);
+  EXPECT_EQ(h.element(b).s, 0.25f);
+  h.Collapse(2);
+  EXPECT_TRUE(h.IsLeaf(2));
+  EXPECT_EQ(h.live_element_count(), s.polygon_count());
+  const uint32_t again = h.Subdivide(2);
+  EXPECT_TRUE(again == a || again == b);  // a freed block
+  EXPECT_TRUE(h.IsLeaf(again + 1));
+  EXPECT_EQ(h.LeafAt(2, 0.9f, 0.9f), again + (s.IsQuad(2) ? 2u : 1u));
+  EXPECT_EQ(h.LeafAt(0, 0.9f, 0.9f), 0u);
+}
+
 TEST(HierarchyTest, PoolBytesMatchAnIndependentCount) {
   Scene s = Grid(20);
   Hierarchy h(s);
+  EXPECT_EQ(h.element_bytes(), s.polygon_count() * 8u);
+  EXPECT_EQ(h.polygon_element_bytes(), s.polygon_count() * 8u);
   h.Subdivide(0);
-  size_t elements_lower_bound = h.element_count() * sizeof(ElementNode) + s.polygon_count() * sizeof(float);
+  const size_t subdivided = h.element_count() - s.polygon_count();
+  EXPECT_EQ(subdivided, 4u);
+  const size_t elements_lower_bound = s.polygon_count() * 8u + subdivided * (sizeof(ElementNode) + sizeof(float));
   EXPECT_GE(h.element_bytes(), elements_lower_bound);
-  EXPECT_LE(h.element_bytes(), 2 * elements_lower_bound + 64 * sizeof(ElementNode));
+  EXPECT_LE(h.element_bytes(), elements_lower_bound + 64 * (sizeof(ElementNode) + sizeof(float)));
   size_t children = 0, samples = 0;
   for (uint32_t c = 0; c < h.cluster_count(); ++c) children += h.cluster(c).child_count, samples += h.cluster(c).sample_count;
   EXPECT_EQ(h.cluster_bytes(),

@@ -270,12 +270,16 @@ TEST(StatsTest, MemoryFiguresMatchAnIndependentCountAndStayBelowPeakRss) {
   // Links: 20 bytes each and 8 of arrival index, at most the growth slack on top.
   EXPECT_GE(s.mem_links_bytes, s.links * (sizeof(Link) + 2 * sizeof(uint32_t)));
   EXPECT_LE(s.mem_links_bytes, 2 * s.links * (sizeof(Link) + 2 * sizeof(uint32_t)) + 4 * s.elements + 64);
-  // Elements: node record + radiosity + irradiance, plus the per-polygon area.
-  const uint64_t per_element = sizeof(ElementNode) + 2 * sizeof(glm::vec3);
-  EXPECT_GE(s.mem_hierarchy_bytes, s.elements * per_element);
-  EXPECT_LE(s.mem_hierarchy_bytes, 2 * s.elements * per_element + scene.polygon_count() * sizeof(float) + 4096);
-  // The input polygons' own records within it: node, area, B, H, correction.
-  EXPECT_EQ(s.mem_polygons_bytes, scene.polygon_count() * 56u);
+  // Elements: radiosity + irradiance each, and a node record and an area
+  // (an input polygon: its first child and area, 8 bytes).
+  const uint64_t subdivided = s.elements - scene.polygon_count();
+  const uint64_t lower = s.elements * 2 * sizeof(glm::vec3) + scene.polygon_count() * 8 +
+                         subdivided * (sizeof(ElementNode) + sizeof(float));
+  EXPECT_GE(s.mem_hierarchy_bytes, lower);
+  EXPECT_LE(s.mem_hierarchy_bytes, 2 * lower + 4096);
+  // The input polygons' own records within it: first child, area, B, H,
+  // correction.
+  EXPECT_EQ(s.mem_polygons_bytes, scene.polygon_count() * 36u);
   EXPECT_LT(s.mem_polygons_bytes, s.mem_hierarchy_bytes);
   EXPECT_EQ(s.mem_total_bytes, s.mem_init_bytes + s.mem_clusters_bytes + s.mem_hierarchy_bytes + s.mem_links_bytes +
                                    s.mem_visibility_bytes);
@@ -290,16 +294,16 @@ TEST(StatsTest, MemoryFiguresMatchAnIndependentCountAndStayBelowPeakRss) {
   EXPECT_GT(s.rays, 0u);
 }
 
-// The shooting solver's input polygons cost an element (node and area) and
-// a texture root (child, area, B, U, U') each; the rest of its hierarchy
-// is at least the texture nodes below the roots.
+// The shooting solver's input polygons cost an element (first child and
+// area) and a texture root (child, area, B, U, U') each; the rest of its
+// hierarchy is at least the texture nodes below the roots.
 TEST(StatsTest, ShootingPolygonRecordsArePartOfItsHierarchy) {
   Scene scene = MakeCornellBox();
   SolverOptions options;
   options.algorithm = Algorithm::kShoot;
   SolveStats s;
   ASSERT_TRUE(Solve(scene, options, &s).ok());
-  EXPECT_EQ(s.mem_polygons_bytes, scene.polygon_count() * (28u + 44u));
+  EXPECT_EQ(s.mem_polygons_bytes, scene.polygon_count() * (8u + 44u));
   EXPECT_GE(s.mem_hierarchy_bytes, s.mem_polygons_bytes + (s.texture_nodes - scene.polygon_count()) * 44u);
   EXPECT_GT(s.texture_nodes, scene.polygon_count());
 }
