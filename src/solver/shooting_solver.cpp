@@ -555,6 +555,7 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
       // them, a self-link sums its children's power over the cluster's area.
       double unocc = 0.0, coef = 0.0;
       bool any_kept = false, any_unknown = false;
+      uint64_t subtree_cost = 0;  // its children's (not its own, which a stored link keeps from long ago)
       for (uint32_t c = l.first_child; c != kNoLink; c = links_[c].next_sibling()) {
         const HierLink& k = links_[c];
         double w = 1.0;
@@ -568,8 +569,9 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
         coef += w * static_cast<double>(k.coefficient());
         any_kept = any_kept || kept_[c] != 0;
         any_unknown = any_unknown || k.must_refine();
-        cost_[id] = EncodeCost(DecodeCost(cost_[id]) + DecodeCost(cost_[c]));
+        subtree_cost += DecodeCost(cost_[c]);
       }
+      cost_[id] = EncodeCost(subtree_cost);
       l.unoccluded = static_cast<float>(unocc);
       l.visibility = unocc > 0.0 ? static_cast<float>(std::min(1.0, coef / unocc)) : 1.f;
       if (l.is_self()) {

@@ -178,10 +178,10 @@ class ShootingSolver {
   TransferCache cache_;  // reciprocity across the traversal; its bytes are the budget's
   uint32_t root_link_ = kNoLink;
   std::vector<uint8_t> visit_, kept_;      // per link slot, during an iteration
-  // Per link slot, during an iteration: what its transfer cost to find
-  // (point kernels + kRayCost x rays; a cache hit its class's cost), with
-  // its children's for a refined link: the cache ranks by it. Encoded in a
-  // byte (EncodeCost in the .cpp).
+  // Per link slot: what its transfer cost to find when it was last found
+  // (point kernels + kRayCost x rays; a cache hit its class's cost); for
+  // a link refined this iteration, its children's together: the cache
+  // ranks by it. Encoded in a byte (EncodeCost in the .cpp).
   std::vector<uint8_t> cost_;
   // Per element slot past the input polygons (polygon p is element p and
   // texture node p): its texture node, and how many links name it.
