@@ -9,6 +9,7 @@
 
 #include "geometry/polygon.h"
 #include "util/check.h"
+#include "util/pool_growth.h"
 #include "util/random.h"
 
 namespace hrad {
@@ -147,7 +148,7 @@ uint32_t Hierarchy::Subdivide(uint32_t e) {
     // Grow by an eighth, not by doubling: the pool's capacity is what a
     // memory budget is held to.
     if (elements_.size() + 4 > elements_.capacity()) {
-      elements_.reserve(GrownCapacity());
+      elements_.reserve(hrad::GrownCapacity(elements_.capacity()));
       element_area_.reserve(root_child_.size() + elements_.capacity());
     }
     elements_.resize(elements_.size() + 4);
@@ -315,11 +316,9 @@ uint32_t Hierarchy::LeafAt(uint32_t polygon, float u, float v) const {
   return e;
 }
 
-size_t Hierarchy::GrownCapacity() const { return elements_.capacity() + elements_.capacity() / 8 + 64; }
-
 size_t Hierarchy::SubdivideGrowthBytes() const {
   if (!free_blocks_.empty() || elements_.size() + 4 <= elements_.capacity()) return 0;
-  return (GrownCapacity() - elements_.capacity()) * (sizeof(ElementNode) + sizeof(float));
+  return (hrad::GrownCapacity(elements_.capacity()) - elements_.capacity()) * (sizeof(ElementNode) + sizeof(float));
 }
 
 size_t Hierarchy::cluster_bytes() const {

@@ -171,7 +171,6 @@ class Hierarchy {
   std::vector<glm::vec3> cluster_samples_;
   std::vector<glm::vec3> cluster_sample_normals_;
   void set_first_child(uint32_t element, uint32_t first);
-  size_t GrownCapacity() const;  // the element pool's next capacity, by an eighth
   ElementNode& subdivided(uint32_t element) { return elements_[element - root_child_.size()]; }
 
   std::vector<uint32_t> root_child_;  // per input polygon: its element's first child

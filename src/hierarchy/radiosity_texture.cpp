@@ -1,6 +1,7 @@
 #include "hierarchy/radiosity_texture.h"
 
 #include "util/check.h"
+#include "util/pool_growth.h"
 
 namespace hrad {
 
@@ -35,7 +36,7 @@ uint32_t RadiosityTextures::Split(uint32_t node, const std::array<float, 4>& are
   const auto first = static_cast<uint32_t>(first_child_.size());
   // Grow by an eighth, not by doubling (capacities are what a budget holds).
   if (first + 4 > first_child_.capacity()) {
-    const size_t cap = GrownCapacity();
+    const size_t cap = GrownCapacity(first_child_.capacity());
     first_child_.reserve(cap), area_.reserve(cap);
     radiosity_.reserve(cap), unshot_.reserve(cap), next_unshot_.reserve(cap);
   }
@@ -65,11 +66,9 @@ void RadiosityTextures::Reflect(uint32_t node, glm::vec3 delta) {
   for (uint32_t k = 0; k < 4; ++k) Reflect(first_child_[node] + k, delta);
 }
 
-size_t RadiosityTextures::GrownCapacity() const { return first_child_.capacity() + first_child_.capacity() / 8 + 64; }
-
 size_t RadiosityTextures::SplitGrowthBytes() const {
   if (!free_blocks_.empty() || first_child_.size() + 4 <= first_child_.capacity()) return 0;
-  return (GrownCapacity() - first_child_.capacity()) * kBytesPerNode;
+  return (GrownCapacity(first_child_.capacity()) - first_child_.capacity()) * kBytesPerNode;
 }
 
 size_t RadiosityTextures::bytes() const {

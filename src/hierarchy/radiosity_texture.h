@@ -72,8 +72,6 @@ class RadiosityTextures {
   static constexpr size_t kBytesPerNode = sizeof(uint32_t) + sizeof(float) + 3 * sizeof(glm::vec3);
 
  private:
-  size_t GrownCapacity() const;  // the arrays' next capacity, by an eighth
-
   std::vector<uint32_t> first_child_;
   std::vector<float> area_;
   std::vector<glm::vec3> radiosity_, unshot_, next_unshot_;

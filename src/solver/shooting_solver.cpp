@@ -13,6 +13,7 @@
 #include "geometry/polygon.h"
 #include "solver/solver_common.h"
 #include "util/check.h"
+#include "util/pool_growth.h"
 
 namespace hrad {
 
@@ -176,7 +177,7 @@ bool ShootingSolver::Splittable(NodeId node) const {
 size_t ShootingSolver::SubdivisionGrowthBytes() const {
   size_t own = 0;
   const size_t n = hierarchy_.element_count() - polygons_ + 4;
-  if (n > element_texture_.capacity()) own = (n + n / 8 + 64 - element_texture_.capacity()) * 2 * sizeof(uint32_t);
+  if (n > element_texture_.capacity()) own = (GrownCapacity(n) - element_texture_.capacity()) * 2 * sizeof(uint32_t);
   return hierarchy_.SubdivideGrowthBytes() + textures_.SplitGrowthBytes() + own;
 }
 
@@ -194,8 +195,8 @@ void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
     if (element_texture_.size() < hierarchy_.element_count() - polygons_) {
       const size_t n = hierarchy_.element_count() - polygons_;
       if (n > element_texture_.capacity()) {  // by an eighth, as the pools
-        element_texture_.reserve(n + n / 8 + 64);
-        refs_.reserve(n + n / 8 + 64);
+        element_texture_.reserve(GrownCapacity(n));
+        refs_.reserve(GrownCapacity(n));
       }
       element_texture_.resize(hierarchy_.element_count() - polygons_);
       refs_.resize(hierarchy_.element_count() - polygons_, 0);

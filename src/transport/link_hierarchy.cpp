@@ -1,6 +1,7 @@
 #include "transport/link_hierarchy.h"
 
 #include "util/check.h"
+#include "util/pool_growth.h"
 
 namespace hrad {
 
@@ -14,7 +15,7 @@ uint32_t LinkPool::Allocate(const HierLink& link) {
   }
   HRAD_CHECK(links_.size() < kNoLink);
   if (links_.size() == links_.capacity()) {
-    const size_t cap = links_.capacity() + links_.capacity() / 8 + 256;
+    const size_t cap = GrownCapacity(links_.capacity(), 256);
     links_.reserve(cap);
     free_flag_.reserve(cap);
     free_.reserve(cap);  // in step: every slot may be freed
