@@ -27,6 +27,7 @@ find_package(Threads REQUIRED)
 
 # Modules, in the order data flows (DESIGN.md): each is one static library.
 add_subdirectory(src/util)
+add_subdirectory(storage)
 add_subdirectory(src/geometry)
 add_subdirectory(src/transport)
 add_subdirectory(src/scene)

@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     HrcSolver solver(scene, **visibility, options);
     SolveStats stats;
-    solver.Run(stats, {});
+    if (!solver.Run(stats, {}).ok()) return 1;
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const std::vector<float> sums = solver.CoefficientSums();
     const Hierarchy& h = solver.hierarchy();

@@ -7,6 +7,7 @@ function(hrad_module_tests name dir)
 endfunction()
 
 hrad_module_tests(util_tests util hrad_util hrad_geometry)
+hrad_module_tests(storage_tests storage hrad_storage)
 hrad_module_tests(scene_tests scene hrad_scene)
 hrad_module_tests(visibility_tests visibility hrad_visibility)
 hrad_module_tests(reference_tests reference hrad_reference)
@@ -35,3 +36,15 @@ set_tests_properties(fresh_clone_main_job PROPERTIES LABELS slow TIMEOUT 1800)
 add_test(NAME blender_cycles_cornell
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external/blender_cornell.sh $<TARGET_FILE:hrad>)
 set_tests_properties(blender_cycles_cornell PROPERTIES LABELS external TIMEOUT 1800)
+
+# kill -9 at random moments and resume: the uninterrupted result, byte for
+# byte. Ten kills of each solver in the default suite; twenty of a longer
+# solve (epsilon 3e-6) labelled slow.
+foreach(algorithm shoot hrc)
+  add_test(NAME kill_resume_${algorithm}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:hrad> 10 ${algorithm})
+  set_tests_properties(kill_resume_${algorithm} PROPERTIES TIMEOUT 300)
+  add_test(NAME kill_resume_${algorithm}_20
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:hrad> 20 ${algorithm} 3e-6)
+  set_tests_properties(kill_resume_${algorithm}_20 PROPERTIES LABELS slow TIMEOUT 1800)
+endforeach()

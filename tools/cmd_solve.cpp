@@ -5,6 +5,7 @@
 #include <fstream>
 #include <memory>
 #include <optional>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -28,6 +29,8 @@ struct SolveArgs {
   std::optional<std::string> memory;
   std::optional<std::string> view, boxes_path, iteration_log;
   std::optional<std::string> stats_path, image_path, camera, output_path;
+  std::optional<std::string> store, resume;
+  double checkpoint_share = 0.1;
   SolverOptions options;
   RenderOptions render;
   float exposure = 1.f;
@@ -60,6 +63,20 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["epsilon"] = s.epsilon;
   j["residual"] = s.residual;
   j["converged"] = s.converged;
+  j["checkpoints"] = s.checkpoints;
+  j["resumed_from_iteration"] = s.resumed_from_iteration;
+  j["store_pages_written"] = s.store_pages_written;
+  j["store_pages_read"] = s.store_pages_read;
+  j["store_raw_bytes_written"] = s.store_raw_bytes_written;
+  j["store_stored_bytes_written"] = s.store_stored_bytes_written;
+  j["store_raw_bytes_read"] = s.store_raw_bytes_read;
+  j["store_stored_bytes_read"] = s.store_stored_bytes_read;
+  j["store_compression_ratio"] =
+      s.store_stored_bytes_written > 0
+          ? static_cast<double>(s.store_raw_bytes_written) / static_cast<double>(s.store_stored_bytes_written)
+          : 0.0;
+  j["store_io_s"] = s.store_io_s;
+  j["store_bytes"] = s.store_bytes;
   return j;
 }
 
@@ -98,7 +115,60 @@ Status CheckOutputs(const SolveArgs& args) {
   return Status::Ok();
 }
 
+// The command line without the store's options: what --resume runs again
+// (with --resume added), recorded in the store with the folder it ran in.
+std::string RecordedCommand(const std::vector<std::string>& argv) {
+  nlohmann::ordered_json argv_json = nlohmann::json::array();
+  for (size_t i = 0; i < argv.size(); ++i) {
+    const std::string& a = argv[i];
+    if (a == "--store" || a == "--resume") {
+      ++i;  // and its value
+      continue;
+    }
+    if (a.rfind("--store=", 0) == 0 || a.rfind("--resume=", 0) == 0) continue;
+    argv_json.push_back(a);
+  }
+  std::error_code ec;
+  nlohmann::ordered_json j;
+  j["cwd"] = std::filesystem::current_path(ec).string();
+  j["argv"] = argv_json;
+  return j.dump();
+}
+
+// hrad solve --resume DIR without a scene: runs the command the store
+// recorded again, in the folder it ran in, with --resume DIR. Returns only
+// on error.
+int ResumeRecorded(const std::string& folder) {
+  auto info = ReadStoreCheckpoint(folder);
+  if (!info.ok()) return ReportError(info.status());
+  if (!*info) return ReportError(Status::InvalidInput("store " + folder + ": it holds no checkpoint to resume"));
+  const std::string bad = "store " + folder + ": its recorded command cannot be read";
+  const nlohmann::json j = nlohmann::json::parse((*info)->command, nullptr, false);
+  if (!j.is_object() || !j.contains("cwd") || !j["cwd"].is_string() || !j.contains("argv") || !j["argv"].is_array())
+    return ReportError(Status::Corrupt(bad));
+  std::error_code ec;
+  const std::string absolute = std::filesystem::absolute(folder, ec).string();
+  std::vector<std::string> argv{"hrad"};
+  for (const auto& a : j["argv"]) {
+    if (!a.is_string()) return ReportError(Status::Corrupt(bad));
+    argv.push_back(a.get<std::string>());
+  }
+  argv.insert(argv.end(), {"--resume", absolute});
+  if (chdir(j["cwd"].get<std::string>().c_str()) != 0)
+    return ReportError(Status::IoError("store " + folder + ": cannot enter the folder the run was started in, " +
+                                       j["cwd"].get<std::string>()));
+  std::vector<char*> cargv;
+  for (std::string& a : argv) cargv.push_back(a.data());
+  cargv.push_back(nullptr);
+  execv("/proc/self/exe", cargv.data());
+  return ReportError(Status::Internal("cannot run hrad again to resume (execv failed)"));
+}
+
 int RunSolve(SolveArgs& args, const GlobalOptions& global) {
+  if (args.resume && args.scene.empty()) return ResumeRecorded(*args.resume);
+  if (args.scene.empty()) return ReportError(Status::InvalidInput("solve: a scene is required (or --resume DIR)"));
+  if (args.store && args.resume)
+    return ReportError(Status::InvalidInput("--store and --resume name the store twice: give one"));
   if (Status st = CheckOutputs(args); !st.ok()) return ReportError(st);
   Expected<Scene> scene = LoadSceneForCommand(args.scene, global);
   if (!scene.ok()) return ReportError(scene.status());
@@ -128,7 +198,8 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   SolveCallbacks callbacks;
   std::ofstream log;
   if (args.iteration_log) {
-    log.open(*args.iteration_log);
+    // A resumed run adds to the log of the runs before it.
+    log.open(*args.iteration_log, args.resume ? std::ios::app : std::ios::trunc);
     if (!log) return ReportError(Status::IoError(*args.iteration_log + ": cannot write the iteration log"));
   }
   callbacks.on_iteration = [&](const IterationReport& r) {
@@ -141,16 +212,30 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
       j["residual"] = r.residual;
       j["elapsed_s"] = r.elapsed_s;
       j["resident_bytes"] = r.resident_bytes;
+      if (args.store || args.resume) j["store_bytes"] = r.store_bytes;
       log << j.dump() << "\n" << std::flush;
     }
-    char detail[128];
-    std::snprintf(detail, sizeof detail, "it %d links %llu (+%llu refined) residual %.2e", r.iteration,
-                  static_cast<unsigned long long>(r.links), static_cast<unsigned long long>(r.links_refined),
-                  r.residual);
+    char detail[160];
+    int n = std::snprintf(detail, sizeof detail, "it %d links %llu (+%llu refined) residual %.2e", r.iteration,
+                          static_cast<unsigned long long>(r.links), static_cast<unsigned long long>(r.links_refined),
+                          r.residual);
+    if (r.resident_bytes > 0 && n > 0 && static_cast<size_t>(n) < sizeof detail)
+      n += std::snprintf(detail + n, sizeof detail - static_cast<size_t>(n), " resident %.1f MiB",
+                         static_cast<double>(r.resident_bytes) / 1048576.0);
+    if ((args.store || args.resume) && n > 0 && static_cast<size_t>(n) < sizeof detail)
+      std::snprintf(detail + n, sizeof detail - static_cast<size_t>(n), " store %.1f MiB",
+                    static_cast<double>(r.store_bytes) / 1048576.0);
     progress.Update(static_cast<uint64_t>(r.iteration), detail);
   };
+  CheckpointOptions checkpoint;
+  if (args.store || args.resume) {
+    checkpoint.store = args.resume ? *args.resume : *args.store;
+    checkpoint.resume = args.resume.has_value();
+    checkpoint.command = RecordedCommand(global.argv);
+    checkpoint.max_time_share = args.checkpoint_share;
+  }
   SolveStats stats;
-  auto solution = Solve(*scene, args.options, &stats, callbacks);
+  auto solution = Solve(*scene, args.options, &stats, callbacks, checkpoint);
   progress.Finish();
   if (!solution.ok()) return ReportError(solution.status());
   PrintTable(stats);
@@ -211,7 +296,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
 void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands) {
   auto args = std::make_shared<SolveArgs>();
   CLI::App* sub = app.add_subcommand("solve", "compute the radiosity of a scene");
-  sub->add_option("scene", args->scene, "scene file (.glb, .gltf or .mgf)")->required();
+  sub->add_option("scene", args->scene, "scene file (.glb, .gltf or .mgf); not needed with --resume");
   sub->add_option("--algorithm", args->algorithm,
                   "hrc: standard hierarchical radiosity with clustering; shoot: memory-controlled shooting with a "
                   "link hierarchy and radiosity textures (doc/shooting.md)")
@@ -249,6 +334,16 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
       ->capture_default_str();
   sub->add_option("--max-iterations", args->options.max_iterations, "iteration limit")->capture_default_str();
   sub->add_option("--seed", args->options.seed, "seed of the visibility samples")->capture_default_str();
+  sub->add_option("--store", args->store,
+                  "keep checkpoints in this folder (an LMDB store, made if missing): the solver state is committed "
+                  "after iterations, so that a killed run continues with --resume (doc/storage.md)");
+  sub->add_option("--resume", args->resume,
+                  "continue the run whose store is this folder from its last checkpoint; without a scene, the "
+                  "command the store recorded is run again in the folder it was started in");
+  sub->add_option("--checkpoint-share", args->checkpoint_share,
+                  "the most of the solve's time that checkpoints may take (0: after every iteration)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.9));
   sub->add_option("--stats", args->stats_path, "write the statistics as JSON");
   sub->add_option("--iteration-log", args->iteration_log,
                   "write one JSON line per iteration (links, rays, residual, elapsed time, resident bytes)");

@@ -22,6 +22,9 @@ struct GlobalOptions {
   uint32_t mgf_segments = 16;   // LoadOptions::mgf_segments
   bool clip_reflectance = false;  // LoadOptions::clip_reflectance
   bool mgf_one_sided = false;     // LoadOptions::mgf_one_sided
+  // The command line as given (without the program's name): hrad solve
+  // --store records it so that --resume can run it again.
+  std::vector<std::string> argv;
   // Progress bars: on unless --quiet or stderr is not a terminal.
   bool ProgressEnabled() const;
 };

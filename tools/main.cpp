@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("hrad ") + HRAD_VERSION);
   app.require_subcommand(1);
   hrad::cli::GlobalOptions global;
+  global.argv.assign(argv + 1, argv + argc);
   app.add_flag("-q,--quiet", global.quiet, "no progress bars");
   app.add_flag("--no-merge-quads", global.no_merge_quads,
                "read triangle pairs of a glTF scene as triangles, not as the quads they form");

@@ -125,7 +125,47 @@ struct SolveStats {
   double time_s = 0.0;
   double residual = 0.0;             // last estimated remaining relative change
   bool converged = false;
+  // With a store (CheckpointOptions): the checkpoints committed, the
+  // iteration a resumed solve started from (0: a fresh one), the pages and
+  // bytes (raw: before compression; stored: in the store) written and
+  // read, the time spent in the store and its codec, and the store's size
+  // at the end.
+  uint64_t checkpoints = 0;
+  int resumed_from_iteration = 0;
+  uint64_t store_pages_written = 0, store_pages_read = 0;
+  uint64_t store_raw_bytes_written = 0, store_stored_bytes_written = 0;
+  uint64_t store_raw_bytes_read = 0, store_stored_bytes_read = 0;
+  double store_io_s = 0.0;
+  uint64_t store_bytes = 0;
 };
+
+// Checkpoints of a solve in a page store (an LMDB folder, doc/storage.md):
+// after an iteration the whole solver state is committed in one
+// transaction, so that a run killed at any moment resumes from its last
+// commit and ends with the radiosity an uninterrupted run gives, bit for
+// bit.
+struct CheckpointOptions {
+  std::string store;    // the store's folder (made if missing); "": no checkpoints
+  // Continue from the store's checkpoint (refused if it is another scene's
+  // or options'); a store with none yet starts the run from the beginning.
+  bool resume = false;
+  std::string command;  // recorded with each checkpoint: what resumes the run (hrad solve records its command line)
+  // The most of the solve's time that checkpoints may take: after an
+  // iteration the state is committed once the time since the last commit
+  // is at least (1 - share) / share times what that commit took; 0: after
+  // every iteration. The last iteration is always committed.
+  double max_time_share = 0.1;
+};
+
+// What a store holds: its checkpoint's iteration, whether the run had
+// finished, and the command recorded with it.
+struct StoreCheckpointInfo {
+  int64_t iteration = 0;
+  std::string command;
+};
+// nullopt: the folder is an hrad store with no checkpoint. Errors: not a
+// store, another format version, a damaged header.
+Expected<std::optional<StoreCheckpointInfo>> ReadStoreCheckpoint(const std::string& store);
 
 // Progress of one iteration, for progress bars.
 struct IterationReport {
@@ -134,6 +174,7 @@ struct IterationReport {
   uint64_t links_refined = 0;
   uint64_t rays = 0;            // occlusion rays so far
   uint64_t resident_bytes = 0;  // shooting: allocated links, elements and textures now
+  uint64_t store_bytes = 0;     // with a store: its size after the last checkpoint
   double residual = 0.0;
   double elapsed_s = 0.0;
 };
@@ -145,9 +186,13 @@ struct SolveCallbacks {
 };
 
 // Solves `scene` (which must have passed ValidateScene and outlive the
-// Solution). Errors: Embree failure (kInternal), bad options (kInvalidInput).
+// Solution). Errors: Embree failure (kInternal), bad options (kInvalidInput);
+// with a store: its errors (kIoError, kNoSpace: the store keeps its last
+// checkpoint), and a store that cannot be resumed (kInvalidInput: another
+// scene's or options', none; kCorrupt; kUnsupported: another format).
 Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOptions& options, SolveStats* stats = nullptr,
-                                          const SolveCallbacks& callbacks = {});
+                                          const SolveCallbacks& callbacks = {},
+                                          const CheckpointOptions& checkpoint = {});
 
 // One leaf element of the solution: where it lies and its radiosity.
 struct LeafPatch {

@@ -17,6 +17,8 @@ enum class StatusCode {
   kIoError,       // the operating system refused a read or write
   kCorrupt,       // stored data failed a check (magic, checksum, size)
   kUnsupported,   // valid input that hrad does not handle
+  kNoSpace,       // a store or disk is full (the data committed before is intact)
+  kRetry,         // a transient condition was repaired (a store's map grown): redo the whole transaction
   kInternal,      // a bug: should never be seen by a user
 };
 
@@ -30,6 +32,8 @@ class [[nodiscard]] Status {
   static Status IoError(std::string msg) { return {StatusCode::kIoError, std::move(msg)}; }
   static Status Corrupt(std::string msg) { return {StatusCode::kCorrupt, std::move(msg)}; }
   static Status Unsupported(std::string msg) { return {StatusCode::kUnsupported, std::move(msg)}; }
+  static Status NoSpace(std::string msg) { return {StatusCode::kNoSpace, std::move(msg)}; }
+  static Status Retry(std::string msg) { return {StatusCode::kRetry, std::move(msg)}; }
   static Status Internal(std::string msg) { return {StatusCode::kInternal, std::move(msg)}; }
 
   bool ok() const { return code_ == StatusCode::kOk; }

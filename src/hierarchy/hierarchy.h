@@ -159,6 +159,26 @@ class Hierarchy {
   size_t SubdivideGrowthBytes() const;
   // The element pool's bytes for the input polygons alone (a first child
   // and an area each), part of element_bytes().
+  // The subdivision (what the solve changes; the clusters are made again
+  // from the scene and the seed), for checkpoints (util/state_archive.h).
+  template <class Ar>
+  void Archive(Ar& ar) {
+    ar.Tag(0x48494552u);  // "HIER"
+    ar.Vector(root_child_);
+    ar.Vector(elements_);
+    ar.Vector(element_area_);
+    ar.Vector(free_blocks_);
+    if constexpr (Ar::kLoading) {
+      const size_t n = root_child_.size() + elements_.size();
+      bool ok = root_child_.size() == scene_->polygon_count() && element_area_.size() == n;
+      for (uint32_t first : root_child_) ok = ok && (first == kNoChild || first + 4 <= n);
+      for (const ElementNode& e : elements_)
+        ok = ok && e.polygon < root_child_.size() && (e.first_child == kNoChild || e.first_child + 4 <= n);
+      for (uint32_t first : free_blocks_) ok = ok && first + 4 <= n;
+      if (!ok) ar.Fail("the element hierarchy does not match the scene");
+    }
+  }
+
   size_t polygon_element_bytes() const { return scene_->polygon_count() * (sizeof(uint32_t) + sizeof(float)); }
 
  private:

@@ -66,6 +66,22 @@ class RadiosityTextures {
 
   // Bytes of the node arrays, from capacities.
   size_t bytes() const;
+  // Every array, for checkpoints (util/state_archive.h).
+  template <class Ar>
+  void Archive(Ar& ar) {
+    ar.Tag(0x54455854u);  // "TEXT"
+    ar.Vector(first_child_);
+    ar.Vector(area_);
+    ar.Vector(radiosity_);
+    ar.Vector(unshot_);
+    ar.Vector(next_unshot_);
+    ar.Vector(free_blocks_);
+    if constexpr (Ar::kLoading) {
+      const size_t n = first_child_.size();
+      if (area_.size() != n || radiosity_.size() != n || unshot_.size() != n || next_unshot_.size() != n)
+        ar.Fail("the radiosity textures' arrays differ in size");
+    }
+  }
   // What the next Split() would add to bytes() (its arrays' growth step; 0
   // when a freed block or the capacity has room).
   size_t SplitGrowthBytes() const;

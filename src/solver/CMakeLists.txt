@@ -1,1 +1,1 @@
-hrad_module(hrad_solver hrad_transport hrad_hierarchy hrad_visibility hrad_scene hrad_util)
+hrad_module(hrad_solver hrad_transport hrad_hierarchy hrad_visibility hrad_scene hrad_storage hrad_util)

@@ -314,10 +314,11 @@ void HrcSolver::Pull() {
   PushPull();
 }
 
-void HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
+Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkpointer* checkpointer) {
   const auto start = std::chrono::steady_clock::now();
-  double previous_delta = 0.0;
-  for (int it = 1; it <= options_.max_iterations; ++it) {
+  const double elapsed_before = run_.elapsed_s;
+  while (!run_.finished && run_.iterations < options_.max_iterations) {
+    const int it = run_.iterations + 1;
     const size_t links_before = links_.size();
     const uint64_t refined = Refine();
     Gather();
@@ -330,11 +331,20 @@ void HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
     for (size_t e = 0; e < hierarchy_.element_count(); ++e)
       if (hierarchy_.IsLeaf(static_cast<uint32_t>(e))) b_max = std::max(b_max, MaxChannel(state_.element_radiosity[e]));
     // Remaining change: the last one extrapolated as a geometric series.
-    const double remaining = GeometricRemainder(delta, previous_delta);
+    const double remaining = GeometricRemainder(delta, run_.previous);
     const double residual = b_max > 0.f ? std::max(delta, remaining) / static_cast<double>(b_max) : 0.0;
-    previous_delta = delta;
-    stats.iterations = it;
-    stats.residual = residual;
+    const bool refinement_settled = refined <= links_before / 1000;
+    run_.iterations = it;
+    run_.previous = delta;
+    run_.residual = residual;
+    run_.converged = it > 1 && refinement_settled && residual < options_.tolerance;
+    run_.finished = run_.converged || it >= options_.max_iterations;
+    run_.elapsed_s = elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (checkpointer) {
+      const uint64_t expected = links_bytes() + hierarchy_.element_bytes() + state_.element_bytes();
+      HRAD_RETURN_IF_ERROR(
+          checkpointer->AfterIteration(run_, expected, [this](ByteSink& sink) { return SaveState(sink); }));
+    }
     if (callbacks.on_iteration) {
       IterationReport r;
       r.iteration = it;
@@ -342,20 +352,20 @@ void HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
       r.links_refined = refined;
       r.rays = rays_;
       r.residual = residual;
-      r.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      r.elapsed_s = run_.elapsed_s;
+      r.store_bytes = checkpointer ? checkpointer->store_bytes() : 0;
       callbacks.on_iteration(r);
     }
-    const bool refinement_settled = refined <= links_before / 1000;
-    if (it > 1 && refinement_settled && residual < options_.tolerance) {
-      stats.converged = true;
-      break;
-    }
   }
+  stats.iterations = run_.iterations;
+  stats.residual = run_.residual;
+  stats.converged = run_.converged != 0;
   stats.rays = rays_;
   stats.mem_refine_peak_bytes = refine_peak_bytes_;
   stats.links = links_.size();
   stats.elements = hierarchy_.element_count();
   stats.epsilon = options_.epsilon;
+  return Status::Ok();
 }
 
 }  // namespace hrad

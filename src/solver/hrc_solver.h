@@ -12,6 +12,7 @@
 
 #include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
+#include "solver/checkpointer.h"
 #include "solver/radiosity_state.h"
 #include "transport/link.h"
 #include "transport/transfer.h"
@@ -25,8 +26,19 @@ class HrcSolver {
   // REQUIRES: scene validated; scene and visibility outlive the solver.
   HrcSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options);
 
-  // Runs iterations until converged or the iteration limit.
-  void Run(SolveStats& stats, const SolveCallbacks& callbacks);
+  // Runs iterations until converged or the iteration limit, from where
+  // the solver stands (after LoadState: where the checkpoint left it),
+  // offering the state to `checkpointer` after each. Errors: the
+  // checkpointer's (the solve stops; its last checkpoint stays whole).
+  Status Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkpointer* checkpointer = nullptr);
+  // The whole state between iterations (solver_state.cpp). LoadState
+  // REQUIRES: a solver just constructed with the scene and options of the
+  // one that saved it; on error the solver must not be used.
+  Status SaveState(ByteSink& sink);
+  Status LoadState(ByteSource& source);
+  const RunProgress& progress() const { return run_; }
+  // A resumed solve's time so far (the checkpoint's header records it).
+  void set_elapsed_s(double seconds) { run_.elapsed_s = seconds; }
 
   const Hierarchy& hierarchy() const { return hierarchy_; }
   const RadiosityState& state() const { return state_; }
@@ -53,6 +65,8 @@ class HrcSolver {
   std::vector<float> CoefficientSums();
 
  private:
+  template <class Ar>
+  void Archive(Ar& ar);
   enum class Step;
   Step Decide(NodeId a, NodeId b, const Transfer& transfer) const;
   // The children of `node`, subdividing a leaf element first.
@@ -83,6 +97,7 @@ class HrcSolver {
   double min_area_ = 0.0;
   uint64_t rays_ = 0;
   size_t refine_peak_bytes_ = 0;  // largest transient memory of one Refine()
+  RunProgress run_;
 };
 
 }  // namespace hrad

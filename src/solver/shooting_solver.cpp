@@ -852,24 +852,32 @@ double ShootingSolver::Iterate() {
   return max_delta_;
 }
 
-void ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
+Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkpointer* checkpointer) {
   const auto start = std::chrono::steady_clock::now();
+  const double elapsed_before = run_.elapsed_s;
   // Stopping test on power, not on the largest change: the first shots are
   // concentrated (the largest change falls fast from the direct light's
   // peak while much power is still unshot) and a ratio of largest changes
   // stopped the Cornell box with 5% of its light missing. Each shot is the
   // previous one reflected once more, so the power still to come is the
   // last shot's extrapolated as a geometric series.
-  double previous = 0.0, total = emitted_power_;
-  for (int it = 1; it <= options_.max_iterations; ++it) {
+  if (run_.iterations == 0) run_.total = emitted_power_;
+  while (!run_.finished && run_.iterations < options_.max_iterations) {
     Iterate();
+    const int it = ++run_.iterations;
     const double shot = reflected_power_;
-    total += shot;
-    const double remaining = GeometricRemainder(shot, previous);
-    const double residual = total > 0.0 ? std::max(shot, remaining) / total : 0.0;
-    previous = shot;
-    stats.iterations = it;
-    stats.residual = residual;
+    run_.total += shot;
+    const double remaining = GeometricRemainder(shot, run_.previous);
+    const double residual = run_.total > 0.0 ? std::max(shot, remaining) / run_.total : 0.0;
+    run_.previous = shot;
+    run_.residual = residual;
+    run_.converged = it > 1 && residual < options_.tolerance;
+    run_.finished = run_.converged || it >= options_.max_iterations;
+    run_.elapsed_s = elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (checkpointer) {
+      HRAD_RETURN_IF_ERROR(checkpointer->AfterIteration(run_, ResidentBytes() + LiveBytes(),
+                                                        [this](ByteSink& sink) { return SaveState(sink); }));
+    }
     if (callbacks.on_iteration) {
       IterationReport r;
       r.iteration = it;
@@ -877,14 +885,14 @@ void ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
       r.rays = rays_;
       r.resident_bytes = ResidentBytes();
       r.residual = residual;
-      r.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      r.elapsed_s = run_.elapsed_s;
+      r.store_bytes = checkpointer ? checkpointer->store_bytes() : 0;
       callbacks.on_iteration(r);
     }
-    if (it > 1 && residual < options_.tolerance) {
-      stats.converged = true;
-      break;
-    }
   }
+  stats.iterations = run_.iterations;
+  stats.residual = run_.residual;
+  stats.converged = run_.converged != 0;
   stats.rays = rays_;
   stats.links = links_.live();
   stats.elements = hierarchy_.live_element_count();
@@ -895,6 +903,7 @@ void ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks) {
   stats.simplified_clusters = simplified_clusters();
   stats.simplified_polygons = simplified_polygons_;
   stats.cutoff_depth = min_cutoff_ == UINT32_MAX ? -1 : static_cast<int>(min_cutoff_);
+  return Status::Ok();
 }
 
 // ---- invariants ------------------------------------------------------------

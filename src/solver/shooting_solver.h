@@ -30,6 +30,7 @@
 #include "hierarchy/hierarchy.h"
 #include "hierarchy/radiosity_texture.h"
 #include "hrad/solver.h"
+#include "solver/checkpointer.h"
 #include "solver/radiosity_state.h"
 #include "transport/link_hierarchy.h"
 #include "transport/transfer.h"
@@ -44,8 +45,20 @@ class ShootingSolver {
   // REQUIRES: scene validated; scene and visibility outlive the solver.
   ShootingSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options);
 
-  // Runs iterations until converged or the iteration limit.
-  void Run(SolveStats& stats, const SolveCallbacks& callbacks);
+  // Runs iterations until converged or the iteration limit, from where
+  // the solver stands (after LoadState: where the checkpoint left it),
+  // offering the state to `checkpointer` after each. Errors: the
+  // checkpointer's (the solve stops; its last checkpoint stays whole).
+  Status Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkpointer* checkpointer = nullptr);
+  // The whole state between iterations (solver_state.cpp). LoadState
+  // REQUIRES: a solver just constructed with the scene and options of the
+  // one that saved it (the checkpoint's identity says so); on error the
+  // solver must not be used.
+  Status SaveState(ByteSink& sink);
+  Status LoadState(ByteSource& source);
+  const RunProgress& progress() const { return run_; }
+  // A resumed solve's time so far (the checkpoint's header records it).
+  void set_elapsed_s(double seconds) { run_.elapsed_s = seconds; }
   // One RefineGatherAndPushPull traversal; returns the largest change of a
   // leaf's radiosity (the largest reflected dB, max channel).
   double Iterate();
@@ -113,6 +126,8 @@ class ShootingSolver {
   enum class Step : uint8_t { kGather, kSplitSelf, kSplitReceiver, kSplitEmitter };
   enum Visit : uint8_t { kNotVisited = 0, kGathered = 1, kRefined = 2, kSkipped = 3 };
 
+  template <class Ar>
+  void Archive(Ar& ar);
   Step Decide(const HierLink& link) const;
   // The power a link (not a self-link) would carry per unit coefficient,
   // this shot's and those to come: the BFA oracle is this times unoccluded.
@@ -228,6 +243,7 @@ class ShootingSolver {
   std::vector<std::pair<uint32_t, uint32_t>> scratch_mirrored_;
   std::unordered_map<uint64_t, uint32_t> scratch_batch_;
   size_t resident_peak_ = 0;
+  RunProgress run_;
 };
 
 }  // namespace hrad

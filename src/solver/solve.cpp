@@ -8,6 +8,8 @@
 #include "solver/hrc_solver.h"
 #include "solver/radiosity_state.h"
 #include "solver/shooting_solver.h"
+#include "solver/solve_identity.h"
+#include "solver/store_checkpointer.h"
 #include "solver/texture_solution.h"
 #include "util/memory.h"
 #include "visibility/visibility.h"
@@ -60,10 +62,58 @@ class HierarchySolution final : public Solution {
   RadiosityState state_;
 };
 
+// Opens the run's store, and with `resume` loads the solver's state from
+// its checkpoint; without, refuses a store that holds one (a run is never
+// overwritten by accident). nullptr: the run has no store.
+template <class Solver>
+Expected<std::unique_ptr<StoreCheckpointer>> PrepareStore(const Scene& scene, const SolverOptions& options,
+                                                           const CheckpointOptions& checkpoint, Solver& solver,
+                                                           SolveStats& stats) {
+  if (checkpoint.store.empty()) {
+    if (checkpoint.resume) return Status::InvalidInput("resuming needs a store");
+    return std::unique_ptr<StoreCheckpointer>();
+  }
+  auto store = StoreCheckpointer::Open(checkpoint.store);
+  if (!store.ok()) return store.status();
+  StoreCheckpointer& c = **store;
+  c.SetIdentity(SceneFingerprint(scene), OptionsFingerprint(options), checkpoint.command, checkpoint.max_time_share);
+  auto header = c.Header();
+  if (!header.ok()) return header.status();
+  if (!checkpoint.resume) {
+    if (*header)
+      return Status::InvalidInput("store " + checkpoint.store + ": it holds the checkpoint of iteration " +
+                                  std::to_string((*header)->iteration) +
+                                  " of a run: resume it (hrad solve --resume) or give another folder");
+    return store;
+  }
+  // Nothing committed yet (killed before its first checkpoint): the run
+  // starts from the beginning, so that a farm can repeat one command line
+  // until it is done.
+  if (!*header) return store;
+  HRAD_RETURN_IF_ERROR(c.Resume(**header, [&](ByteSource& source) { return solver.LoadState(source); }));
+  solver.set_elapsed_s((*header)->elapsed_s);
+  stats.resumed_from_iteration = solver.progress().iterations;
+  return store;
+}
+
+void StoreStats(const StoreCheckpointer* store, SolveStats& stats) {
+  if (!store) return;
+  const storage::StorageStats& s = store->stats();
+  stats.checkpoints = store->checkpoints();
+  stats.store_pages_written = s.pages_written;
+  stats.store_pages_read = s.pages_read;
+  stats.store_raw_bytes_written = s.raw_bytes_written;
+  stats.store_stored_bytes_written = s.stored_bytes_written;
+  stats.store_raw_bytes_read = s.raw_bytes_read;
+  stats.store_stored_bytes_read = s.stored_bytes_read;
+  stats.store_io_s = s.io_seconds;
+  stats.store_bytes = store->store_bytes();
+}
+
 }  // namespace
 
 Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOptions& options, SolveStats* stats_out,
-                                          const SolveCallbacks& callbacks) {
+                                          const SolveCallbacks& callbacks, const CheckpointOptions& checkpoint) {
   if (!(options.epsilon > 0.0) || !std::isfinite(options.epsilon))
     return Status::InvalidInput("epsilon must be a positive number");
   if (options.visibility_samples < 0 || options.visibility_samples > 64)
@@ -85,6 +135,7 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   stats.mem_init_bytes = scene.GeometryBytes() + scene.materials.capacity() * sizeof(Material);
   stats.mem_visibility_bytes = (*visibility)->bytes();
   std::unique_ptr<Solution> solution;
+  double resumed_elapsed_s = 0.0;  // what the runs before this one spent on it
   if (options.algorithm == Algorithm::kShoot) {
     ShootingSolver solver(scene, **visibility, options);
     if (options.memory_budget_bytes > 0 && solver.CommittedBytes() > options.memory_budget_bytes) {
@@ -98,7 +149,12 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
                     static_cast<double>(solver.CommittedBytes()) / 1048576.0);
       return Status::InvalidInput(text);
     }
-    solver.Run(stats, callbacks);
+    auto store = PrepareStore(scene, options, checkpoint, solver, stats);
+    if (!store.ok()) return store.status();
+    resumed_elapsed_s = solver.progress().elapsed_s;
+    Status run = solver.Run(stats, callbacks, store->get());
+    StoreStats(store->get(), stats);
+    if (!run.ok()) return run;
     // Memory, counted where it is allocated (pools know their sizes).
     stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.cluster_state_bytes();
     stats.mem_hierarchy_bytes = solver.hierarchy_bytes();
@@ -113,7 +169,12 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
                                    std::move(polygon_cluster));
   } else {
     HrcSolver solver(scene, **visibility, options);
-    solver.Run(stats, callbacks);
+    auto store = PrepareStore(scene, options, checkpoint, solver, stats);
+    if (!store.ok()) return store.status();
+    resumed_elapsed_s = solver.progress().elapsed_s;
+    Status run = solver.Run(stats, callbacks, store->get());
+    StoreStats(store->get(), stats);
+    if (!run.ok()) return run;
     stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.state().cluster_bytes();
     stats.mem_hierarchy_bytes = solver.hierarchy().element_bytes() + solver.state().element_bytes();
     stats.mem_polygons_bytes =
@@ -123,7 +184,9 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   }
   stats.mem_total_bytes = stats.mem_init_bytes + stats.mem_clusters_bytes + stats.mem_hierarchy_bytes +
                           stats.mem_links_bytes + stats.mem_visibility_bytes;
+  // A resumed solve's time includes what the runs before it spent.
   stats.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.time_s += resumed_elapsed_s;
   stats.peak_rss_bytes = PeakRssBytes();
   if (stats_out) *stats_out = stats;
   return solution;

@@ -67,6 +67,18 @@ class LinkPool {
     return links_.capacity() * sizeof(HierLink) + free_.capacity() * sizeof(uint32_t) + free_flag_.capacity();
   }
 
+  // The pool, for checkpoints (util/state_archive.h).
+  template <class Ar>
+  void Archive(Ar& ar) {
+    ar.Tag(0x4C494E4Bu);  // "LINK"
+    ar.Vector(links_);
+    ar.Vector(free_);
+    ar.Vector(free_flag_);
+    if constexpr (Ar::kLoading) {
+      if (free_flag_.size() != links_.size()) ar.Fail("the link pool's free flags do not match its links");
+    }
+  }
+
  private:
   std::vector<HierLink> links_;
   std::vector<uint32_t> free_;

@@ -51,6 +51,17 @@ class TransferCache {
   void Store(uint64_t receiver_key, uint64_t emitter_key, const CachedTransfer& t, uint64_t cost);
   size_t bytes() const { return slots_.capacity() * sizeof(Slot); }
   uint64_t hits() const { return hits_; }
+  // Every slot, for checkpoints (util/state_archive.h).
+  template <class Ar>
+  void Archive(Ar& ar) {
+    ar.Tag(0x43414348u);  // "CACH"
+    ar.Vector(slots_);
+    ar(mask_);
+    ar(hits_);
+    if constexpr (Ar::kLoading) {
+      if (!slots_.empty() && mask_ != slots_.size() - 1) ar.Fail("the transfer cache's mask does not match its slots");
+    }
+  }
 
  private:
   static constexpr int kClassShift = 60;  // the key's top 4 bits: cost class

@@ -86,7 +86,7 @@ TEST(FurnaceSums, LeafKernelCorrectionMakesEveryLeafSumToOne) {
     options.leaf_correction = correction;
     HrcSolver solver(scene, **visibility, options);
     SolveStats stats;
-    solver.Run(stats, {});
+    ASSERT_TRUE(solver.Run(stats, {}).ok());
     const std::vector<float> sums = solver.CoefficientSums();
     float lo = 2.f, hi = 0.f;
     for (uint32_t e = 0; e < solver.hierarchy().element_count(); ++e)

@@ -95,7 +95,7 @@ TEST(ShootingTest, MeasuredOverlapsGatherTheirChildrensPower) {
   o.tolerance = 1e-5;
   ShootingSolver solver(scene, **visibility, o);
   SolveStats stats;
-  solver.Run(stats, {});
+  ASSERT_TRUE(solver.Run(stats, {}).ok());
   EXPECT_TRUE(stats.converged);
   EXPECT_GT(solver.overlap_gathers(), 1000u);
   double worst = 0.0, power = 0.0, power_standard = 0.0;

@@ -1,0 +1,42 @@
+// The seam between a solver's run loop and where its checkpoints go
+// (hrad solve --store; StoreCheckpointer writes them to a page store).
+// The solver knows only this interface and byte streams
+// (util/state_archive.h): no store, file or format.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+
+#include "hrad/status.h"
+#include "util/state_archive.h"
+
+namespace hrad {
+
+// Where a solve stands between iterations, saved with the solver's state.
+struct RunProgress {
+  int32_t iterations = 0;   // completed
+  uint8_t converged = 0;    // the stopping test passed
+  uint8_t finished = 0;     // converged, or the iteration limit reached: nothing left to do
+  double previous = 0.0;    // the last iteration's change (shooting: the power it shot)
+  double total = 0.0;       // shooting: the power shot so far, the emission included
+  double residual = 0.0;    // the last estimated remaining relative change
+  // The solve's time up to now, over every process that ran it (recorded
+  // in the checkpoint's header, not in the solver's state stream).
+  double elapsed_s = 0.0;
+};
+
+class Checkpointer {
+ public:
+  virtual ~Checkpointer() = default;
+  // Called after each iteration. Commits the state that `write` streams as
+  // the checkpoint of progress.iterations, or skips this iteration (a
+  // checkpoint policy may bound its time overhead); a finished run is
+  // always committed. `write` may be called more than once (a store that
+  // had to grow redoes the transaction). On error the previous checkpoint
+  // stays whole and the solve stops with the error.
+  virtual Status AfterIteration(const RunProgress& progress, uint64_t expected_bytes,
+                                const std::function<Status(ByteSink&)>& write) = 0;
+  virtual uint64_t store_bytes() const = 0;  // what the store occupies now
+};
+
+}  // namespace hrad
