@@ -32,15 +32,24 @@ constexpr int kMaxRetries = 4;
 
 }  // namespace
 
-StoreCheckpointer::StoreCheckpointer(std::string folder, std::unique_ptr<storage::PageStore> store)
+StoreCheckpointer::StoreCheckpointer(std::string folder, std::unique_ptr<storage::PageStore> owned,
+                                     storage::PageStore& base)
     : folder_(std::move(folder)),
-      store_(std::move(store)),
-      paged_(std::make_unique<storage::PagedStore>(*store_)) {}
+      owned_(std::move(owned)),
+      base_(&base),
+      paged_(std::make_unique<storage::PagedStore>(base)) {}
 
 Expected<std::unique_ptr<StoreCheckpointer>> StoreCheckpointer::Open(const std::string& folder) {
   auto store = storage::OpenLmdbPageStore(folder);
   if (!store.ok()) return store.status();
-  std::unique_ptr<StoreCheckpointer> c(new StoreCheckpointer(folder, std::move(*store)));
+  storage::PageStore& base = **store;
+  std::unique_ptr<StoreCheckpointer> c(new StoreCheckpointer(folder, std::move(*store), base));
+  HRAD_RETURN_IF_ERROR(storage::OpenOrInitStore(*c->paged_));
+  return c;
+}
+
+Expected<std::unique_ptr<StoreCheckpointer>> StoreCheckpointer::Over(storage::PageStore& store) {
+  std::unique_ptr<StoreCheckpointer> c(new StoreCheckpointer(store.name(), nullptr, store));
   HRAD_RETURN_IF_ERROR(storage::OpenOrInitStore(*c->paged_));
   return c;
 }

@@ -20,6 +20,9 @@ class StoreCheckpointer final : public Checkpointer {
   // Opens (or makes) the store in `folder` and checks that it is an hrad
   // store of this format.
   static Expected<std::unique_ptr<StoreCheckpointer>> Open(const std::string& folder);
+  // Over a store the caller keeps (tests: the memory and fault-injecting
+  // stores); `store` must outlive the checkpointer.
+  static Expected<std::unique_ptr<StoreCheckpointer>> Over(storage::PageStore& store);
 
   // What resuming must match, and what each checkpoint records.
   void SetIdentity(uint64_t scene_hash, uint64_t options_hash, std::string command, double max_time_share);
@@ -32,17 +35,18 @@ class StoreCheckpointer final : public Checkpointer {
 
   Status AfterIteration(const RunProgress& progress, uint64_t expected_bytes,
                         const std::function<Status(ByteSink&)>& write) override;
-  uint64_t store_bytes() const override { return store_->bytes_used(); }
+  uint64_t store_bytes() const override { return base_->bytes_used(); }
   uint64_t checkpoints() const { return checkpoints_; }
   const storage::StorageStats& stats() const { return paged_->stats(); }
   const std::string& folder() const { return folder_; }
 
  private:
-  StoreCheckpointer(std::string folder, std::unique_ptr<storage::PageStore> store);
+  StoreCheckpointer(std::string folder, std::unique_ptr<storage::PageStore> owned, storage::PageStore& base);
   Status Commit(const RunProgress& progress, uint64_t expected_bytes, const std::function<Status(ByteSink&)>& write);
 
   std::string folder_;
-  std::unique_ptr<storage::PageStore> store_;
+  std::unique_ptr<storage::PageStore> owned_;  // null when the caller keeps the store
+  storage::PageStore* base_;
   std::unique_ptr<storage::PagedStore> paged_;
   uint64_t scene_hash_ = 0, options_hash_ = 0;
   std::string command_;

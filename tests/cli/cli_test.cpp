@@ -339,3 +339,69 @@ TEST_F(CliTest, ShootingSolverSimplifiesClustersForAView) {
 
 }  // namespace
 }  // namespace hrad
+
+namespace {
+
+// hrad solve --store / --resume through the binary: the recorded command
+// is run again without a scene, refusals are one line with exit 1, and
+// the statistics carry the store's figures.
+TEST_F(CliTest, StoreAndResume) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  ASSERT_EQ(Run("generate furnace --reflectance 0.5 -o " + Path("f.glb")).exit_code, 0);
+  RunResult whole = Run("-q solve " + Path("c.glb") + " --algorithm shoot -o " + Path("whole.glb"));
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+
+  const std::string store = Path("store");
+  RunResult first = Run("-q solve " + Path("c.glb") + " --algorithm shoot --store " + store + " -o " +
+                        Path("stored.glb") + " --stats " + Path("s1.json") + " --iteration-log " + Path("log.jsonl"));
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const nlohmann::json s1 = nlohmann::json::parse(ReadFile(Path("s1.json")));
+  EXPECT_GE(s1["checkpoints"].get<int>(), 1);
+  EXPECT_GT(s1["store_compression_ratio"].get<double>(), 1.0);
+  EXPECT_GT(s1["store_bytes"].get<uint64_t>(), 0u);
+  EXPECT_EQ(ReadFile(Path("whole.glb")), ReadFile(Path("stored.glb")));
+  EXPECT_NE(ReadFile(Path("log.jsonl")).find("\"store_bytes\""), std::string::npos);
+
+  // The same folder for a fresh run: refused, the checkpoint kept.
+  RunResult again = Run("-q solve " + Path("c.glb") + " --algorithm shoot --store " + store);
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.err.find("resume"), std::string::npos) << again.err;
+  EXPECT_EQ(std::count(again.err.begin(), again.err.end(), '\n'), 1) << again.err;
+
+  // --resume without a scene runs the recorded command: its outputs again.
+  std::filesystem::remove(Path("stored.glb"));
+  RunResult resumed = Run("-q solve --resume " + store);
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(ReadFile(Path("whole.glb")), ReadFile(Path("stored.glb")));
+  const nlohmann::json s2 = nlohmann::json::parse(ReadFile(Path("s1.json")));
+  EXPECT_EQ(s2["resumed_from_iteration"], s1["iterations"]);
+  EXPECT_GT(s2["store_pages_read"].get<int>(), 0);
+
+  // Another scene, other options: one line each, exit 1.
+  for (const std::string& args : {Path("f.glb") + " --algorithm shoot", Path("c.glb") + " --algorithm shoot --epsilon 3e-4",
+                                   Path("c.glb") + " --algorithm hrc"}) {
+    RunResult r = Run("-q solve " + args + " --resume " + store);
+    EXPECT_EQ(r.exit_code, 1) << args;
+    EXPECT_NE(r.err.find(store), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+
+  // Not a store, and a damaged one.
+  std::filesystem::create_directories(Path("empty"));
+  RunResult not_store = Run("-q solve --resume " + Path("empty"));
+  EXPECT_EQ(not_store.exit_code, 1);
+  EXPECT_NE(not_store.err.find(Path("empty")), std::string::npos) << not_store.err;
+  {
+    const std::string data = store + "/data.mdb";
+    std::string bytes = ReadFile(data);
+    ASSERT_GT(bytes.size(), 8192u);
+    for (size_t i = 4096; i < bytes.size(); i += 3) bytes[i] = static_cast<char>(bytes[i] ^ 0x5A);
+    std::ofstream(data, std::ios::binary | std::ios::trunc) << bytes;
+  }
+  RunResult damaged = Run("-q solve " + Path("c.glb") + " --algorithm shoot --resume " + store);
+  EXPECT_NE(damaged.exit_code, 0);
+  EXPECT_LT(damaged.exit_code, 128) << "crashed: " << damaged.err;
+  EXPECT_NE(damaged.err.find("store"), std::string::npos) << damaged.err;
+}
+
+}  // namespace
