@@ -104,7 +104,7 @@ class LmdbPageStore final : public PageStore {
     }
     const bool has_data = fs::exists(fs::path(folder_) / "data.mdb", ec);
     if (!has_data) {
-      if (!options_.create) return Status::InvalidInput(label_ + ": holds no store (no data.mdb)");
+      if (!options_.create) return Status::InvalidInput(label_ + ": not an hrad store (no data.mdb in it)");
       // Never scatter a store among someone's files (a mistyped --store path).
       for (const auto& entry : fs::directory_iterator(folder_, ec)) {
         if (entry.path().filename() != "lock.mdb") {

@@ -151,7 +151,7 @@ TEST(LmdbPageStoreTest, FoldersThatHoldNoStoreAreRefusedClearly) {
   auto empty = OpenLmdbPageStore(dir.path(), LmdbOptions{.create = false});
   ASSERT_FALSE(empty.ok());
   EXPECT_EQ(empty.status().code(), StatusCode::kInvalidInput);
-  EXPECT_EQ(empty.status().message(), "store " + dir.path() + ": holds no store (no data.mdb)");
+  EXPECT_EQ(empty.status().message(), "store " + dir.path() + ": not an hrad store (no data.mdb in it)");
 
   std::ofstream(dir.sub("notes.txt")) << "someone's file";
   auto crowded = OpenLmdbPageStore(dir.path());
