@@ -1,4 +1,5 @@
 file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+list(FILTER _benches EXCLUDE REGEX ".*/page_codec_bench\\.cpp$")
 foreach(src ${_benches})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -12,3 +13,7 @@ target_link_libraries(accuracy_cornell PRIVATE hrad_warnings hrad_solver hrad_re
 # Coefficient sums per leaf in the closed furnace (energy-conservation diagnostic).
 add_executable(furnace_sums ${CMAKE_CURRENT_SOURCE_DIR}/furnace_sums.cpp)
 target_link_libraries(furnace_sums PRIVATE hrad_warnings hrad_solver hrad_scene)
+
+# zstd levels, a dictionary and page sizes on a store's checkpoint pages (doc/storage.md; not Google Benchmark).
+add_executable(page_codec_bench ${CMAKE_CURRENT_SOURCE_DIR}/page_codec_bench.cpp)
+target_link_libraries(page_codec_bench PRIVATE hrad_warnings hrad_storage)

@@ -21,7 +21,12 @@ inline constexpr uint64_t kMaxPageRawBytes = uint64_t{1} << 31;
 enum class PageCodec : uint8_t { kRaw = 0, kZstd = 1 };
 
 struct CodecOptions {
-  int zstd_level = 1;  // TODO: chosen by measurement on hall checkpoint pages (doc/storage.md)
+  // -1: on hall checkpoint pages a checkpoint write (compress + write at
+  // ~1 GB/s) is 22-39% faster than at level 1 for 10-14% more bytes, and
+  // decompression is 2x faster; levels >= 2 are slower still and barely
+  // smaller.
+  // Figures and reasons: doc/storage.md, "Compression level".
+  int zstd_level = -1;
 };
 
 struct CodecStats {

@@ -77,6 +77,10 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
           : 0.0;
   j["store_io_s"] = s.store_io_s;
   j["store_bytes"] = s.store_bytes;
+  j["paged_branch_lookups"] = s.paged_branch_lookups;
+  j["paged_branch_hits"] = s.paged_branch_hits;
+  j["paged_transfers_read"] = s.paged_transfers_read;
+  j["paged_branches_written"] = s.paged_branches_written;
   return j;
 }
 
@@ -239,6 +243,9 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   progress.Finish();
   if (!solution.ok()) return ReportError(solution.status());
   PrintTable(stats);
+  if (!stats.paging_failure.empty())
+    Warn("link branches were kept in core after a store failure (the result is the same, the solve slower): " +
+         stats.paging_failure);
   if (stats.mem_budget_bytes > 0 &&
       static_cast<double>(stats.mem_resident_peak_bytes) > 1.1 * static_cast<double>(stats.mem_budget_bytes)) {
     // The hierarchy cannot shrink below its input polygons' records, and the
@@ -304,6 +311,9 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
       ->capture_default_str();
   sub->add_option("--memory", args->memory,
                   "shoot: budget for links, elements and textures, e.g. 512MiB, 2GiB (default: none)");
+  sub->add_flag("--no-paging", [args](int64_t) { args->options.page_branches = false; },
+                "shoot --memory: keep link branches in core only (evaluate again what left memory) instead of "
+                "paging them to a store; the same radiosity, more rays");
   sub->add_flag("--keep-subdivision", [args](int64_t) { args->options.texture_replacement = false; },
                 "shoot: keep polygons' subdivision instead of replacing it by radiosity textures");
   sub->add_option("--view", args->view,

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 
 packages=(g++ cmake ninja-build pkg-config libembree-dev libglm-dev liblmdb-dev libzstd-dev
           libtinygltf-dev nlohmann-json3-dev libstb-dev libgtest-dev libgmock-dev libbenchmark-dev
-          libcli11-dev)
+          libcli11-dev python3)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -59,6 +59,12 @@ struct SolverOptions {
   // hierarchy estimated from it (used on the fly below), no link is stored
   // and no element made while the resident bytes exceed it.
   uint64_t memory_budget_bytes = 0;
+  // Shooting under a budget: link branches out of core. The transfers of
+  // the links a refinement makes are written to a page store (the run's
+  // --store, or a temporary one) and read back instead of evaluated again
+  // when their parent is refined once more after they left memory. The
+  // radiosity is the same bit for bit; fewer rays are cast.
+  bool page_branches = true;
   // Shooting only: replace a polygon's subdivision by its radiosity texture
   // once no link refers to it (off: the subdivision stays, for tests).
   bool texture_replacement = true;
@@ -137,6 +143,12 @@ struct SolveStats {
   uint64_t store_raw_bytes_read = 0, store_stored_bytes_read = 0;
   double store_io_s = 0.0;
   uint64_t store_bytes = 0;
+  // Link branches out of core (SolverOptions::page_branches): pages asked
+  // for and found, the transfers read back (each an evaluation saved), the
+  // pages written, and the store failure that stopped paging ("": none).
+  uint64_t paged_branch_lookups = 0, paged_branch_hits = 0;
+  uint64_t paged_transfers_read = 0, paged_branches_written = 0;
+  std::string paging_failure;
 };
 
 // Checkpoints of a solve in a page store (an LMDB folder, doc/storage.md):

@@ -378,7 +378,10 @@ void ShootingSolver::Expand(uint32_t id, Step step, std::vector<std::pair<uint32
         }
       }
       found = NewLink(l);
-      if (!l.is_self()) fresh.push_back(found);
+      if (!l.is_self()) {
+        fresh.push_back(found);
+        if (pages_) fresh_parent_.push_back({NodeKey(r), NodeKey(s)});
+      }
     }
     ids.push_back(found);
     out.push_back({found, index});
@@ -412,7 +415,11 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     l.set_must_refine(t.must_refine);
     l.set_overlap_measured(t.overlap_measured);
   };
-  for (uint32_t id : fresh) {
+  const bool paging = pages_ != nullptr && pages_->enabled();
+  std::vector<uint32_t>& todo_parent = scratch_todo_parent_;  // per todo link, its index in fresh
+  todo_parent.clear();
+  for (size_t f = 0; f < fresh.size(); ++f) {
+    const uint32_t id = fresh[f];
     HierLink& l = links_[id];
     const uint64_t kr = NodeKey(l.receiver), ke = NodeKey(l.emitter);
     if (auto same = cache_.Find(kr, ke)) {
@@ -429,14 +436,21 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     } else {
       batch.emplace(pair_key(kr, ke), id);
       todo.push_back(id);
+      if (paging) todo_parent.push_back(static_cast<uint32_t>(f));
     }
   }
   std::atomic<uint64_t> rays{0};
   std::vector<uint32_t>& cost = scratch_cost_;
   cost.resize(todo.size());
+  // Branches out of core: a transfer read back is the one its evaluation
+  // would give (the same values, the same cost recorded), without the rays.
+  std::vector<uint8_t>& found = scratch_found_;
+  found.assign(paging ? todo.size() : 0, 0);
+  if (paging) ReadPagedTransfers(todo, todo_parent, cost, found);
   auto body = [&](size_t begin, size_t end) {
     uint64_t local = 0;
     for (size_t i = begin; i < end; ++i) {
+      if (!found.empty() && found[i]) continue;
       HierLink& l = links_[todo[i]];
       const Transfer t = transfer_.Evaluate(l.receiver, l.emitter);
       l.unoccluded = t.unoccluded;
@@ -462,8 +476,10 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     const HierLink& l = links_[todo[i]];
     cache_.Store(NodeKey(l.receiver), NodeKey(l.emitter), {l.unoccluded, l.visibility, l.must_refine()}, cost[i]);
   }
+  if (paging) WritePagedTransfers(todo, todo_parent, cost, found);
   rays_ += rays.load();
   fresh.clear();
+  fresh_parent_.clear();
 }
 
 void ShootingSolver::GatherLink(const HierLink& l, Gathered& g) const {
@@ -864,6 +880,7 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
   if (run_.iterations == 0) run_.total = emitted_power_;
   while (!run_.finished && run_.iterations < options_.max_iterations) {
     Iterate();
+    if (pages_) pages_->Commit();  // before a checkpoint: one write transaction at a time
     const int it = ++run_.iterations;
     const double shot = reflected_power_;
     run_.total += shot;

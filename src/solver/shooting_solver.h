@@ -32,6 +32,7 @@
 #include "hrad/solver.h"
 #include "solver/checkpointer.h"
 #include "solver/radiosity_state.h"
+#include "solver/transfer_pages.h"
 #include "transport/link_hierarchy.h"
 #include "transport/transfer.h"
 #include "transport/transfer_cache.h"
@@ -57,6 +58,10 @@ class ShootingSolver {
   Status SaveState(ByteSink& sink);
   Status LoadState(ByteSource& source);
   const RunProgress& progress() const { return run_; }
+  // Link branches out of core (solver/transfer_pages.h): evaluated
+  // transfers are written there and read back instead of evaluated again.
+  // `pages` must outlive the solver; null: none.
+  void set_pages(TransferPages* pages) { pages_ = pages; }
   // A resumed solve's time so far (the checkpoint's header records it).
   void set_elapsed_s(double seconds) { run_.elapsed_s = seconds; }
   // One RefineGatherAndPushPull traversal; returns the largest change of a
@@ -141,6 +146,13 @@ class ShootingSolver {
   // of the link's receiver (-1 for an emitter split).
   void Expand(uint32_t id, Step step, std::vector<std::pair<uint32_t, int>>& out, std::vector<uint32_t>& fresh);
   void EvaluateFresh(std::vector<uint32_t>& fresh);
+  // Paging (transfer_pages.h), for EvaluateFresh's links to evaluate: the
+  // ones found in their parent's page get its transfer and cost (found[i]);
+  // then each parent's evaluated ones worth it are written back.
+  void ReadPagedTransfers(const std::vector<uint32_t>& todo, const std::vector<uint32_t>& todo_parent,
+                          std::vector<uint32_t>& cost, std::vector<uint8_t>& found);
+  void WritePagedTransfers(const std::vector<uint32_t>& todo, const std::vector<uint32_t>& todo_parent,
+                           const std::vector<uint32_t>& cost, const std::vector<uint8_t>& found);
   uint64_t NodeKey(NodeId n) const;  // for the transfer cache
   void Arrive(NodeId receiver, std::vector<Item>& work, std::vector<std::vector<Item>>& down, Gathered& g);
   void GatherLink(const HierLink& link, Gathered& g) const;
@@ -244,6 +256,13 @@ class ShootingSolver {
   std::unordered_map<uint64_t, uint32_t> scratch_batch_;
   size_t resident_peak_ = 0;
   RunProgress run_;
+  TransferPages* pages_ = nullptr;
+  // With pages_: per entry of the `fresh` list, its parent link's two place
+  // keys (Expand appends both in step); EvaluateFresh's page scratch.
+  std::vector<std::pair<uint64_t, uint64_t>> fresh_parent_;
+  std::vector<uint32_t> scratch_todo_parent_;
+  std::vector<uint8_t> scratch_found_;
+  std::vector<PagedTransfer> scratch_page_;
 };
 
 }  // namespace hrad

@@ -2,6 +2,9 @@
 // wraps the result as a Solution.
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <unistd.h>
 
 #include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
@@ -10,6 +13,8 @@
 #include "solver/shooting_solver.h"
 #include "solver/solve_identity.h"
 #include "solver/store_checkpointer.h"
+#include "solver/transfer_pages.h"
+#include "storage/lmdb_page_store.h"
 #include "solver/texture_solution.h"
 #include "util/memory.h"
 #include "visibility/visibility.h"
@@ -96,10 +101,40 @@ Expected<std::unique_ptr<StoreCheckpointer>> PrepareStore(const Scene& scene, co
   return store;
 }
 
-void StoreStats(const StoreCheckpointer* store, SolveStats& stats) {
-  if (!store) return;
-  const storage::StorageStats& s = store->stats();
-  stats.checkpoints = store->checkpoints();
+// The store for paging when the run has none of its own: a fresh folder
+// in the temporary directory, removed with it.
+class TemporaryStore {
+ public:
+  // Null when none can be made (the solve then runs in core).
+  static std::unique_ptr<TemporaryStore> Make() {
+    std::error_code ec;
+    std::string tmpl = (std::filesystem::temp_directory_path(ec) / "hrad-pages-XXXXXX").string();
+    if (ec || mkdtemp(tmpl.data()) == nullptr) return nullptr;
+    auto store = storage::OpenLmdbPageStore(tmpl);
+    if (!store.ok()) {
+      std::filesystem::remove_all(tmpl, ec);
+      return nullptr;
+    }
+    return std::unique_ptr<TemporaryStore>(new TemporaryStore(tmpl, std::move(*store)));
+  }
+  ~TemporaryStore() {
+    paged_.reset();
+    store_.reset();
+    std::error_code ec;
+    std::filesystem::remove_all(folder_, ec);
+  }
+  storage::PagedStore& paged() { return *paged_; }
+  uint64_t bytes() const { return store_->bytes_used(); }
+
+ private:
+  TemporaryStore(std::string folder, std::unique_ptr<storage::PageStore> store)
+      : folder_(std::move(folder)), store_(std::move(store)), paged_(std::make_unique<storage::PagedStore>(*store_)) {}
+  std::string folder_;
+  std::unique_ptr<storage::PageStore> store_;
+  std::unique_ptr<storage::PagedStore> paged_;
+};
+
+void CopyStorageStats(const storage::StorageStats& s, SolveStats& stats) {
   stats.store_pages_written = s.pages_written;
   stats.store_pages_read = s.pages_read;
   stats.store_raw_bytes_written = s.raw_bytes_written;
@@ -107,6 +142,13 @@ void StoreStats(const StoreCheckpointer* store, SolveStats& stats) {
   stats.store_raw_bytes_read = s.raw_bytes_read;
   stats.store_stored_bytes_read = s.stored_bytes_read;
   stats.store_io_s = s.io_seconds;
+}
+
+void StoreStats(const StoreCheckpointer* store, SolveStats& stats) {
+  if (!store) return;
+  const storage::StorageStats& s = store->stats();
+  stats.checkpoints = store->checkpoints();
+  CopyStorageStats(s, stats);
   stats.store_bytes = store->store_bytes();
 }
 
@@ -152,8 +194,32 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     auto store = PrepareStore(scene, options, checkpoint, solver, stats);
     if (!store.ok()) return store.status();
     resumed_elapsed_s = solver.progress().elapsed_s;
+    // Paging goes to the run's store, or to a temporary one.
+    std::unique_ptr<TemporaryStore> temporary;
+    std::unique_ptr<TransferPages> pages;
+    if (options.page_branches && options.memory_budget_bytes > 0) {
+      if (*store) {
+        pages = std::make_unique<TransferPages>((*store)->paged());
+      } else if ((temporary = TemporaryStore::Make())) {
+        pages = std::make_unique<TransferPages>(temporary->paged());
+      } else {
+        stats.paging_failure = "no temporary store could be made: the solve runs in core";
+      }
+    }
+    solver.set_pages(pages.get());
     Status run = solver.Run(stats, callbacks, store->get());
     StoreStats(store->get(), stats);
+    if (temporary) {
+      CopyStorageStats(temporary->paged().stats(), stats);
+      stats.store_bytes = temporary->bytes();
+    }
+    if (pages) {
+      stats.paged_branch_lookups = pages->stats().lookups;
+      stats.paged_branch_hits = pages->stats().hits;
+      stats.paged_transfers_read = pages->stats().transfers_read;
+      stats.paged_branches_written = pages->stats().pages_written;
+      if (!pages->failure().empty()) stats.paging_failure = pages->failure();
+    }
     if (!run.ok()) return run;
     // Memory, counted where it is allocated (pools know their sizes).
     stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.cluster_state_bytes();

@@ -38,6 +38,7 @@ class StoreCheckpointer final : public Checkpointer {
   uint64_t store_bytes() const override { return base_->bytes_used(); }
   uint64_t checkpoints() const { return checkpoints_; }
   const storage::StorageStats& stats() const { return paged_->stats(); }
+  storage::PagedStore& paged() { return *paged_; }
   const std::string& folder() const { return folder_; }
 
  private:

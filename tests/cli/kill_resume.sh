@@ -2,14 +2,18 @@
 # kill -9 at random moments, then resume: the result must be the
 # uninterrupted one, byte for byte (the lit scene and its statistics'
 # radiosity-dependent counts).
-# Usage: kill_resume.sh HRAD KILLS [ALGORITHM] [EPSILON]
+# Usage: kill_resume.sh HRAD KILLS [ALGORITHM] [EPSILON] [MEMORY]
+# With MEMORY (shoot --memory) link branches are paged to the store too:
+# a resumed run reads back what the killed one paged, so it casts fewer
+# rays; the radiosity must still be the same, bit for bit.
 set -euo pipefail
-hrad="$1"; kills="$2"; algorithm="${3:-shoot}"; epsilon="${4:-2e-5}"
+hrad="$1"; kills="$2"; algorithm="${3:-shoot}"; epsilon="${4:-2e-5}"; memory="${5:-}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 cd "$work"
 "$hrad" -q generate cornell -o scene.glb
 opts=(--algorithm "$algorithm" --epsilon "$epsilon" --max-iterations 60)
+[ -n "$memory" ] && opts+=(--memory "$memory")
 
 now() { date +%s.%N; }
 # delay FRACTION_PER_MILLE DIVISOR: that share of the uninterrupted time.
@@ -20,7 +24,9 @@ whole_s=$(awk -v a="$start" -v b="$(now)" 'BEGIN { printf "%.3f", b - a }')
 echo "uninterrupted: ${whole_s} s"
 
 # The counts that must not change (times and store figures may).
-fields() { python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); print(s["iterations"], s["rays"], s["links"], s["elements"], s["texture_nodes"])' "$1"; }
+fields() {
+  python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); print(s["iterations"], "-" if sys.argv[2] else s["rays"], s["links"], s["elements"], s["texture_nodes"])' "$1" "$memory"
+}
 
 RANDOM=$$
 ok=0
