@@ -14,7 +14,25 @@
 
 namespace hrad {
 
-Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options) : scene_(&scene) {
+namespace {
+
+// A cluster sample's parameters on its polygon (drawn after the polygon's
+// draw, one UniformDouble): a point well inside the polygon (away from
+// edges, where rays graze). The build and the on-demand reads both draw
+// here, so that they make the same floats.
+glm::vec2 DrawSampleParams(Rng& rng, bool quad) {
+  float a = 0.15f + 0.7f * rng.Uniform(), b = 0.15f + 0.7f * rng.Uniform();
+  if (!quad && a + b > 0.9f) a *= 0.45f, b *= 0.45f;
+  return {a, b};
+}
+
+// Draws per sample: the polygon's (UniformDouble) and DrawSampleParams' two.
+constexpr uint32_t kDrawsPerSample = 3;
+
+}  // namespace
+
+Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options)
+    : scene_(&scene), sample_seed_(options.seed) {
   const auto n = static_cast<uint32_t>(scene.polygon_count());
   // Input polygons are elements 0..n-1 (implicit but for their first child).
   root_child_.assign(n, kNoChild);
@@ -33,8 +51,7 @@ Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options) : scen
   HRAD_CHECK(root == 0);
   clusters_.shrink_to_fit();
   cluster_children_.shrink_to_fit();
-  cluster_samples_.shrink_to_fit();
-  cluster_sample_normals_.shrink_to_fit();
+  sample_polygons_.shrink_to_fit();
 }
 
 // Builds the cluster for `polygons` (a range of the permuted polygon order)
@@ -64,22 +81,21 @@ uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vecto
   if (polygons.empty()) node.lo = node.hi = glm::vec3(0.f);
 
   // Representative points: polygons drawn by area, a stratified point on each.
-  node.first_sample = static_cast<uint32_t>(cluster_samples_.size());
+  node.first_sample = static_cast<uint32_t>(sample_polygons_.size());
   node.sample_count = polygons.empty() ? 0 : options.samples_per_cluster;
   if (node.sample_count > 0) {
     std::vector<double> prefix(polygons.size());
     double sum = 0.0;
     for (size_t i = 0; i < polygons.size(); ++i) prefix[i] = sum += static_cast<double>(element_area_[polygons[i]]);
-    Rng rng(options.seed, self);
+    // The stream SamplePlaceOf() draws again (seed, cluster index).
+    Rng rng(sample_seed_, self);
     for (uint32_t k = 0; k < node.sample_count; ++k) {
       double target = (k + rng.UniformDouble()) / node.sample_count * sum;
       size_t i = static_cast<size_t>(std::lower_bound(prefix.begin(), prefix.end(), target) - prefix.begin());
       i = std::min(i, polygons.size() - 1);
-      // A point well inside the polygon (away from edges, where rays graze).
-      float a = 0.15f + 0.7f * rng.Uniform(), b = 0.15f + 0.7f * rng.Uniform();
-      if (!scene.IsQuad(polygons[i]) && a + b > 0.9f) a *= 0.45f, b *= 0.45f;
-      cluster_samples_.push_back(PointOnPolygon(polygons[i], a, b));
-      cluster_sample_normals_.push_back(Normal(polygons[i]));
+      // Only the polygon is kept; the parameters are drawn again on demand.
+      DrawSampleParams(rng, scene.IsQuad(polygons[i]));
+      sample_polygons_.push_back(polygons[i]);
     }
   }
 
@@ -106,6 +122,35 @@ uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vecto
   }
   clusters_[self] = node;
   return self;
+}
+
+SamplePlace Hierarchy::SamplePlaceOf(uint32_t cluster, uint32_t k) const {
+  const ClusterNode& c = clusters_[cluster];
+  HRAD_CHECK(k < c.sample_count);
+  Rng rng(sample_seed_, cluster);
+  for (uint32_t d = 0; d < kDrawsPerSample * k; ++d) rng.Next();
+  const uint32_t polygon = sample_polygons_[c.first_sample + k];
+  rng.UniformDouble();  // the polygon's draw
+  const glm::vec2 ab = DrawSampleParams(rng, scene_->IsQuad(polygon));
+  return {polygon, ab.x, ab.y};
+}
+
+ClusterSample Hierarchy::Sample(uint32_t cluster, uint32_t k) const {
+  const SamplePlace s = SamplePlaceOf(cluster, k);
+  return {PointOnPolygon(s.polygon, s.a, s.b), Normal(s.polygon)};
+}
+
+uint32_t Hierarchy::Samples(uint32_t cluster, std::span<ClusterSample> out) const {
+  const ClusterNode& c = clusters_[cluster];
+  const auto n = static_cast<uint32_t>(std::min<size_t>(c.sample_count, out.size()));
+  Rng rng(sample_seed_, cluster);
+  for (uint32_t k = 0; k < n; ++k) {
+    const uint32_t polygon = sample_polygons_[c.first_sample + k];
+    rng.UniformDouble();  // the polygon's draw
+    const glm::vec2 ab = DrawSampleParams(rng, scene_->IsQuad(polygon));
+    out[k] = {PointOnPolygon(polygon, ab.x, ab.y), Normal(polygon)};
+  }
+  return n;
 }
 
 ElementNode Hierarchy::ChildPlacement(const ElementNode& parent, uint32_t k, bool quad) {
@@ -323,7 +368,7 @@ size_t Hierarchy::SubdivideGrowthBytes() const {
 
 size_t Hierarchy::cluster_bytes() const {
   return clusters_.capacity() * sizeof(ClusterNode) + cluster_children_.capacity() * sizeof(NodeId) +
-         (cluster_samples_.capacity() + cluster_sample_normals_.capacity()) * sizeof(glm::vec3);
+         sample_polygons_.capacity() * sizeof(uint32_t);
 }
 
 size_t Hierarchy::element_bytes() const {

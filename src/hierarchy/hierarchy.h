@@ -56,8 +56,21 @@ struct ClusterNode {
   float area;                // total area of contained polygons
   uint32_t first_child;      // into Hierarchy::cluster_children()
   uint32_t child_count;
-  uint32_t first_sample;     // into Hierarchy::cluster_samples()
+  uint32_t first_sample;     // into Hierarchy::sample_polygons()
   uint32_t sample_count;
+};
+
+// Where a cluster's representative point lies: on `polygon`, at parameter
+// (a, b) (Hierarchy::PointOnPolygon).
+struct SamplePlace {
+  uint32_t polygon;
+  float a, b;
+};
+
+// A cluster's representative point and the front normal of its polygon.
+struct ClusterSample {
+  glm::vec3 point;
+  glm::vec3 normal;
 };
 
 struct ElementNode {
@@ -99,13 +112,22 @@ class Hierarchy {
   std::span<const NodeId> children(const ClusterNode& c) const {
     return {cluster_children_.data() + c.first_child, c.child_count};
   }
-  std::span<const glm::vec3> samples(const ClusterNode& c) const {
-    return {cluster_samples_.data() + c.first_sample, c.sample_count};
+  // A cluster's representative points (HierarchyOptions::samples_per_cluster
+  // of them) are stored as their polygons alone, 4 bytes each: the
+  // parameters on the polygon are drawn again from the cluster's random
+  // stream, by the same code and draws as the build, and the point and
+  // normal made from them by PointOnPolygon() and Normal(), so that they
+  // are the same floats the build would have stored (a hall has 0.25 to 0.4
+  // clusters a polygon: 24 bytes a sample were 48 to 75 bytes a polygon).
+  std::span<const uint32_t> sample_polygons(const ClusterNode& c) const {
+    return {sample_polygons_.data() + c.first_sample, c.sample_count};
   }
-  // The front normal of the polygon each sample lies on.
-  std::span<const glm::vec3> sample_normals(const ClusterNode& c) const {
-    return {cluster_sample_normals_.data() + c.first_sample, c.sample_count};
-  }
+  // Sample k (< sample_count) of cluster `cluster`: its place, its point.
+  SamplePlace SamplePlaceOf(uint32_t cluster, uint32_t k) const;
+  ClusterSample Sample(uint32_t cluster, uint32_t k) const;
+  // Samples 0, 1, ... of `cluster` into `out` (one pass over the draws, for
+  // readers of all of them); returns how many: min(sample_count, out.size()).
+  uint32_t Samples(uint32_t cluster, std::span<ClusterSample> out) const;
 
   // Splits a leaf element into four; returns the first child's index.
   // Invalidates references into the element pool. Reuses a block of four
@@ -188,8 +210,8 @@ class Hierarchy {
   const Scene* scene_;
   std::vector<ClusterNode> clusters_;
   std::vector<NodeId> cluster_children_;
-  std::vector<glm::vec3> cluster_samples_;
-  std::vector<glm::vec3> cluster_sample_normals_;
+  std::vector<uint32_t> sample_polygons_;  // per cluster sample: its polygon
+  uint64_t sample_seed_ = 0;               // HierarchyOptions::seed, for the samples' draws
   void set_first_child(uint32_t element, uint32_t first);
   ElementNode& subdivided(uint32_t element) { return elements_[element - root_child_.size()]; }
 

@@ -51,13 +51,17 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
     // a back-facing surface receives nothing by its cosine already, and
     // counting its self-shadowed samples as occluded would darken the
     // front-facing ones (energy loss at every box-shaped cluster).
-    const ClusterNode& c = hierarchy_.cluster(node.index());
-    auto samples = hierarchy_.samples(c);
-    auto normals = hierarchy_.sample_normals(c);
-    std::array<uint32_t, 64> facing;
+    // The samples are made on demand (Hierarchy::Samples), the first 64 at
+    // once; any past those one by one.
+    const uint32_t count = hierarchy_.cluster(node.index()).sample_count;
+    std::array<ClusterSample, 64> samples;
+    const uint32_t made = hierarchy_.Samples(node.index(), samples);
+    std::array<glm::vec3, 64> facing;
     uint32_t n_facing = 0;
-    for (uint32_t i = 0; i < samples.size() && n_facing < facing.size(); ++i)
-      if (glm::dot(normals[i], toward - samples[i]) > 0.f) facing[n_facing++] = i;
+    for (uint32_t i = 0; i < count && n_facing < facing.size(); ++i) {
+      const ClusterSample s = i < made ? samples[i] : hierarchy_.Sample(node.index(), i);
+      if (glm::dot(s.normal, toward - s.point) > 0.f) facing[n_facing++] = s.point;
+    }
     if (n_facing == 0) {
       std::fill(out.begin(), out.end(), hierarchy_.Center(node));
       return;
@@ -65,7 +69,7 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
     // A seed-dependent rotation, so that pairs of clusters do not always
     // pair the same points.
     const uint32_t start = Rng(seed).Below(n_facing);
-    for (size_t i = 0; i < out.size(); ++i) out[i] = samples[facing[(start + i) % n_facing]];
+    for (size_t i = 0; i < out.size(); ++i) out[i] = facing[(start + i) % n_facing];
     return;
   }
   std::array<glm::vec3, 4> c;

@@ -1,3 +1,4 @@
+#include <array>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -59,7 +60,8 @@ TEST(HierarchyTest, ClustersCoverEveryPolygonOnceWithConsistentTotals) {
     }
     EXPECT_NEAR(sum, cl.area, 1e-3f * cl.area);
     EXPECT_LE(cl.child_count, 8u);
-    for (const glm::vec3& p : h.samples(cl)) {
+    for (uint32_t k = 0; k < cl.sample_count; ++k) {
+      const glm::vec3 p = h.Sample(c, k).point;
       EXPECT_TRUE(glm::all(glm::greaterThanEqual(p, cl.lo - 1e-5f)));
       EXPECT_TRUE(glm::all(glm::lessThanEqual(p, cl.hi + 1e-5f)));
     }
@@ -165,7 +167,57 @@ TEST(HierarchyTest, PoolBytesMatchAnIndependentCount) {
   size_t children = 0, samples = 0;
   for (uint32_t c = 0; c < h.cluster_count(); ++c) children += h.cluster(c).child_count, samples += h.cluster(c).sample_count;
   EXPECT_EQ(h.cluster_bytes(),
-            h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + 2 * samples * sizeof(glm::vec3));
+            h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + samples * sizeof(uint32_t));
+}
+
+// A cluster sample is kept as its polygon (4 bytes) and made on demand: a
+// point inside the named polygon, which lies below the cluster, with that
+// polygon's normal; the one-by-one and the all-at-once reads agree exactly.
+TEST(HierarchyTest, CompactClusterSamplesLieOnTheirPolygons) {
+  Scene s = Grid(6);
+  Hierarchy h(s, {.samples_per_cluster = 5});
+  size_t samples = 0, children = 0;
+  for (uint32_t c = 0; c < h.cluster_count(); ++c) {
+    const ClusterNode& cl = h.cluster(c);
+    children += cl.child_count, samples += cl.sample_count;
+    ASSERT_EQ(cl.sample_count, 5u);
+    ASSERT_EQ(h.sample_polygons(cl).size(), 5u);
+    std::multiset<uint32_t> below;
+    CollectPolygons(h, NodeId::Cluster(c), below);
+    std::array<ClusterSample, 8> all;
+    ASSERT_EQ(h.Samples(c, all), 5u);
+    std::array<ClusterSample, 2> first_two;
+    ASSERT_EQ(h.Samples(c, first_two), 2u);
+    for (uint32_t k = 0; k < cl.sample_count; ++k) {
+      const SamplePlace place = h.SamplePlaceOf(c, k);
+      EXPECT_EQ(place.polygon, h.sample_polygons(cl)[k]);
+      EXPECT_TRUE(below.contains(place.polygon));
+      // Well inside the parameter domain (a quad's square, a triangle's corner).
+      EXPECT_GE(place.a, 0.f);
+      EXPECT_GE(place.b, 0.f);
+      EXPECT_LE(place.a, 0.85f);
+      EXPECT_LE(place.b, 0.85f);
+      if (!s.IsQuad(place.polygon)) {
+        EXPECT_LE(place.a + place.b, 0.9f);
+      }
+      const ClusterSample sample = h.Sample(c, k);
+      EXPECT_EQ(sample.point, h.PointOnPolygon(place.polygon, place.a, place.b));
+      EXPECT_EQ(sample.normal, h.Normal(place.polygon));
+      EXPECT_EQ(sample.point, all[k].point);
+      EXPECT_EQ(sample.normal, all[k].normal);
+      if (k < 2) {
+        EXPECT_EQ(sample.point, first_two[k].point);
+      }
+      // On the polygon: in its plane, and its parameters map back to the point.
+      auto corners = s.Corners(place.polygon);
+      EXPECT_NEAR(glm::dot(sample.normal, sample.point - corners[0]), 0.f, 1e-5f);
+      const glm::vec2 uv = h.ParamAt(place.polygon, sample.point);
+      EXPECT_NEAR(uv.x, place.a, 1e-4f);
+      EXPECT_NEAR(uv.y, place.b, 1e-4f);
+    }
+  }
+  EXPECT_EQ(h.cluster_bytes(),
+            h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + samples * 4u);
 }
 
 }  // namespace
