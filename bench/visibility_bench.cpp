@@ -11,14 +11,30 @@
 //   RawOccluded1M / RawOccluded8/16     the stream and packet APIs on the same rays
 //   Flags/<flags>/<quality>             a fresh BVH per scene-flag set: build
 //                                       time, bytes per polygon, rtcOccluded1 rays/s
+//
+// Not Google Benchmark: `visibility_bench --variants [SCENE]` prints a table of
+// BVH variants (geometry type, scene flags, build quality, shared or copied
+// vertices) on the bench hall or on SCENE (.glb): bytes per polygon from
+// Embree's memory monitor (and the resident-set growth beside it), build
+// seconds, rtcOccluded1 rays/s on 1 and 2 threads, and how many answers
+// differ from the first row's. The table is in doc/visibility.md.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <string>
 #include <thread>
 #include <vector>
+
+#include <unistd.h>
+
+#include <glm/geometric.hpp>
+
+#include "hrad/scene_io.h"
 
 #include "util/parallel.h"
 #include "util/random.h"
@@ -86,6 +102,55 @@ vec3 PointOn(const Scene& s, size_t p, Rng& rng) {
   return v0 + a * (v1 - v0) + b * (v3 - v0);
 }
 
+// A uniform random point on polygon p, a triangle or any planar convex quad
+// (the two triangles v0 v1 v2 and v0 v2 v3 chosen by area).
+vec3 PointOnAny(const Scene& s, size_t p, Rng& rng) {
+  const auto c = s.Corners(p);
+  vec3 a = c[0], b = c[1], d = c[2];
+  if (s.IsQuad(p)) {
+    const float a1 = glm::length(glm::cross(c[1] - c[0], c[2] - c[0]));
+    const float a2 = glm::length(glm::cross(c[2] - c[0], c[3] - c[0]));
+    if (rng.Uniform() * (a1 + a2) >= a1) b = c[2], d = c[3];
+  }
+  float u = rng.Uniform(), v = rng.Uniform();
+  if (u + v > 1.f) u = 1.f - u, v = 1.f - v;
+  return a + u * (b - a) + v * (d - a);
+}
+
+// 1 M segments. Half the pairs in one room (mostly visible or blocked by a
+// box), half anywhere in the hall (mostly blocked by walls and boxes). For a
+// scene that is not the bench hall (hall = false) a "room" is a run of
+// kRoomPolygons consecutive polygons.
+std::vector<Segment> MakeSegments(const Scene& scene, bool hall) {
+  std::vector<Segment> segments;
+  Rng rng(1234);
+  const auto n = static_cast<uint32_t>(scene.polygon_count());
+  const uint32_t room = std::min(kRoomPolygons, n);
+  for (int i = 0; i < 1000000; ++i) {
+    uint32_t p = rng.Below(n);
+    uint32_t q = i % 2 ? rng.Below(n) : std::min(n - 1, p / room * room + rng.Below(room));
+    if (hall) {
+      segments.push_back({PointOn(scene, p, rng), PointOn(scene, q, rng)});
+    } else {
+      segments.push_back({PointOnAny(scene, p, rng), PointOnAny(scene, q, rng)});
+    }
+  }
+  return segments;
+}
+
+// The rays TestSegments traces, and their segment indices.
+void PrepareRays(const std::vector<Segment>& segments, float offset, std::vector<RTCRay>* rays,
+                 std::vector<uint32_t>* traced) {
+  for (size_t i = 0; i < segments.size(); ++i) {
+    RTCRay ray;
+    uint8_t visible;
+    if (MakeOcclusionRay(segments[i], offset, &ray, &visible)) {
+      rays->push_back(ray);
+      traced->push_back(static_cast<uint32_t>(i));
+    }
+  }
+}
+
 struct Fixture {
   Scene scene;
   std::unique_ptr<Visibility> visibility;
@@ -108,23 +173,8 @@ struct Fixture {
       std::abort();
     }
     visibility = std::move(v).value();
-    Rng rng(1234);
-    const auto n = static_cast<uint32_t>(scene.polygon_count());
-    // Half the pairs in one room (mostly visible or blocked by a box), half
-    // anywhere in the hall (mostly blocked by walls and boxes).
-    for (int i = 0; i < 1000000; ++i) {
-      uint32_t p = rng.Below(n);
-      uint32_t q = i % 2 ? rng.Below(n) : p / kRoomPolygons * kRoomPolygons + rng.Below(kRoomPolygons);
-      segments.push_back({PointOn(scene, p, rng), PointOn(scene, q, rng)});
-    }
-    for (size_t i = 0; i < segments.size(); ++i) {
-      RTCRay ray;
-      uint8_t visible;
-      if (MakeOcclusionRay(segments[i], visibility->offset(), &ray, &visible)) {
-        rays.push_back(ray);
-        traced.push_back(static_cast<uint32_t>(i));
-      }
-    }
+    segments = MakeSegments(scene, /*hall=*/true);
+    PrepareRays(segments, visibility->offset(), &rays, &traced);
   }
 };
 
@@ -343,7 +393,232 @@ BENCHMARK(Flags)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 
+// --variants: one fresh Embree device and scene per row.
+
+struct Variant {
+  const char* name;
+  bool quads;  // RTC_GEOMETRY_TYPE_QUAD (a triangle as v3 = v2), else triangle pairs
+  RTCSceneFlags flags;
+  RTCBuildQuality quality;
+  bool shared_vertices;  // rtcSetSharedGeometryBuffer over the Scene's positions, else a copy
+  const char* config = "";  // rtcNewDevice configuration (e.g. the BVH's branching factor)
+};
+
+int64_t ResidentBytes() {
+  long pages = 0, resident = 0;
+  if (FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return static_cast<int64_t>(resident) * sysconf(_SC_PAGESIZE);
+}
+
+struct VariantScene {
+  std::atomic<int64_t> bytes{0};
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  double build_s = 0;
+  int64_t rss_bytes = 0;
+  ~VariantScene() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+// `padded` holds the Scene's positions with spare capacity (Embree reads 16
+// bytes from a vertex's start).
+void BuildVariant(const Scene& s, const std::vector<vec3>& padded, const Variant& v, VariantScene* out) {
+  const int64_t rss0 = ResidentBytes();
+  out->device = rtcNewDevice((std::string("verbose=0,") + v.config).c_str());
+  rtcSetDeviceMemoryMonitorFunction(
+      out->device,
+      [](void* user, ssize_t b, bool) {
+        static_cast<VariantScene*>(user)->bytes.fetch_add(b);
+        return true;
+      },
+      out);
+  const auto start = Clock::now();
+  out->scene = rtcNewScene(out->device);
+  rtcSetSceneFlags(out->scene, v.flags);
+  rtcSetSceneBuildQuality(out->scene, v.quality);
+  RTCGeometry g = rtcNewGeometry(out->device, v.quads ? RTC_GEOMETRY_TYPE_QUAD : RTC_GEOMETRY_TYPE_TRIANGLE);
+  const size_t nv = padded.size();
+  if (v.shared_vertices) {
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, padded.data(), 0, sizeof(vec3), nv);
+  } else {
+    void* vertices = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, sizeof(vec3), nv);
+    std::memcpy(vertices, padded.data(), nv * sizeof(vec3));
+  }
+  if (v.quads) {
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, s.polygons.data(), 0,
+                               sizeof(PolygonIndices), s.polygons.size());
+  } else {
+    // Embree's split of a quad: v0 v1 v3 and v2 v3 v1 (diagonal v1-v3).
+    size_t triangles = 0;
+    for (size_t p = 0; p < s.polygon_count(); ++p) triangles += s.IsQuad(p) ? 2 : 1;
+    auto* idx = static_cast<uint32_t*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), triangles));
+    for (size_t p = 0; p < s.polygon_count(); ++p) {
+      const auto& q = s.polygons[p];
+      if (s.IsQuad(p)) {
+        const uint32_t t[6] = {q[0], q[1], q[3], q[2], q[3], q[1]};
+        std::memcpy(idx, t, sizeof(t));
+        idx += 6;
+      } else {
+        const uint32_t t[3] = {q[0], q[1], q[2]};
+        std::memcpy(idx, t, sizeof(t));
+        idx += 3;
+      }
+    }
+  }
+  rtcCommitGeometry(g);
+  rtcAttachGeometry(out->scene, g);
+  rtcReleaseGeometry(g);
+  rtcCommitScene(out->scene);
+  out->build_s = std::chrono::duration<double>(Clock::now() - start).count();
+  out->rss_bytes = ResidentBytes() - rss0;
+}
+
+// Best of `repeats` passes over all rays on `threads` threads.
+// On a loaded machine wall time mostly measures the neighbours: one thread is
+// timed by its own CPU time (CLOCK_THREAD_CPUTIME_ID), two by wall time.
+double ThreadSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+double RaysPerSecond(RTCScene scene, const std::vector<RTCRay>& rays, unsigned threads, std::vector<uint8_t>* visible,
+                     int repeats = 3) {
+  double best = 0;
+  for (int r = 0; r < repeats; ++r) {
+    if (threads == 1) {
+      const double c0 = ThreadSeconds();
+      RawLoop(scene, rays, 0, rays.size(), visible->data());
+      best = std::max(best, static_cast<double>(rays.size()) / (ThreadSeconds() - c0));
+      continue;
+    }
+    const auto t0 = Clock::now();
+    if (threads == 1) {
+      RawLoop(scene, rays, 0, rays.size(), visible->data());
+    } else {
+      RawThreaded(scene, rays, threads, visible->data());
+    }
+    best = std::max(best, static_cast<double>(rays.size()) / std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  return best;
+}
+
+int RunVariants(const std::string& path) {
+  Scene loaded;
+  if (!path.empty()) {
+    auto s = LoadScene(path);
+    if (!s.ok()) {
+      std::fprintf(stderr, "%s\n", s.status().message().c_str());
+      return 1;
+    }
+    loaded = std::move(s).value();
+  } else {
+    loaded = MakeHall();
+  }
+  const Scene& scene = loaded;
+  const double n = static_cast<double>(scene.polygon_count());
+  size_t quads = 0;
+  for (size_t p = 0; p < scene.polygon_count(); ++p) quads += scene.IsQuad(p);
+  std::printf("scene %s: %zu polygons (%zu quads), %zu vertices\n", path.empty() ? "bench hall" : path.c_str(),
+              scene.polygon_count(), quads, scene.positions.size());
+
+  // hrad's own Visibility as it is built for a solve (the loaded Scene as is).
+  std::vector<Segment> segments;
+  std::vector<RTCRay> rays;
+  std::vector<uint32_t> traced;
+  {
+    ThreadPool one(1), two(2);
+    VisibilityOptions options;
+    options.pool = &one;
+    const int64_t rss0 = ResidentBytes();
+    const auto t0 = Clock::now();
+    auto v = Visibility::Build(scene, options);
+    const double build_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (!v.ok()) {
+      std::fprintf(stderr, "build failed: %s\n", v.status().message().c_str());
+      return 1;
+    }
+    const int64_t rss = ResidentBytes() - rss0;
+    segments = MakeSegments(scene, path.empty());
+    PrepareRays(segments, (*v)->offset(), &rays, &traced);
+    std::vector<uint8_t> visible(segments.size());
+    double r1 = 0, r2 = 0;
+    for (int r = 0; r < 3; ++r) {
+      const double c0 = ThreadSeconds();
+      (*v)->TestSegmentsSerial(segments, visible);
+      r1 = std::max(r1, 1e6 / (ThreadSeconds() - c0));
+    }
+    // TestSegments runs on the Visibility's pool: a second Visibility on two threads.
+    options.pool = &two;
+    auto v2 = Visibility::Build(scene, options);
+    if (!v2.ok()) return 1;
+    for (int r = 0; r < 3; ++r) {
+      auto a = Clock::now();
+      (*v2)->TestSegments(segments, visible);
+      r2 = std::max(r2, 1e6 / std::chrono::duration<double>(Clock::now() - a).count());
+    }
+    std::printf("%zu segments, %zu traced, %.3f visible\n", segments.size(), rays.size(),
+                static_cast<double>(std::count(visible.begin(), visible.end(), 1)) / static_cast<double>(visible.size()));
+    std::printf("%-34s %8s %8s %7s %10s %10s %9s\n", "variant", "B/poly", "RSS/poly", "build_s", "1t cpu r/s",
+                "rays/s 2t", "differ");
+    std::printf("%-34s %8.1f %8.1f %7.2f %10.0f %10.0f %9s\n",
+                (*v)->shares_positions() ? "hrad Visibility (shares vertices)" : "hrad Visibility (copies vertices)",
+                static_cast<double>((*v)->bytes()) / n, static_cast<double>(rss) / n, build_s, r1, r2, "-");
+  }
+
+  std::vector<vec3> padded(scene.positions);
+  padded.reserve(padded.size() + 1);
+  const auto CR = static_cast<RTCSceneFlags>(RTC_SCENE_FLAG_COMPACT | RTC_SCENE_FLAG_ROBUST);
+  const Variant variants[] = {
+      {"quad compact+robust medium shared", true, CR, RTC_BUILD_QUALITY_MEDIUM, true},
+      {"  same, BVH4 (quad_accel=bvh4.quad4i)", true, CR, RTC_BUILD_QUALITY_MEDIUM, true, "quad_accel=bvh4.quad4i"},
+      {"  same, BVH8 (quad_accel=bvh8.quad4i)", true, CR, RTC_BUILD_QUALITY_MEDIUM, true, "quad_accel=bvh8.quad4i"},
+      {"quad compact+robust medium copy", true, CR, RTC_BUILD_QUALITY_MEDIUM, false},
+      {"quad compact+robust low", true, CR, RTC_BUILD_QUALITY_LOW, true},
+      {"quad compact+robust high", true, CR, RTC_BUILD_QUALITY_HIGH, true},
+      {"quad robust medium", true, RTC_SCENE_FLAG_ROBUST, RTC_BUILD_QUALITY_MEDIUM, true},
+      {"quad robust low", true, RTC_SCENE_FLAG_ROBUST, RTC_BUILD_QUALITY_LOW, true},
+      {"quad robust high", true, RTC_SCENE_FLAG_ROBUST, RTC_BUILD_QUALITY_HIGH, true},
+      {"quad compact medium (not robust)", true, RTC_SCENE_FLAG_COMPACT, RTC_BUILD_QUALITY_MEDIUM, true},
+      {"quad none medium (not robust)", true, RTC_SCENE_FLAG_NONE, RTC_BUILD_QUALITY_MEDIUM, true},
+      {"tri compact+robust medium", false, CR, RTC_BUILD_QUALITY_MEDIUM, true},
+      {"tri compact+robust high", false, CR, RTC_BUILD_QUALITY_HIGH, true},
+      {"tri robust medium", false, RTC_SCENE_FLAG_ROBUST, RTC_BUILD_QUALITY_MEDIUM, true},
+  };
+  std::vector<uint8_t> reference;
+  for (const Variant& v : variants) {
+    VariantScene built;
+    BuildVariant(scene, padded, v, &built);
+    std::vector<uint8_t> visible(rays.size());
+    const double r1 = RaysPerSecond(built.scene, rays, 1, &visible);
+    const double r2 = RaysPerSecond(built.scene, rays, 2, &visible);
+    size_t differ = 0;
+    if (reference.empty()) {
+      reference = visible;
+    } else {
+      for (size_t i = 0; i < visible.size(); ++i) differ += visible[i] != reference[i];
+    }
+    std::printf("%-34s %8.1f %8.1f %7.2f %10.0f %10.0f %9zu\n", v.name, static_cast<double>(built.bytes.load()) / n,
+                static_cast<double>(built.rss_bytes) / n, built.build_s, r1, r2, differ);
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 }  // namespace
 }  // namespace hrad
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  if (argc >= 2 && std::strcmp(argv[1], "--variants") == 0) return hrad::RunVariants(argc >= 3 ? argv[2] : "");
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

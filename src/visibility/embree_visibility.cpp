@@ -6,6 +6,8 @@
 #include <limits>
 #include <mutex>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
@@ -121,6 +123,7 @@ class EmbreeVisibility final : public Visibility {
   ThreadPool* pool_ = nullptr;
   float offset_ = 0.f;
   bool shares_positions_ = false;
+  size_t tail_begin_ = 0;  // the first polygon of geometry 1 (see Init)
   mutable std::atomic<uint64_t> nonfinite_{0};
 };
 
@@ -165,25 +168,76 @@ Status EmbreeVisibility::Init(const Scene& scene, const VisibilityOptions& optio
   rtcSetSceneProgressMonitorFunction(scene_, OnBuildProgress, &state_);
 
   if (!scene.polygons.empty()) {
-    RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_QUAD);
-    if (!geometry) return EmbreeError("cannot create geometry");
-    // Sharing needs 4 readable bytes past the last vertex; a vector's spare
-    // capacity is part of its allocation, so one spare element suffices.
-    shares_positions_ = scene.positions.capacity() > scene.positions.size();
-    if (shares_positions_) {
-      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, scene.positions.data(), 0,
-                                 sizeof(glm::vec3), vertex_count);
-    } else {
-      void* vertices = rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                               sizeof(glm::vec3), vertex_count);
-      if (vertices) std::copy_n(scene.positions.data(), vertex_count, static_cast<glm::vec3*>(vertices));
-    }
     static_assert(sizeof(PolygonIndices) == 4 * sizeof(uint32_t));
-    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, scene.polygons.data(), 0,
-                               sizeof(PolygonIndices), scene.polygons.size());
-    rtcCommitGeometry(geometry);
-    rtcAttachGeometryByID(scene_, geometry, 0);
-    rtcReleaseGeometry(geometry);
+    const size_t polygon_count = scene.polygons.size();
+    // Embree reads 16 bytes from a vertex's start, 4 past a glm::vec3, so the
+    // positions can be shared as they are only if the allocation extends past
+    // the last vertex (a vector's spare capacity is part of its allocation).
+    // A loaded scene has none (shrink_to_fit); then geometry 0 shares the
+    // positions without the last vertex and polygons [0, tail_begin_), the
+    // polygons before the first that uses the last vertex, and geometry 1
+    // holds copies of polygons [tail_begin_, end) and of their vertices only.
+    // If that tail is long (over an eighth of the polygons), all positions
+    // are copied instead.
+    tail_begin_ = polygon_count;
+    bool share = scene.positions.capacity() > vertex_count;
+    if (!share) {
+      const uint32_t last = static_cast<uint32_t>(vertex_count - 1);
+      size_t first_use = polygon_count;
+      for (size_t p = 0; p < polygon_count && first_use == polygon_count; ++p) {
+        for (uint32_t v : scene.polygons[p]) first_use = v == last ? p : first_use;
+      }
+      if (polygon_count - first_use <= polygon_count / 8) {
+        share = true;
+        tail_begin_ = first_use;
+      }
+    }
+    shares_positions_ = share;
+
+    // Geometry 0: polygons [0, tail_begin_).
+    if (tail_begin_ > 0) {
+      RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_QUAD);
+      if (!geometry) return EmbreeError("cannot create geometry");
+      if (share) {
+        // Without the last vertex when there is a tail: no polygon here uses it.
+        const size_t shared_count = scene.positions.capacity() > vertex_count ? vertex_count : vertex_count - 1;
+        rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, scene.positions.data(), 0,
+                                   sizeof(glm::vec3), shared_count);
+      } else {
+        void* vertices = rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                 sizeof(glm::vec3), vertex_count);
+        if (vertices) std::copy_n(scene.positions.data(), vertex_count, static_cast<glm::vec3*>(vertices));
+      }
+      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, scene.polygons.data(), 0,
+                                 sizeof(PolygonIndices), tail_begin_);
+      rtcCommitGeometry(geometry);
+      rtcAttachGeometryByID(scene_, geometry, 0);
+      rtcReleaseGeometry(geometry);
+    }
+    // Geometry 1: the tail, its vertices renumbered in order of first use.
+    if (tail_begin_ < polygon_count) {
+      std::unordered_map<uint32_t, uint32_t> local;
+      std::vector<uint32_t> used;
+      const size_t tail = polygon_count - tail_begin_;
+      RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_QUAD);
+      if (!geometry) return EmbreeError("cannot create geometry");
+      auto* indices = static_cast<PolygonIndices*>(rtcSetNewGeometryBuffer(
+          geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, sizeof(PolygonIndices), tail));
+      for (size_t p = 0; p < tail && indices; ++p) {
+        for (int c = 0; c < 4; ++c) {
+          const uint32_t v = scene.polygons[tail_begin_ + p][static_cast<size_t>(c)];
+          auto [it, added] = local.try_emplace(v, static_cast<uint32_t>(used.size()));
+          if (added) used.push_back(v);
+          indices[p][static_cast<size_t>(c)] = it->second;
+        }
+      }
+      auto* vertices = static_cast<glm::vec3*>(rtcSetNewGeometryBuffer(
+          geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, sizeof(glm::vec3), used.size()));
+      for (size_t i = 0; i < used.size() && vertices; ++i) vertices[i] = scene.positions[used[i]];
+      rtcCommitGeometry(geometry);
+      rtcAttachGeometryByID(scene_, geometry, 1);
+      rtcReleaseGeometry(geometry);
+    }
     if (HasError()) return EmbreeError("cannot set up geometry");
   }
 
@@ -241,7 +295,8 @@ void EmbreeVisibility::IntersectSerial(std::span<const Ray> rays, std::span<Hit>
     rtcIntersect1(scene_, &context, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
     hits[i].t = rh.ray.tfar;
-    hits[i].polygon = rh.hit.primID;  // one geometry: primitive i is polygon i
+    // Geometry 0 holds polygons from 0, geometry 1 from tail_begin_.
+    hits[i].polygon = rh.hit.primID + (rh.hit.geomID == 1 ? static_cast<uint32_t>(tail_begin_) : 0u);
     hits[i].u = rh.hit.u;
     hits[i].v = rh.hit.v;
   }

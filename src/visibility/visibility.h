@@ -1,12 +1,19 @@
 // Visibility: an Embree scene over the input polygons and batched queries.
 //
-// Only positions and indices go to Embree: one quad geometry whose primitive
-// i is polygon i (triangles are quads with a repeated last vertex, which
-// Embree intersects as one triangle). The index buffer is always shared with
-// the Scene; the vertex buffer is shared when the positions' allocation
-// extends past the last vertex (Embree reads 16 bytes from a vertex's start,
-// 4 past a glm::vec3), and copied into an Embree-padded buffer otherwise. So
-// the visibility structure costs the BVH and at most one copy of positions.
+// Only positions and indices go to Embree, as quad geometry (triangles are
+// quads with a repeated last vertex, which Embree intersects as one
+// triangle), RTC_SCENE_FLAG_COMPACT | ROBUST, RTC_BUILD_QUALITY_MEDIUM: the
+// smallest BVH Embree 3 builds (~41 bytes a polygon on the CH hall; the
+// variants measured are in doc/visibility.md). Embree reads 16 bytes from a
+// vertex's start, 4 past a glm::vec3. When the positions' allocation extends
+// past the last vertex, geometry 0 shares the Scene's positions and indices
+// for all polygons (primitive i is polygon i). Otherwise (a loaded scene,
+// shrunk to fit) geometry 0 shares them for the polygons before the first
+// one using the last vertex, without that vertex, and geometry 1 holds
+// copies of the remaining polygons (primitive i is polygon first + i) and of
+// their vertices; when that tail is over an eighth of the polygons, all
+// positions are copied instead. So the visibility structure costs the BVH
+// and at most one copy of positions; bytes() counts all of it.
 //
 // Occlusion between surface points is asked for segments. A segment's ends
 // lie on surfaces, so each end is moved inward along the segment by
@@ -65,9 +72,9 @@ struct Hit {
 struct VisibilityOptions {
   // Offset of segment ends, as a fraction of the scene's bounding-box diagonal.
   float relative_offset = 1e-5f;
-  // RTC_SCENE_FLAG_COMPACT: leaves index the vertex buffer (~46 bytes per
-  // polygon) instead of holding vertex copies (~92). On the 1 M-polygon bench
-  // hall the non-compact BVH traces incoherent rays about 2x faster.
+  // RTC_SCENE_FLAG_COMPACT: leaves index the vertex buffer (~41 bytes per
+  // polygon on the CH hall) instead of holding vertex copies (~84), at about
+  // half the incoherent occlusion rays/s (doc/visibility.md).
   bool compact = true;
   ThreadPool* pool = nullptr;    // null: ThreadPool::Default()
   // BVH build progress (may be null): Update(done) with done in
@@ -108,9 +115,12 @@ class Visibility {
   virtual float offset() const = 0;
   // Queries with non-finite input seen so far (reported as occluded / no hit).
   virtual uint64_t nonfinite_queries() const = 0;
-  // Bytes Embree holds (BVH and any copied buffers), from its memory monitor.
+  // Bytes Embree holds after the build (BVH and any copied buffers), from
+  // its memory monitor (rtcSetDeviceMemoryMonitorFunction). Shared buffers
+  // are the Scene's and not counted; the build's temporary peak is not kept.
   virtual size_t bytes() const = 0;
-  // Whether the vertex buffer is shared with the Scene (else copied).
+  // Whether the positions are shared with the Scene (else all copied; a
+  // shared Visibility may still copy a short tail, see above).
   virtual bool shares_positions() const = 0;
 };
 

@@ -351,6 +351,116 @@ TEST_F(VisibilityTest, SharedAndCopiedPositionsGiveTheSameAnswers) {
   EXPECT_EQ(Test(*shared, segments), Test(*copied, segments));
 }
 
+// A loaded scene's positions have no spare capacity (shrink_to_fit): the
+// polygons from the first that uses the last vertex on are copied apart
+// (geometry 1) and the rest share the positions. Same answers and the same
+// polygon ids as fully shared positions, tail polygons included; fewer bytes
+// than copying all positions.
+TEST_F(VisibilityTest, ExactlySizedPositionsAreSharedWithACopiedTail) {
+  Scene s = WithMaterial();
+  for (int i = 0; i < 64; ++i) AddRect(s, 2, 0.1f * static_cast<float>(i), {0, 0}, {1, 1});
+  for (int i = 0; i < 8; ++i) {  // the tail: triangles, the last using the last vertex
+    uint32_t a = s.AddVertex({2, 0, 0.3f * static_cast<float>(i)}), b = s.AddVertex({3, 0, 0.3f * static_cast<float>(i)});
+    uint32_t c = s.AddVertex({2, 1, 0.3f * static_cast<float>(i)});
+    s.AddTriangle(a, b, c, 0);
+  }
+  Scene exact = s, spare = s;
+  exact.positions.shrink_to_fit();
+  ASSERT_EQ(exact.positions.capacity(), exact.positions.size());
+  spare.positions.reserve(spare.positions.size() + 1);
+  auto a = Build(exact), b = Build(spare);
+  ASSERT_TRUE(a && b);
+  EXPECT_TRUE(a->shares_positions());
+  EXPECT_TRUE(b->shares_positions());
+  // All positions copied: the last vertex used by polygon 0.
+  Scene early = exact;
+  std::swap(early.positions.front(), early.positions.back());
+  const auto last = static_cast<uint32_t>(early.positions.size() - 1);
+  for (auto& poly : early.polygons)
+    for (uint32_t& v : poly) v = v == 0 ? last : v == last ? 0 : v;
+  early.positions.shrink_to_fit();
+  auto c = Build(early);
+  ASSERT_TRUE(c);
+  EXPECT_FALSE(c->shares_positions());
+  EXPECT_LT(a->bytes(), c->bytes());
+
+  Rng rng(9);
+  std::vector<Segment> segments;
+  std::vector<Ray> rays;
+  for (int i = 0; i < 4000; ++i) {
+    vec3 p(rng.Range(-0.5f, 3.5f), rng.Range(-0.5f, 1.5f), rng.Range(-1, 8));
+    vec3 q(rng.Range(-0.5f, 3.5f), rng.Range(-0.5f, 1.5f), rng.Range(-1, 8));
+    segments.push_back({p, q});
+    rays.push_back({p, q - p});
+  }
+  EXPECT_EQ(Test(*a, segments), Test(*b, segments));
+  EXPECT_EQ(Test(*a, segments), Test(*c, segments));
+  std::vector<Hit> ha(rays.size()), hb(rays.size());
+  a->Intersect(rays, ha);
+  b->Intersect(rays, hb);
+  size_t tail_hits = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    EXPECT_EQ(ha[i].polygon, hb[i].polygon) << i;
+    EXPECT_EQ(ha[i].t, hb[i].t) << i;
+    tail_hits += ha[i].hit() && ha[i].polygon >= 64;
+  }
+  EXPECT_GT(tail_hits, 10u);
+}
+
+// A planar convex quad (no parallelogram, off the axes) against its two
+// triangles, split along either diagonal (hrad samples quads as v0 v1 v2 +
+// v0 v2 v3; Embree splits its quad primitive as v0 v1 v3 + v2 v3 v1): rays
+// through points inside, on both diagonals and outside are blocked alike.
+TEST_F(VisibilityTest, QuadAndItsTwoTrianglesOccludeTheSameRays) {
+  const glm::quat rotation = glm::angleAxis(0.9f, glm::normalize(vec3(2, -1, 3)));
+  const vec3 shift(0.4f, -1.3f, 2.2f);
+  const vec3 corners[4] = {{0, 0, 0}, {2.3f, 0.2f, 0}, {1.9f, 1.7f, 0}, {0.3f, 1.1f, 0}};
+  auto make = [&](int split) {
+    Scene s = WithMaterial();
+    uint32_t v[4];
+    for (int i = 0; i < 4; ++i) v[i] = s.AddVertex(rotation * corners[i] + shift);
+    if (split == 0) s.AddQuad(v[0], v[1], v[2], v[3], 0);
+    if (split == 1) s.AddTriangle(v[0], v[1], v[2], 0), s.AddTriangle(v[0], v[2], v[3], 0);
+    if (split == 2) s.AddTriangle(v[0], v[1], v[3], 0), s.AddTriangle(v[2], v[3], v[1], 0);
+    return s;
+  };
+  Scene quad = make(0), pair02 = make(1), pair13 = make(2);
+  auto vq = Build(quad), v02 = Build(pair02), v13 = Build(pair13);
+  ASSERT_TRUE(vq && v02 && v13);
+  Rng rng(21);
+  std::vector<Segment> inside, outside;
+  const vec3 normal = rotation * vec3(0, 0, 1);
+  const vec3 centre = 0.25f * (corners[0] + corners[1] + corners[2] + corners[3]);
+  for (int i = 0; i < 6000; ++i) {
+    vec3 target;
+    const float t = rng.Range(0.01f, 0.99f);
+    if (i % 3 == 0) {  // on a diagonal
+      target = i % 2 ? glm::mix(corners[0], corners[2], t) : glm::mix(corners[1], corners[3], t);
+    } else {  // inside one of the triangles v0 v1 v2, v0 v2 v3
+      float a = rng.Uniform(), b = rng.Uniform();
+      if (a + b > 1.f) a = 1.f - a, b = 1.f - b;
+      const vec3 far = i % 2 ? corners[1] : corners[3];
+      target = corners[0] + a * (far - corners[0]) + b * (corners[2] - corners[0]);
+      target = glm::mix(centre, target, 0.98f);  // keep off the outer edges
+    }
+    const vec3 world = rotation * target + shift;
+    const vec3 from = world + normal * rng.Range(0.2f, 3.f) +
+                      rotation * vec3(rng.Range(-2, 2), rng.Range(-2, 2), 0);
+    inside.push_back({from, from + 2.f * (world - from)});
+    // Outside: beyond an edge's midpoint, away from the quad's centre.
+    const vec3 mid = 0.5f * (corners[i % 4] + corners[(i + 1) % 4]);
+    const vec3 off = rotation * (mid + rng.Range(0.05f, 0.5f) * (mid - centre)) + shift;
+    outside.push_back({off + normal, off - normal});
+  }
+  const auto q_in = Test(*vq, inside), q_out = Test(*vq, outside);
+  EXPECT_EQ(Count(q_in, 1), 0u);
+  EXPECT_EQ(Count(q_out, 0), 0u);
+  EXPECT_EQ(Test(*v02, inside), q_in);
+  EXPECT_EQ(Test(*v13, inside), q_in);
+  EXPECT_EQ(Test(*v02, outside), q_out);
+  EXPECT_EQ(Test(*v13, outside), q_out);
+}
+
 TEST_F(VisibilityTest, ReportsBuildProgress) {
   Scene s = WithMaterial();
   for (int i = 0; i < 1000; ++i) AddRect(s, 2, static_cast<float>(i), {0, 0}, {1, 1});
