@@ -40,6 +40,7 @@ class FaultInjectingPageStore final : public PageStore {
   Expected<uint64_t> PageCount(PageKind kind) const override;
   uint64_t bytes_used() const override { return base_.bytes_used(); }
   std::string name() const override { return base_.name(); }
+  void ReleaseMemory() override { base_.ReleaseMemory(); }
 
   // Replaces the plan (and clears a tripped disk-full state); counters go on.
   void set_plan(FaultPlan plan);

@@ -15,6 +15,8 @@
 #include "storage/lmdb_page_store.h"
 
 #include <fcntl.h>
+#include <cstdio>
+#include <string_view>
 #include <lmdb.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -123,7 +125,8 @@ class LmdbPageStore final : public PageStore {
     // A fresh store starts at the initial size; an existing one keeps the map
     // size recorded in it (LMDB's default when none is set).
     if (!has_data) mdb_env_set_mapsize(env_, options_.initial_map_bytes);
-    rc = mdb_env_open(env_, folder_.c_str(), MDB_WRITEMAP | MDB_NOMETASYNC | MDB_NORDAHEAD, 0644);
+    const unsigned sync = options_.durable ? MDB_NOMETASYNC : (MDB_NOSYNC | MDB_MAPASYNC);
+    rc = mdb_env_open(env_, folder_.c_str(), MDB_WRITEMAP | sync | MDB_NORDAHEAD, 0644);
     if (rc == MDB_INVALID) return Status::Corrupt(label_ + ": data.mdb is not an LMDB store");
     if (rc != 0) return FromLmdb(label_, "opening", rc);
 
@@ -276,6 +279,30 @@ class LmdbPageStore final : public PageStore {
   }
 
   std::string name() const override { return folder_; }
+
+  // The whole map: a shared file mapping, so dirty pages stay in the page
+  // cache (and a transaction's pointers fault them back in). LMDB does not
+  // tell where its map is (mdb_env_info's me_mapaddr is only set with
+  // MDB_FIXEDMAP), so it is found in /proc/self/maps by the data file's
+  // path; the map may move when it grows.
+  void ReleaseMemory() override {
+    if (!env_) return;
+    std::error_code ec;
+    const std::string data = fs::weakly_canonical(fs::path(folder_) / "data.mdb", ec).string();
+    if (ec) return;
+    std::FILE* maps = std::fopen("/proc/self/maps", "r");
+    if (!maps) return;
+    char line[4096];
+    while (std::fgets(line, sizeof line, maps)) {
+      std::string_view text(line);
+      while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.remove_suffix(1);
+      if (text.size() < data.size() || text.substr(text.size() - data.size()) != data) continue;
+      unsigned long long lo = 0, hi = 0;
+      if (std::sscanf(line, "%llx-%llx", &lo, &hi) == 2 && hi > lo)
+        madvise(reinterpret_cast<void*>(static_cast<uintptr_t>(lo)), static_cast<size_t>(hi - lo), MADV_DONTNEED);
+    }
+    std::fclose(maps);
+  }
 
  private:
   uint64_t map_bytes() const {

@@ -16,6 +16,11 @@ struct LmdbOptions {
   uint64_t initial_map_bytes = 64 << 20;  // the map of a fresh store; grown on demand
   uint64_t max_map_bytes = 1ull << 40;    // the map never grows beyond: then kNoSpace
   bool create = true;                     // create the folder and the store when missing
+  // false: commits are not flushed (MDB_NOSYNC | MDB_MAPASYNC), for a cache
+  // that may be lost: kill -9 still loses nothing committed, but after a
+  // power loss or kernel crash the store may be damaged and must be made
+  // again. The solver's link branches use it; checkpoints never.
+  bool durable = true;
 };
 
 // Opens (or, with create, creates) the store in `folder`. Errors name the

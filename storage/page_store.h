@@ -69,6 +69,11 @@ class PageStore {
   virtual uint64_t bytes_used() const = 0;
   // For messages: the folder, or "memory store".
   virtual std::string name() const = 0;
+  // Gives back the memory that reading and writing left mapped in the
+  // process (LMDB: the file map's pages, which count in its RSS; the data
+  // stays in the file and the page cache). Never loses data; may be called
+  // inside a write transaction. Default: nothing to give back.
+  virtual void ReleaseMemory() {}
 };
 
 // The prefix every storage message starts with: "store /x/y" for a store in a

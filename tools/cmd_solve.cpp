@@ -311,9 +311,10 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
       ->capture_default_str();
   sub->add_option("--memory", args->memory,
                   "shoot: budget for links, elements and textures, e.g. 512MiB, 2GiB (default: none)");
-  sub->add_flag("--no-paging", [args](int64_t) { args->options.page_branches = false; },
-                "shoot --memory: keep link branches in core only (evaluate again what left memory) instead of "
-                "paging them to a store; the same radiosity, more rays");
+  sub->add_flag("--page-branches", args->options.page_branches,
+                "shoot --memory: page the transfers of link branches that leave memory to a store and read them "
+                "back instead of evaluating them again: the same radiosity, fewer rays, slower today "
+                "(doc/storage.md)");
   sub->add_flag("--keep-subdivision", [args](int64_t) { args->options.texture_replacement = false; },
                 "shoot: keep polygons' subdivision instead of replacing it by radiosity textures");
   sub->add_option("--view", args->view,

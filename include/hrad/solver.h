@@ -60,11 +60,15 @@ struct SolverOptions {
   // and no element made while the resident bytes exceed it.
   uint64_t memory_budget_bytes = 0;
   // Shooting under a budget: link branches out of core. The transfers of
-  // the links a refinement makes are written to a page store (the run's
-  // --store, or a temporary one) and read back instead of evaluated again
-  // when their parent is refined once more after they left memory. The
-  // radiosity is the same bit for bit; fewer rays are cast.
-  bool page_branches = true;
+  // the links a refinement makes are written to a page store (beside the
+  // run's --store, or a temporary one) and read back instead of evaluated
+  // again when their parent is refined once more after they left memory.
+  // The radiosity is the same bit for bit, and fewer rays are cast, but
+  // today it is slower: SH at 6 MiB casts 4.6 M rays instead of 11.2 M in
+  // 109 s instead of 38 s, at 139 MiB peak RSS instead of 37 (pages of one
+  // link each, at random places of the store: doc/storage.md, "Link
+  // branches"). Off until pages are made large enough to pay.
+  bool page_branches = false;
   // Shooting only: replace a polygon's subdivision by its radiosity texture
   // once no link refers to it (off: the subdivision stays, for tests).
   bool texture_replacement = true;

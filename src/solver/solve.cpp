@@ -101,37 +101,60 @@ Expected<std::unique_ptr<StoreCheckpointer>> PrepareStore(const Scene& scene, co
   return store;
 }
 
-// The store for paging when the run has none of its own: a fresh folder
-// in the temporary directory, removed with it.
-class TemporaryStore {
+// The store of the shooting solver's link branches (transfer_pages.h): a
+// cache, in an LMDB store of its own that is not flushed on commit.
+class BranchStore {
  public:
-  // Null when none can be made (the solve then runs in core).
-  static std::unique_ptr<TemporaryStore> Make() {
+  // For a run without a store: a fresh folder in the temporary directory,
+  // removed with it. Null when none can be made (the solve runs in core).
+  static std::unique_ptr<BranchStore> Make() {
     std::error_code ec;
     std::string tmpl = (std::filesystem::temp_directory_path(ec) / "hrad-pages-XXXXXX").string();
     if (ec || mkdtemp(tmpl.data()) == nullptr) return nullptr;
-    auto store = storage::OpenLmdbPageStore(tmpl);
-    if (!store.ok()) {
-      std::filesystem::remove_all(tmpl, ec);
-      return nullptr;
-    }
-    return std::unique_ptr<TemporaryStore>(new TemporaryStore(tmpl, std::move(*store)));
+    return Open(tmpl, true);
   }
-  ~TemporaryStore() {
+  // The link branches of a run with a store: the folder `branches` in it,
+  // kept with the run (a resumed run reads back what was paged before).
+  // A cache, not flushed: one that does not open (damaged by a power
+  // loss) is made again.
+  static std::unique_ptr<BranchStore> InRun(const std::string& run_store) {
+    const std::string folder = (std::filesystem::path(run_store) / "branches").string();
+    if (auto kept = Open(folder, false)) return kept;
+    std::error_code ec;
+    std::filesystem::remove_all(folder, ec);
+    return Open(folder, false);
+  }
+  ~BranchStore() {
     paged_.reset();
     store_.reset();
     std::error_code ec;
-    std::filesystem::remove_all(folder_, ec);
+    if (remove_) std::filesystem::remove_all(folder_, ec);
   }
   storage::PagedStore& paged() { return *paged_; }
   uint64_t bytes() const { return store_->bytes_used(); }
 
  private:
-  TemporaryStore(std::string folder, std::unique_ptr<storage::PageStore> store)
-      : folder_(std::move(folder)), store_(std::move(store)), paged_(std::make_unique<storage::PagedStore>(*store_)) {}
+  static std::unique_ptr<BranchStore> Open(const std::string& folder, bool remove) {
+    storage::LmdbOptions options;
+    options.durable = false;
+    auto store = storage::OpenLmdbPageStore(folder, options);
+    if (!store.ok()) {
+      std::error_code ec;
+      if (remove) std::filesystem::remove_all(folder, ec);
+      return nullptr;
+    }
+    auto s = std::unique_ptr<BranchStore>(new BranchStore(folder, std::move(*store), remove));
+    return s;
+  }
+  BranchStore(std::string folder, std::unique_ptr<storage::PageStore> store, bool remove)
+      : folder_(std::move(folder)),
+        store_(std::move(store)),
+        paged_(std::make_unique<storage::PagedStore>(*store_)),
+        remove_(remove) {}
   std::string folder_;
   std::unique_ptr<storage::PageStore> store_;
   std::unique_ptr<storage::PagedStore> paged_;
+  bool remove_;
 };
 
 void CopyStorageStats(const storage::StorageStats& s, SolveStats& stats) {
@@ -194,24 +217,33 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     auto store = PrepareStore(scene, options, checkpoint, solver, stats);
     if (!store.ok()) return store.status();
     resumed_elapsed_s = solver.progress().elapsed_s;
-    // Paging goes to the run's store, or to a temporary one.
-    std::unique_ptr<TemporaryStore> temporary;
+    // Link branches go beside the run's store (a store of their own: not
+    // flushed, and never in the checkpoints' way), or to a temporary one.
+    std::unique_ptr<BranchStore> branches;
     std::unique_ptr<TransferPages> pages;
     if (options.page_branches && options.memory_budget_bytes > 0) {
-      if (*store) {
-        pages = std::make_unique<TransferPages>((*store)->paged());
-      } else if ((temporary = TemporaryStore::Make())) {
-        pages = std::make_unique<TransferPages>(temporary->paged());
+      branches = *store ? BranchStore::InRun(checkpoint.store) : BranchStore::Make();
+      if (branches) {
+        // A sixteenth of the budget, at least 2 MiB, may stay mapped.
+        const uint64_t mapped = std::max<uint64_t>(options.memory_budget_bytes / 16, uint64_t{2} << 20);
+        pages = std::make_unique<TransferPages>(branches->paged(), mapped);
       } else {
-        stats.paging_failure = "no temporary store could be made: the solve runs in core";
+        stats.paging_failure = "no store for link branches could be made: the solve runs in core";
       }
     }
     solver.set_pages(pages.get());
     Status run = solver.Run(stats, callbacks, store->get());
     StoreStats(store->get(), stats);
-    if (temporary) {
-      CopyStorageStats(temporary->paged().stats(), stats);
-      stats.store_bytes = temporary->bytes();
+    if (branches) {  // the branches' figures beside the checkpoints'
+      const storage::StorageStats& b = branches->paged().stats();
+      stats.store_pages_written += b.pages_written;
+      stats.store_pages_read += b.pages_read;
+      stats.store_raw_bytes_written += b.raw_bytes_written;
+      stats.store_stored_bytes_written += b.stored_bytes_written;
+      stats.store_raw_bytes_read += b.raw_bytes_read;
+      stats.store_stored_bytes_read += b.stored_bytes_read;
+      stats.store_io_s += b.io_seconds;
+      stats.store_bytes += branches->bytes();
     }
     if (pages) {
       stats.paged_branch_lookups = pages->stats().lookups;

@@ -115,6 +115,7 @@ Status StoreCheckpointer::Commit(const RunProgress& progress, uint64_t expected_
     if (!st.ok()) writer.Abort();
     if (st.code() != StatusCode::kRetry) break;
   }
+  base_->ReleaseMemory();  // the map's pages this checkpoint touched
   return st.WithPrefix("checkpoint of iteration " + std::to_string(progress.iterations));
 }
 

@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "util/memory.h"
+
 namespace hrad {
 
 namespace {
@@ -27,6 +29,15 @@ T Take(const uint8_t*& p) {
 
 }  // namespace
 
+TransferPages::TransferPages(storage::PagedStore& store, uint64_t mapped_limit_bytes)
+    : store_(store), mapped_limit_(mapped_limit_bytes), shared_baseline_(SharedResidentBytes()) {}
+
+void TransferPages::BoundMappedMemory() {
+  lookups_since_check_ = 0;
+  const uint64_t shared = SharedResidentBytes();
+  if (shared > shared_baseline_ + mapped_limit_) store_.store().ReleaseMemory();
+}
+
 uint32_t TransferPages::PageId(uint64_t r, uint64_t e) {
   uint64_t z = r * 0x9E3779B97F4A7C15ull ^ (e + 0xD1B54A32D192ED03ull);
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -46,6 +57,7 @@ bool TransferPages::Find(uint64_t parent_receiver, uint64_t parent_emitter, std:
   out.clear();
   if (!enabled_) return false;
   ++stats_.lookups;
+  if (++lookups_since_check_ >= kLookupsPerCheck) BoundMappedMemory();
   auto page = store_.GetPage(storage::PageKind::kLinkBranch, PageId(parent_receiver, parent_emitter));
   if (!page.ok()) {
     Fail(page.status());
@@ -81,7 +93,7 @@ bool TransferPages::Find(uint64_t parent_receiver, uint64_t parent_emitter, std:
 void TransferPages::Write(uint64_t parent_receiver, uint64_t parent_emitter, std::span<const PagedTransfer> children) {
   if (!enabled_) return;
   if (!in_transaction_) {
-    if (Status st = store_.BeginWrite(uint64_t{16} << 20); !st.ok()) return Fail(st);
+    if (Status st = store_.BeginWrite(2 * kTransactionBytes); !st.ok()) return Fail(st);
     in_transaction_ = true;
   }
   raw_.clear();
@@ -103,13 +115,19 @@ void TransferPages::Write(uint64_t parent_receiver, uint64_t parent_emitter, std
   }
   if (!st.ok()) return Fail(st);
   ++stats_.pages_written;
+  transaction_bytes_ += raw_.size();
+  if (transaction_bytes_ >= kTransactionBytes) CommitTransaction();
 }
 
-void TransferPages::Commit() {
+void TransferPages::Commit() { CommitTransaction(); }
+
+void TransferPages::CommitTransaction() {
+  transaction_bytes_ = 0;
   if (!in_transaction_) return;
   in_transaction_ = false;
   Status st = store_.Commit();
-  if (!st.ok() && st.code() != StatusCode::kRetry) Fail(st);
+  if (!st.ok() && st.code() != StatusCode::kRetry) return Fail(st);
+  BoundMappedMemory();
 }
 
 }  // namespace hrad

@@ -13,8 +13,9 @@
 // under the same hash is a miss and is overwritten). Only branches whose
 // evaluation costs more than reading them back are written (kMinCost).
 //
-// Pages are written in one transaction per iteration (Commit()), which a
-// checkpoint then follows. A store that fails (full, damaged) turns paging
+// Pages are written in transactions of about kTransactionBytes, the last
+// one committed at the end of each iteration (Commit()), before a
+// checkpoint's: one write transaction at a time. A store that fails (full, damaged) turns paging
 // off for the rest of the solve with a warning: the solve goes on in core,
 // with the same result.
 #pragma once
@@ -49,7 +50,9 @@ class TransferPages {
   // doc/storage.md); cheaper branches are evaluated again.
   static constexpr uint64_t kMinCost = 64;
 
-  explicit TransferPages(storage::PagedStore& store) : store_(store) {}
+  // mapped_limit_bytes: how much of the store may stay mapped in the
+  // process (its share of the memory budget) before it is given back.
+  TransferPages(storage::PagedStore& store, uint64_t mapped_limit_bytes);
 
   // The stored children of the link with these ends' place keys; false if
   // none (or paging is off).
@@ -71,8 +74,25 @@ class TransferPages {
   static uint32_t PageId(uint64_t r, uint64_t e);
   void Fail(const Status& status);
 
+  // Commits and gives the store's mapped memory back every so often: the
+  // pages read and written stay mapped in the process until then (LMDB's
+  // map counts in the RSS the budget bounds).
+  // Pages go to random places of the store's B-tree, so a transaction
+  // dirties about a 4 KiB leaf per page it puts, and look-ups map the
+  // B-tree's pages: both stay mapped (in the RSS) until given back. So
+  // transactions are small, and every kLookupsPerCheck look-ups or commits
+  // the mapped bytes are read (/proc/self/statm) and given back past the
+  // limit (SH at 6 MiB with 4 MiB transactions and a release every 2,048
+  // look-ups: 137 MiB peak RSS against 29 MiB in core).
+  static constexpr uint64_t kTransactionBytes = 1 << 20;
+  static constexpr uint64_t kLookupsPerCheck = 256;
+  void CommitTransaction();
+  void BoundMappedMemory();
+
   storage::PagedStore& store_;
   bool enabled_ = true;
+  uint64_t transaction_bytes_ = 0, lookups_since_check_ = 0;
+  uint64_t mapped_limit_ = 0, shared_baseline_ = 0;
   bool in_transaction_ = false;
   PagingStats stats_;
   std::string failure_;

@@ -8,5 +8,9 @@ namespace hrad {
 
 // Peak resident set size of this process so far, in bytes (getrusage).
 uint64_t PeakRssBytes();
+// Resident bytes of file-backed and shared mappings now (/proc/self/statm's
+// "shared": the binary's libraries, and mapped files such as a page
+// store's); 0 where it cannot be read. Cheap: one small read.
+uint64_t SharedResidentBytes();
 
 }  // namespace hrad

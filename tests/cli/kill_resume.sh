@@ -13,7 +13,7 @@ trap 'rm -rf "$work"' EXIT
 cd "$work"
 "$hrad" -q generate cornell -o scene.glb
 opts=(--algorithm "$algorithm" --epsilon "$epsilon" --max-iterations 60)
-[ -n "$memory" ] && opts+=(--memory "$memory")
+[ -n "$memory" ] && opts+=(--memory "$memory" --page-branches)
 
 now() { date +%s.%N; }
 # delay FRACTION_PER_MILLE DIVISOR: that share of the uninterrupted time.
@@ -50,10 +50,12 @@ for ((k = 1; k <= kills; ++k)); do
       sleep "$(delay $((RANDOM % 1000)) 2)"
       kill -9 "$pid" 2>/dev/null || true
     fi
-    if wait "$pid" 2>/dev/null; then
+    rc=0
+    wait "$pid" 2>/dev/null || rc=$?
+    if [ "$rc" -eq 0 ]; then
       done_ok=1
-    elif [ -s resume.err ]; then
-      echo "kill $k: a resumed run failed:"; cat resume.err; exit 1
+    elif [ "$rc" -ne 137 ]; then  # not our kill -9: a failure
+      echo "kill $k: a resumed run failed (exit $rc):"; cat resume.err; exit 1
     fi
   done
   [ "$done_ok" -eq 1 ] || { echo "kill $k: no run finished"; exit 1; }

@@ -51,7 +51,7 @@ class PagingTest : public ::testing::Test {
   // Solves with pages over `store`; returns the solver's stats.
   SolveStats SolvePaged(storage::PageStore& store, TransferPages** pages_out = nullptr) {
     paged_ = std::make_unique<storage::PagedStore>(store);
-    pages_ = std::make_unique<TransferPages>(*paged_);
+    pages_ = std::make_unique<TransferPages>(*paged_, 2 << 20);
     if (pages_out) *pages_out = pages_.get();
     ShootingSolver solver(scene_, *visibility_, options_);
     solver.set_pages(pages_.get());
@@ -118,7 +118,7 @@ TEST_F(PagingTest, FailingStoreTurnsPagingOffWithTheSameResult) {
 TEST(TransferPagesTest, RoundTripAndForeignKeys) {
   auto store = storage::NewMemoryPageStore();
   storage::PagedStore paged(*store);
-  TransferPages pages(paged);
+  TransferPages pages(paged, 2 << 20);
   const std::vector<PagedTransfer> children = {{11, 22, 0.25f, 0.5f, 700, 0}, {33, 44, 1e-7f, 1.f, 9, 1}};
   pages.Write(1, 2, children);
   pages.Commit();
