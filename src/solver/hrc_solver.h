@@ -36,6 +36,10 @@ class HrcSolver {
   // one that saved it; on error the solver must not be used.
   Status SaveState(ByteSink& sink);
   Status LoadState(ByteSource& source);
+  // Lists every member that outlives an iteration, for StateWriter and
+  // StateReader (util/state_archive.h; defined in solver_state.cpp).
+  template <class Ar>
+  void Archive(Ar& ar);
   const RunProgress& progress() const { return run_; }
   // A resumed solve's time so far (the checkpoint's header records it).
   void set_elapsed_s(double seconds) { run_.elapsed_s = seconds; }
@@ -65,8 +69,6 @@ class HrcSolver {
   std::vector<float> CoefficientSums();
 
  private:
-  template <class Ar>
-  void Archive(Ar& ar);
   enum class Step;
   Step Decide(NodeId a, NodeId b, const Transfer& transfer) const;
   // The children of `node`, subdividing a leaf element first.

@@ -57,6 +57,10 @@ class ShootingSolver {
   // solver must not be used.
   Status SaveState(ByteSink& sink);
   Status LoadState(ByteSource& source);
+  // Lists every member that outlives an iteration, for StateWriter and
+  // StateReader (util/state_archive.h; defined in solver_state.cpp).
+  template <class Ar>
+  void Archive(Ar& ar);
   const RunProgress& progress() const { return run_; }
   // Link branches out of core (solver/transfer_pages.h): evaluated
   // transfers are written there and read back instead of evaluated again.
@@ -131,8 +135,6 @@ class ShootingSolver {
   enum class Step : uint8_t { kGather, kSplitSelf, kSplitReceiver, kSplitEmitter };
   enum Visit : uint8_t { kNotVisited = 0, kGathered = 1, kRefined = 2, kSkipped = 3 };
 
-  template <class Ar>
-  void Archive(Ar& ar);
   Step Decide(const HierLink& link) const;
   // The power a link (not a self-link) would carry per unit coefficient,
   // this shot's and those to come: the BFA oracle is this times unoccluded.

@@ -48,10 +48,6 @@ void ArchiveHead(Ar& ar, uint32_t magic) {
   }
 }
 
-// A vector's recorded capacity may ask for at most this many bytes: the
-// budget decisions read capacities, which are near sizes except scratch.
-uint64_t CapacityLimit(const ByteSource& source) { return 4 * source.remaining() + (uint64_t{256} << 20); }
-
 }  // namespace
 
 // ---- shooting -------------------------------------------------------------
@@ -120,17 +116,10 @@ void ShootingSolver::Archive(Ar& ar) {
   }
 }
 
-Status ShootingSolver::SaveState(ByteSink& sink) {
-  StateWriter w(sink);
-  Archive(w);
-  return w.Flush();
-}
+Status ShootingSolver::SaveState(ByteSink& sink) { return WriteState(*this, sink); }
 
 Status ShootingSolver::LoadState(ByteSource& source) {
-  StateReader r(source, CapacityLimit(source));
-  Archive(r);
-  HRAD_RETURN_IF_ERROR(r.status());
-  if (source.remaining() != 0) return Status::Corrupt("solver state: bytes left after the shooting solver's state");
+  HRAD_RETURN_IF_ERROR(ReadState(*this, source, "shooting solver's state"));
   if (std::string fault = CheckLinkHierarchy(); !fault.empty())
     return Status::Corrupt("solver state: the link hierarchy read back is inconsistent: " + fault);
   return Status::Ok();
@@ -169,18 +158,8 @@ void HrcSolver::Archive(Ar& ar) {
   }
 }
 
-Status HrcSolver::SaveState(ByteSink& sink) {
-  StateWriter w(sink);
-  Archive(w);
-  return w.Flush();
-}
+Status HrcSolver::SaveState(ByteSink& sink) { return WriteState(*this, sink); }
 
-Status HrcSolver::LoadState(ByteSource& source) {
-  StateReader r(source, CapacityLimit(source));
-  Archive(r);
-  HRAD_RETURN_IF_ERROR(r.status());
-  if (source.remaining() != 0) return Status::Corrupt("solver state: bytes left after the standard solver's state");
-  return Status::Ok();
-}
+Status HrcSolver::LoadState(ByteSource& source) { return ReadState(*this, source, "standard solver's state"); }
 
 }  // namespace hrad

@@ -171,6 +171,27 @@ class StateReader {
   Status status_;
 };
 
+// Writes everything `object.Archive()` lists to `sink`.
+template <class T>
+Status WriteState(T& object, ByteSink& sink) {
+  StateWriter w(sink);
+  object.Archive(w);
+  return w.Flush();
+}
+
+// Reads everything `object.Archive()` lists from `source`, which must hold
+// exactly that (`what` names the object in the error). Capacities may ask
+// for at most 4 x the stream plus 256 MiB (they are near sizes but for
+// scratch).
+template <class T>
+Status ReadState(T& object, ByteSource& source, const std::string& what) {
+  StateReader r(source, 4 * source.remaining() + (uint64_t{256} << 20));
+  object.Archive(r);
+  HRAD_RETURN_IF_ERROR(r.status());
+  if (source.remaining() != 0) return Status::Corrupt("solver state: bytes left after the " + what);
+  return Status::Ok();
+}
+
 // A fingerprint of the record layouts a checkpoint copies as they are: a
 // build whose records differ refuses the stream instead of misreading it.
 uint64_t LayoutFingerprint(std::span<const uint64_t> sizes);

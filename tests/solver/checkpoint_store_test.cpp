@@ -13,6 +13,7 @@
 #include "scene/procedural.h"
 #include "solver/hrc_solver.h"
 #include "solver/shooting_solver.h"
+#include "solution_bits.h"
 #include "solver/solve_identity.h"
 #include "solver/store_checkpointer.h"
 #include "storage/fault_injecting_page_store.h"
@@ -36,17 +37,8 @@ class CheckpointStoreTest : public ::testing::Test {
     ShootingSolver whole(scene_, *visibility_, options_);
     SolveStats s;
     ASSERT_TRUE(whole.Run(s, {}).ok());
-    expected_ = Bits(whole);
+    expected_ = RadiosityBits(whole);
     iterations_ = s.iterations;
-  }
-
-  static std::vector<float> Bits(const ShootingSolver& solver) {
-    std::vector<float> out;
-    for (uint32_t n = 0; n < solver.textures().node_count(); ++n) {
-      const glm::vec3 b = solver.textures().radiosity(n);
-      out.insert(out.end(), {b.x, b.y, b.z});
-    }
-    return out;
   }
 
   std::unique_ptr<StoreCheckpointer> Checkpointer(storage::PageStore& store) {
@@ -71,7 +63,7 @@ class CheckpointStoreTest : public ::testing::Test {
     SolveStats s;
     EXPECT_TRUE(solver.Run(s, {}, c.get()).ok());
     EXPECT_EQ(s.iterations, iterations_);
-    const std::vector<float> bits = Bits(solver);
+    const std::vector<float> bits = RadiosityBits(solver);
     EXPECT_TRUE(bits.size() == expected_.size() &&
                 std::memcmp(bits.data(), expected_.data(), bits.size() * sizeof(float)) == 0);
     return (*header)->iteration;
@@ -139,7 +131,7 @@ TEST_F(CheckpointStoreTest, MapFullIsRedoneTransparently) {
   Status st = solver.Run(s, {}, c.get());
   ASSERT_TRUE(st.ok()) << st.message();
   EXPECT_EQ(c->checkpoints(), static_cast<uint64_t>(iterations_));
-  const std::vector<float> bits = Bits(solver);
+  const std::vector<float> bits = RadiosityBits(solver);
   EXPECT_EQ(std::memcmp(bits.data(), expected_.data(), bits.size() * sizeof(float)), 0);
 }
 

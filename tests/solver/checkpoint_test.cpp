@@ -15,6 +15,7 @@
 #include "solver/hrc_solver.h"
 #include "solver/shooting_solver.h"
 #include "solver/solve_identity.h"
+#include "solution_bits.h"
 #include "visibility/visibility.h"
 
 namespace hrad {
@@ -46,13 +47,7 @@ std::vector<float> Radiosity(Solver& solver);
 
 template <>
 std::vector<float> Radiosity(ShootingSolver& solver) {
-  std::vector<float> out;
-  const RadiosityTextures& t = solver.textures();
-  for (uint32_t n = 0; n < t.node_count(); ++n) {
-    const glm::vec3 b = t.radiosity(n);
-    out.insert(out.end(), {b.x, b.y, b.z});
-  }
-  return out;
+  return RadiosityBits(solver);
 }
 
 template <>
@@ -60,10 +55,6 @@ std::vector<float> Radiosity(HrcSolver& solver) {
   std::vector<float> out;
   for (const glm::vec3& b : solver.state().element_radiosity) out.insert(out.end(), {b.x, b.y, b.z});
   return out;
-}
-
-bool SameBits(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
 }
 
 // Solves uninterrupted, then interrupted after each of a few iterations and

@@ -11,6 +11,7 @@
 
 #include "scene/procedural.h"
 #include "solver/shooting_solver.h"
+#include "solution_bits.h"
 #include "solver/transfer_pages.h"
 #include "storage/fault_injecting_page_store.h"
 #include "storage/memory_page_store.h"
@@ -18,19 +19,6 @@
 
 namespace hrad {
 namespace {
-
-std::vector<float> Bits(const ShootingSolver& solver) {
-  std::vector<float> out;
-  for (uint32_t n = 0; n < solver.textures().node_count(); ++n) {
-    const glm::vec3 b = solver.textures().radiosity(n);
-    out.insert(out.end(), {b.x, b.y, b.z});
-  }
-  return out;
-}
-
-bool Same(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
-}
 
 class PagingTest : public ::testing::Test {
  protected:
@@ -45,7 +33,7 @@ class PagingTest : public ::testing::Test {
     ShootingSolver in_core(scene_, *visibility_, options_);
     ASSERT_TRUE(in_core.Run(in_core_stats_, {}).ok());
     ASSERT_GE(in_core_stats_.cutoff_depth, 0) << "the budget must bind for links to leave memory";
-    expected_ = Bits(in_core);
+    expected_ = RadiosityBits(in_core);
   }
 
   // Solves with pages over `store`; returns the solver's stats.
@@ -57,7 +45,7 @@ class PagingTest : public ::testing::Test {
     solver.set_pages(pages_.get());
     SolveStats s;
     EXPECT_TRUE(solver.Run(s, {}).ok());
-    bits_ = Bits(solver);
+    bits_ = RadiosityBits(solver);
     return s;
   }
 
@@ -74,7 +62,7 @@ TEST_F(PagingTest, PagedSolveIsTheInCoreOneWithFewerRays) {
   auto store = storage::NewMemoryPageStore();
   TransferPages* pages = nullptr;
   SolveStats s = SolvePaged(*store, &pages);
-  EXPECT_TRUE(Same(bits_, expected_));
+  EXPECT_TRUE(SameBits(bits_, expected_));
   EXPECT_EQ(s.iterations, in_core_stats_.iterations);
   EXPECT_EQ(s.links, in_core_stats_.links);
   EXPECT_GT(pages->stats().pages_written, 0u);
@@ -87,7 +75,7 @@ TEST_F(PagingTest, PagedSolveIsTheInCoreOneWithFewerRays) {
               static_cast<unsigned long long>(pages->stats().pages_written));
   // A second solve over the same store reads back what the first paged.
   SolveStats again = SolvePaged(*store, &pages);
-  EXPECT_TRUE(Same(bits_, expected_));
+  EXPECT_TRUE(SameBits(bits_, expected_));
   EXPECT_LT(again.rays, s.rays);
 }
 
@@ -98,7 +86,7 @@ TEST_F(PagingTest, FailingStoreTurnsPagingOffWithTheSameResult) {
   storage::FaultInjectingPageStore full(*base, plan);
   TransferPages* pages = nullptr;
   SolvePaged(full, &pages);
-  EXPECT_TRUE(Same(bits_, expected_));
+  EXPECT_TRUE(SameBits(bits_, expected_));
   EXPECT_FALSE(pages->enabled());
   EXPECT_GT(pages->stats().failures, 0u);
   EXPECT_NE(pages->failure().find("space"), std::string::npos) << pages->failure();
@@ -111,7 +99,7 @@ TEST_F(PagingTest, FailingStoreTurnsPagingOffWithTheSameResult) {
   flip.flip_bit_index = 12345;
   storage::FaultInjectingPageStore flipping(*good, flip);
   SolvePaged(flipping, &pages);
-  EXPECT_TRUE(Same(bits_, expected_));
+  EXPECT_TRUE(SameBits(bits_, expected_));
   EXPECT_FALSE(pages->failure().empty());
 }
 
