@@ -216,7 +216,18 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
       j["residual"] = r.residual;
       j["elapsed_s"] = r.elapsed_s;
       j["resident_bytes"] = r.resident_bytes;
-      if (args.store || args.resume) j["store_bytes"] = r.store_bytes;
+      if (args.store || args.resume) {
+        j["store_bytes"] = r.store_bytes;
+        j["store_pages_written"] = r.store_pages_written;
+        j["store_pages_read"] = r.store_pages_read;
+        j["store_raw_bytes_written"] = r.store_raw_bytes_written;
+        j["store_stored_bytes_written"] = r.store_stored_bytes_written;
+        j["store_compression_ratio"] = r.store_stored_bytes_written > 0
+                                           ? static_cast<double>(r.store_raw_bytes_written) /
+                                                 static_cast<double>(r.store_stored_bytes_written)
+                                           : 0.0;
+        j["store_io_s"] = r.store_io_s;
+      }
       log << j.dump() << "\n" << std::flush;
     }
     char detail[160];

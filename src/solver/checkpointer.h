@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 
+#include "hrad/solver.h"
 #include "hrad/status.h"
 #include "util/state_archive.h"
 
@@ -37,6 +38,8 @@ class Checkpointer {
   virtual Status AfterIteration(const RunProgress& progress, uint64_t expected_bytes,
                                 const std::function<Status(ByteSink&)>& write) = 0;
   virtual uint64_t store_bytes() const = 0;  // what the store occupies now
+  // The store's figures so far, for progress reports.
+  virtual void ReportIo(IterationReport& report) const = 0;
 };
 
 }  // namespace hrad

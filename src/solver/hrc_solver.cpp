@@ -353,7 +353,10 @@ Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkp
       r.rays = rays_;
       r.residual = residual;
       r.elapsed_s = run_.elapsed_s;
-      r.store_bytes = checkpointer ? checkpointer->store_bytes() : 0;
+      if (checkpointer) {
+        r.store_bytes = checkpointer->store_bytes();
+        checkpointer->ReportIo(r);
+      }
       callbacks.on_iteration(r);
     }
   }

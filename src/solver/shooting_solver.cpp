@@ -903,7 +903,10 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
       r.resident_bytes = ResidentBytes();
       r.residual = residual;
       r.elapsed_s = run_.elapsed_s;
-      r.store_bytes = checkpointer ? checkpointer->store_bytes() : 0;
+      if (checkpointer) {
+        r.store_bytes = checkpointer->store_bytes();
+        checkpointer->ReportIo(r);
+      }
       callbacks.on_iteration(r);
     }
   }

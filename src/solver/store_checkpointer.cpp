@@ -119,6 +119,15 @@ Status StoreCheckpointer::Commit(const RunProgress& progress, uint64_t expected_
   return st.WithPrefix("checkpoint of iteration " + std::to_string(progress.iterations));
 }
 
+void StoreCheckpointer::ReportIo(IterationReport& r) const {
+  const storage::StorageStats& s = paged_->stats();
+  r.store_pages_written = s.pages_written;
+  r.store_pages_read = s.pages_read;
+  r.store_raw_bytes_written = s.raw_bytes_written;
+  r.store_stored_bytes_written = s.stored_bytes_written;
+  r.store_io_s = s.io_seconds;
+}
+
 Expected<std::optional<StoreCheckpointInfo>> ReadStoreCheckpoint(const std::string& folder) {
   storage::LmdbOptions options;
   options.create = false;

@@ -36,6 +36,7 @@ class StoreCheckpointer final : public Checkpointer {
   Status AfterIteration(const RunProgress& progress, uint64_t expected_bytes,
                         const std::function<Status(ByteSink&)>& write) override;
   uint64_t store_bytes() const override { return base_->bytes_used(); }
+  void ReportIo(IterationReport& report) const override;
   uint64_t checkpoints() const { return checkpoints_; }
   const storage::StorageStats& stats() const { return paged_->stats(); }
   storage::PagedStore& paged() { return *paged_; }

@@ -360,7 +360,8 @@ TEST_F(CliTest, StoreAndResume) {
   EXPECT_GT(s1["store_compression_ratio"].get<double>(), 1.0);
   EXPECT_GT(s1["store_bytes"].get<uint64_t>(), 0u);
   EXPECT_EQ(ReadFile(Path("whole.glb")), ReadFile(Path("stored.glb")));
-  EXPECT_NE(ReadFile(Path("log.jsonl")).find("\"store_bytes\""), std::string::npos);
+  for (const char* field : {"\"store_bytes\"", "\"store_pages_written\"", "\"store_compression_ratio\"", "\"store_io_s\""})
+    EXPECT_NE(ReadFile(Path("log.jsonl")).find(field), std::string::npos) << field;
 
   // The same folder for a fresh run: refused, the checkpoint kept.
   RunResult again = Run("-q solve " + Path("c.glb") + " --algorithm shoot --store " + store);

@@ -34,6 +34,7 @@ class RecordingCheckpointer final : public Checkpointer {
     return Status::Ok();
   }
   uint64_t store_bytes() const override { return 0; }
+  void ReportIo(IterationReport&) const override {}
   const std::vector<std::vector<uint8_t>>& states() const { return states_; }
 
  private:
