@@ -157,22 +157,24 @@ class BranchStore {
   bool remove_;
 };
 
-void CopyStorageStats(const storage::StorageStats& s, SolveStats& stats) {
-  stats.store_pages_written = s.pages_written;
-  stats.store_pages_read = s.pages_read;
-  stats.store_raw_bytes_written = s.raw_bytes_written;
-  stats.store_stored_bytes_written = s.stored_bytes_written;
-  stats.store_raw_bytes_read = s.raw_bytes_read;
-  stats.store_stored_bytes_read = s.stored_bytes_read;
-  stats.store_io_s = s.io_seconds;
+// Adds a store's figures (the checkpoints' and the link branches' stores
+// are counted together).
+void AddStorageStats(const storage::StorageStats& s, SolveStats& stats) {
+  stats.store_pages_written += s.pages_written;
+  stats.store_pages_read += s.pages_read;
+  stats.store_raw_bytes_written += s.raw_bytes_written;
+  stats.store_stored_bytes_written += s.stored_bytes_written;
+  stats.store_raw_bytes_read += s.raw_bytes_read;
+  stats.store_stored_bytes_read += s.stored_bytes_read;
+  stats.store_io_s += s.io_seconds;
 }
 
 void StoreStats(const StoreCheckpointer* store, SolveStats& stats) {
   if (!store) return;
   const storage::StorageStats& s = store->stats();
   stats.checkpoints = store->checkpoints();
-  CopyStorageStats(s, stats);
-  stats.store_bytes = store->store_bytes();
+  AddStorageStats(s, stats);
+  stats.store_bytes += store->store_bytes();
 }
 
 }  // namespace
@@ -234,15 +236,8 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     solver.set_pages(pages.get());
     Status run = solver.Run(stats, callbacks, store->get());
     StoreStats(store->get(), stats);
-    if (branches) {  // the branches' figures beside the checkpoints'
-      const storage::StorageStats& b = branches->paged().stats();
-      stats.store_pages_written += b.pages_written;
-      stats.store_pages_read += b.pages_read;
-      stats.store_raw_bytes_written += b.raw_bytes_written;
-      stats.store_stored_bytes_written += b.stored_bytes_written;
-      stats.store_raw_bytes_read += b.raw_bytes_read;
-      stats.store_stored_bytes_read += b.stored_bytes_read;
-      stats.store_io_s += b.io_seconds;
+    if (branches) {
+      AddStorageStats(branches->paged().stats(), stats);
       stats.store_bytes += branches->bytes();
     }
     if (pages) {
