@@ -44,6 +44,8 @@ class [[nodiscard]] Status {
   Status WithPrefix(const std::string& prefix) const {
     return ok() ? *this : Status(code_, prefix + ": " + message_);
   }
+  // Returns a copy of the same code with another message.
+  Status WithMessage(std::string msg) const { return ok() ? *this : Status(code_, std::move(msg)); }
 
  private:
   Status(StatusCode code, std::string msg) : code_(code), message_(std::move(msg)) {}

@@ -75,10 +75,15 @@ Status StoreCheckpointer::Resume(const storage::CheckpointHeader& header,
     return Status::InvalidInput(where + ": its checkpoint was made with other solver options");
   storage::CheckpointReader reader(*paged_, header);
   ReaderSource source(reader);
-  HRAD_RETURN_IF_ERROR(load(source).WithPrefix(where + ": checkpoint of iteration " +
-                                               std::to_string(header.iteration)));
-  HRAD_RETURN_IF_ERROR(reader.Finish());
-  return Status::Ok();
+  Status st = load(source);
+  if (st.ok()) st = reader.Finish();
+  if (st.ok()) return st;
+  // "store DIR: checkpoint of iteration N: what", the store named once
+  // (the store's own errors already start with it).
+  std::string what = st.message();
+  if (what.rfind(where + ": ", 0) == 0) what = what.substr(where.size() + 2);
+  const std::string message = where + ": checkpoint of iteration " + std::to_string(header.iteration) + ": " + what;
+  return st.WithMessage(message);
 }
 
 Status StoreCheckpointer::AfterIteration(const RunProgress& progress, uint64_t expected_bytes,

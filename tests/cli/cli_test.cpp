@@ -406,3 +406,41 @@ TEST_F(CliTest, StoreAndResume) {
 }
 
 }  // namespace
+
+namespace {
+
+// Bytes of the store's file damaged anywhere (64 at a time, across the part
+// in use): a resume either gives the undamaged result (the damage was in
+// pages the store no longer uses) or stops with one line naming the store,
+// exit 1. Never a crash, never another result.
+TEST_F(CliTest, DamagedStoreIsNeverReadAsData) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  const std::string store = Path("store");
+  RunResult first = Run("-q solve " + Path("c.glb") + " --store " + store + " --checkpoint-share 0 -o " +
+                        Path("whole.glb"));
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const std::string good = ReadFile(store + "/data.mdb");
+  const std::string whole = ReadFile(Path("whole.glb"));
+  int refused = 0, same = 0;
+  for (size_t offset = 8192; offset < 8192 + 24 * 61440; offset += 61440) {
+    std::string bytes = good;
+    ASSERT_LT(offset + 64, bytes.size());
+    for (size_t i = offset; i < offset + 64; ++i) bytes[i] = static_cast<char>(bytes[i] ^ 0xFF);
+    std::ofstream(store + "/data.mdb", std::ios::binary | std::ios::trunc) << bytes;
+    std::filesystem::remove(Path("resumed.glb"));
+    RunResult r = Run("-q solve " + Path("c.glb") + " --resume " + store + " -o " + Path("resumed.glb"));
+    if (r.exit_code == 0) {
+      EXPECT_EQ(ReadFile(Path("resumed.glb")), whole) << "damage at " << offset << " changed the result";
+      ++same;
+    } else {
+      EXPECT_EQ(r.exit_code, 1) << "damage at " << offset << ": " << r.err;
+      EXPECT_NE(r.err.find("hrad: error: store " + store + ": "), std::string::npos) << r.err;
+      ++refused;
+    }
+  }
+  std::ofstream(store + "/data.mdb", std::ios::binary | std::ios::trunc) << good;
+  EXPECT_GT(refused, 0) << "no damage reached the checkpoint: the test does not test";
+  std::printf("%d damaged stores refused, %d resumed to the same result\n", refused, same);
+}
+
+}  // namespace
