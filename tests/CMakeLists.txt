@@ -43,7 +43,7 @@ set_tests_properties(blender_cycles_cornell PROPERTIES LABELS external TIMEOUT 1
 foreach(algorithm shoot hrc)
   add_test(NAME kill_resume_${algorithm}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:hrad> 10 ${algorithm})
-  set_tests_properties(kill_resume_${algorithm} PROPERTIES TIMEOUT 300)
+  set_tests_properties(kill_resume_${algorithm} PROPERTIES TIMEOUT 900)  # sanitizer builds: 200 s and more
   add_test(NAME kill_resume_${algorithm}_20
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:hrad> 20 ${algorithm} 3e-6)
   set_tests_properties(kill_resume_${algorithm}_20 PROPERTIES LABELS slow TIMEOUT 1800)
@@ -51,4 +51,4 @@ endforeach()
 # Under a budget: link branches paged to the same store as the checkpoints.
 add_test(NAME kill_resume_shoot_paged
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:hrad> 10 shoot 2e-5 250KB)
-set_tests_properties(kill_resume_shoot_paged PROPERTIES TIMEOUT 300)
+set_tests_properties(kill_resume_shoot_paged PROPERTIES TIMEOUT 900)
