@@ -26,6 +26,22 @@ struct RunProgress {
   double elapsed_s = 0.0;
 };
 
+// Both solvers (HrcSolver, ShootingSolver) offer the same checkpoint
+// contract:
+//   Status Run(stats, callbacks, Checkpointer*): runs iterations until
+//     converged or the iteration limit from where the solver stands (after
+//     LoadState: where the checkpoint left it), offering the state to the
+//     checkpointer after each; its errors stop the solve (the last
+//     checkpoint stays whole).
+//   Status SaveState(ByteSink&), LoadState(ByteSource&): the whole state
+//     between iterations (solver_state.cpp). LoadState REQUIRES a solver
+//     just constructed with the scene and options of the one that saved it
+//     (the checkpoint's identity says so); on error the solver must not be
+//     used.
+//   Archive(ar): every member that outlives an iteration, listed once for
+//     StateWriter and StateReader (util/state_archive.h).
+//   progress(), set_elapsed_s(): where the run stands; a resumed run's
+//     time so far (the checkpoint's header records it).
 class Checkpointer {
  public:
   virtual ~Checkpointer() = default;

@@ -26,22 +26,14 @@ class HrcSolver {
   // REQUIRES: scene validated; scene and visibility outlive the solver.
   HrcSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options);
 
-  // Runs iterations until converged or the iteration limit, from where
-  // the solver stands (after LoadState: where the checkpoint left it),
-  // offering the state to `checkpointer` after each. Errors: the
-  // checkpointer's (the solve stops; its last checkpoint stays whole).
+  // Run, SaveState, LoadState, Archive, progress, set_elapsed_s: the
+  // checkpoint contract of solver/checkpointer.h.
   Status Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkpointer* checkpointer = nullptr);
-  // The whole state between iterations (solver_state.cpp). LoadState
-  // REQUIRES: a solver just constructed with the scene and options of the
-  // one that saved it; on error the solver must not be used.
   Status SaveState(ByteSink& sink);
   Status LoadState(ByteSource& source);
-  // Lists every member that outlives an iteration, for StateWriter and
-  // StateReader (util/state_archive.h; defined in solver_state.cpp).
   template <class Ar>
   void Archive(Ar& ar);
   const RunProgress& progress() const { return run_; }
-  // A resumed solve's time so far (the checkpoint's header records it).
   void set_elapsed_s(double seconds) { run_.elapsed_s = seconds; }
 
   const Hierarchy& hierarchy() const { return hierarchy_; }

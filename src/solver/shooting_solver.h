@@ -46,19 +46,11 @@ class ShootingSolver {
   // REQUIRES: scene validated; scene and visibility outlive the solver.
   ShootingSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options);
 
-  // Runs iterations until converged or the iteration limit, from where
-  // the solver stands (after LoadState: where the checkpoint left it),
-  // offering the state to `checkpointer` after each. Errors: the
-  // checkpointer's (the solve stops; its last checkpoint stays whole).
+  // Run, SaveState, LoadState, Archive, progress, set_elapsed_s: the
+  // checkpoint contract of solver/checkpointer.h.
   Status Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkpointer* checkpointer = nullptr);
-  // The whole state between iterations (solver_state.cpp). LoadState
-  // REQUIRES: a solver just constructed with the scene and options of the
-  // one that saved it (the checkpoint's identity says so); on error the
-  // solver must not be used.
   Status SaveState(ByteSink& sink);
   Status LoadState(ByteSource& source);
-  // Lists every member that outlives an iteration, for StateWriter and
-  // StateReader (util/state_archive.h; defined in solver_state.cpp).
   template <class Ar>
   void Archive(Ar& ar);
   const RunProgress& progress() const { return run_; }
@@ -66,7 +58,6 @@ class ShootingSolver {
   // transfers are written there and read back instead of evaluated again.
   // `pages` must outlive the solver; null: none.
   void set_pages(TransferPages* pages) { pages_ = pages; }
-  // A resumed solve's time so far (the checkpoint's header records it).
   void set_elapsed_s(double seconds) { run_.elapsed_s = seconds; }
   // One RefineGatherAndPushPull traversal; returns the largest change of a
   // leaf's radiosity (the largest reflected dB, max channel).
