@@ -34,6 +34,9 @@ struct LoadOptions {
   // scene written by hrad (indexed like Scene::positions); every primitive
   // must carry it (FLOAT VEC3, one per POSITION).
   std::vector<glm::vec3>* vertex_radiosity = nullptr;
+  // .glb: the BIN chunk is not loaded whole but read from the file through a
+  // window of this many bytes (raised to 64 if smaller; tests use small ones).
+  size_t glb_window_bytes = size_t{4} << 20;
 };
 
 struct LoadReport {

@@ -2,9 +2,15 @@
 //
 // tinygltf parses the JSON and loads buffers and images; everything read from
 // its Model afterwards is checked here (indices, types, byte ranges), because
-// tinygltf 2.7 leaves most of that to the caller. A .glb's header and chunk
-// table are checked before tinygltf sees the bytes (tinygltf 2.7 accepts a BIN
-// chunk that extends up to 8 bytes past the end of the file).
+// tinygltf 2.7 leaves most of that to the caller. A .glb is opened as a
+// GlbFile (scene/glb_file.h): its container is checked there (tinygltf 2.7
+// accepts a BIN chunk that extends up to 8 bytes past the end of the file),
+// tinygltf gets only the JSON, and accessors of the BIN chunk are read from
+// the file through a bounded window. Geometry is collected in BlockArrays and
+// moved into exactly sized arrays at the end, so the peak memory of a load is
+// about the Scene it returns (doc/gltf.md, "Memory of a load").
+#include <malloc.h>
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -14,6 +20,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <span>
@@ -28,6 +35,8 @@
 #include <glm/gtc/quaternion.hpp>
 
 #include "geometry/polygon.h"
+#include "scene/block_array.h"
+#include "scene/glb_file.h"
 #include "scene/mgf_reader.h"
 #include "util/path.h"
 #include "hrad/scene_io.h"
@@ -39,18 +48,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
-constexpr uint32_t kChunkJson = 0x4E4F534A;
-constexpr uint32_t kChunkBin = 0x004E4942;
-
 std::string Trim(std::string s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
   return s;
-}
-
-uint32_t ReadU32(const unsigned char* p) {
-  return static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 | static_cast<uint32_t>(p[2]) << 16 |
-         static_cast<uint32_t>(p[3]) << 24;
 }
 
 // ---------------------------------------------------------------------------
@@ -76,57 +76,43 @@ Expected<std::vector<unsigned char>> ReadFile(const std::string& path) {
   return bytes;
 }
 
-// The GLB container: header, then chunks of (length, type, data), each
-// 4-byte aligned and inside the file; the first is JSON, a second, if
-// present, BIN.
-Status CheckGlbContainer(const std::string& path, const std::vector<unsigned char>& b) {
-  if (b.size() < 12) return Status::Corrupt(path + ": truncated .glb: " + std::to_string(b.size()) + " bytes, less than its 12-byte header");
-  if (ReadU32(&b[0]) != kGlbMagic) return Status::Corrupt(path + ": not a .glb file (bad magic, expected 'glTF')");
-  const uint32_t version = ReadU32(&b[4]);
-  if (version != 2) return Status::Unsupported(path + ": .glb version " + std::to_string(version) + " (only 2 is supported)");
-  const uint64_t length = ReadU32(&b[8]);
-  if (length > b.size())
-    return Status::Corrupt(path + ": truncated .glb: header says " + std::to_string(length) + " bytes, file has " +
-                           std::to_string(b.size()));
-  if (length < b.size())
-    return Status::Corrupt(path + ": .glb header says " + std::to_string(length) + " bytes, but the file has " +
-                           std::to_string(b.size()) + " (trailing bytes)");
-  uint64_t at = 12;
-  for (int chunk = 0; at < length; ++chunk) {
-    const std::string what = path + ": .glb chunk " + std::to_string(chunk) + " at offset " + std::to_string(at);
-    if (at + 8 > length) return Status::Corrupt(what + ": truncated chunk header");
-    const uint64_t chunk_len = ReadU32(&b[at]);
-    const uint32_t type = ReadU32(&b[at + 4]);
-    if (at + 8 + chunk_len > length)
-      return Status::Corrupt(what + ": chunk length " + std::to_string(chunk_len) + " extends past the end of the file (" +
-                             std::to_string(length) + " bytes)");
-    if (chunk_len % 4 != 0) return Status::Corrupt(what + ": chunk length " + std::to_string(chunk_len) + " is not a multiple of 4");
-    if (chunk == 0 && type != kChunkJson) return Status::Corrupt(what + ": first chunk is not JSON");
-    if (chunk == 0 && chunk_len == 0) return Status::Corrupt(what + ": JSON chunk is empty");
-    if (chunk == 1 && type != kChunkBin) return Status::Corrupt(what + ": second chunk is not BIN");
-    at += 8 + chunk_len;
-  }
-  if (at == 12) return Status::Corrupt(path + ": truncated .glb: no JSON chunk");
-  return Status::Ok();
-}
+// What the Extractor reads: tinygltf's model and, for a .glb, the file whose
+// BIN chunk holds the buffers tinygltf was not given.
+struct Parsed {
+  tinygltf::Model model;
+  std::unique_ptr<GlbFile> glb;
+  std::vector<int64_t> bin_buffer_length;  // per buffer: its length if in the BIN chunk, else -1
+};
 
-Expected<tinygltf::Model> ParseWithTinyGltf(const std::string& path, LoadReport& report) {
+Expected<Parsed> ParseWithTinyGltf(const std::string& path, const LoadOptions& options, LoadReport& report) {
   const bool binary = HasExtension(path, ".glb");
-  auto bytes = ReadFile(path);
-  if (!bytes.ok()) return bytes.status();
-  if (binary) HRAD_RETURN_IF_ERROR(CheckGlbContainer(path, *bytes));
+  Parsed parsed;
+  std::vector<unsigned char> bytes;
+  if (binary) {
+    // Header, chunk table and JSON only; the BIN chunk stays in the file.
+    auto glb = GlbFile::Open(path, options.glb_window_bytes);
+    if (!glb.ok()) return glb.status();
+    parsed.glb = std::move(*glb);
+    auto input = parsed.glb->SplitForTinyGltf();
+    if (!input.ok()) return input.status();
+    bytes = std::move(input->image);
+    if (!input->whole_file) parsed.bin_buffer_length = std::move(input->bin_buffer_length);
+  } else {
+    auto file = ReadFile(path);
+    if (!file.ok()) return file.status();
+    bytes = std::move(*file);
+  }
 
   tinygltf::TinyGLTF loader;
-  tinygltf::Model model;
   std::string err, warn;
   bool ok = false;
   try {
     const std::string base_dir = fs::path(path).parent_path().string();
-    const auto size = static_cast<unsigned int>(bytes->size());
+    const auto size = static_cast<unsigned int>(bytes.size());
     if (binary) {
-      ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes->data(), size, base_dir);
+      ok = loader.LoadBinaryFromMemory(&parsed.model, &err, &warn, bytes.data(), size, base_dir);
     } else {
-      ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes->data()), size,
+      ok = loader.LoadASCIIFromString(&parsed.model, &err, &warn, reinterpret_cast<const char*>(bytes.data()), size,
                                       base_dir);
     }
   } catch (const std::exception& e) {
@@ -136,27 +122,38 @@ Expected<tinygltf::Model> ParseWithTinyGltf(const std::string& path, LoadReport&
   }
   if (!warn.empty()) report.warnings.push_back(path + ": tinygltf: " + Trim(warn));
   if (!ok) return Status::Corrupt(path + ": malformed glTF: tinygltf: " + Trim(err.empty() ? "unknown error" : err));
-  return model;
+  parsed.bin_buffer_length.resize(parsed.model.buffers.size(), -1);
+  return parsed;
 }
 
 // ---------------------------------------------------------------------------
 // Accessors: checked views into buffers.
 
 // A checked view of an accessor's elements: every element lies inside its
-// buffer view and buffer. Elements are read with memcpy (no alignment assumed).
+// buffer view and buffer. Elements come from memory (`base`, a buffer tinygltf
+// loaded) or from the BIN chunk of `glb` at `bin_offset`, through its window;
+// they are read with memcpy (no alignment assumed). After reading from `glb`,
+// check its status().
 struct AccessorView {
   const unsigned char* base = nullptr;
+  GlbFile* glb = nullptr;
+  uint64_t bin_offset = 0;
   size_t stride = 0;
+  size_t element_size = 0;
   size_t count = 0;
   int component_type = 0;
 
+  const unsigned char* Element(size_t i) const {
+    if (glb) return glb->Bin(bin_offset + uint64_t{i} * stride, element_size);
+    return base + i * stride;
+  }
   glm::vec3 Vec3(size_t i) const {
     glm::vec3 v;
-    std::memcpy(&v, base + i * stride, sizeof v);
+    std::memcpy(&v, Element(i), sizeof v);
     return v;
   }
   uint32_t Index(size_t i) const {
-    const unsigned char* p = base + i * stride;
+    const unsigned char* p = Element(i);
     switch (component_type) {
       case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return *p;
       case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
@@ -171,6 +168,14 @@ struct AccessorView {
       }
     }
   }
+};
+
+// The vertex indices of a primitive in order: an index accessor's, or 0, 1,
+// 2, ... without one.
+struct IndexSequence {
+  const AccessorView* view = nullptr;
+  size_t count = 0;
+  uint32_t operator[](size_t i) const { return view ? view->Index(i) : static_cast<uint32_t>(i); }
 };
 
 enum class AccessorRole { kPosition, kIndices, kVec3 };
@@ -218,8 +223,13 @@ std::string Range(uint64_t begin, uint64_t end) { return std::to_string(begin) +
 
 class Extractor {
  public:
-  Extractor(const std::string& path, const tinygltf::Model& model, const LoadOptions& options, LoadReport& report)
-      : path_(path), model_(model), options_(options), report_(report) {}
+  Extractor(const std::string& path, Parsed& parsed, const LoadOptions& options, LoadReport& report)
+      : path_(path),
+        model_(parsed.model),
+        glb_(parsed.glb.get()),
+        bin_buffer_length_(parsed.bin_buffer_length),
+        options_(options),
+        report_(report) {}
 
   Expected<Scene> Run();
 
@@ -233,18 +243,26 @@ class Extractor {
                       std::map<int, uint32_t>& vertex_base);
   Status AddCamera(int node_index, const glm::dmat4& world);
   Expected<AccessorView> Accessor(int index, AccessorRole role, const std::string& role_name) const;
-  Expected<std::vector<std::array<uint32_t, 3>>> Triangles(const tinygltf::Primitive& prim, size_t vertex_count,
-                                                          const std::string& where) const;
-  void AppendPolygons(const std::vector<std::array<uint32_t, 3>>& tris, uint32_t material);
+  Status ReadStatus() const { return glb_ ? glb_->status() : Status::Ok(); }
+  Status CheckIndices(const tinygltf::Primitive& prim, const IndexSequence& idx, size_t vertex_count,
+                      const std::string& where) const;
+  void AppendPolygons(const tinygltf::Primitive& prim, const IndexSequence& idx, uint32_t base, bool flip,
+                      uint32_t material);
   Expected<uint32_t> MaterialIndex(int gltf_material);
   Expected<Material> ConvertMaterial(int index) const;
   Expected<glm::dvec3> TextureAverage(int texture_index, const std::string& where) const;
 
   const std::string& path_;
   const tinygltf::Model& model_;
+  GlbFile* glb_;                                  // null for a .gltf
+  const std::vector<int64_t>& bin_buffer_length_;  // per buffer: length in glb_'s BIN chunk, or -1
   const LoadOptions& options_;
   LoadReport& report_;
-  Scene scene_;
+  Scene scene_;  // materials and cameras; the geometry is collected below
+  BlockArray<glm::vec3> positions_;
+  BlockArray<PolygonIndices> polygons_;
+  BlockArray<uint32_t> polygon_material_;
+  BlockArray<glm::vec3> radiosity_;  // for options_.vertex_radiosity
   std::map<int, uint32_t> material_of_gltf_;  // glTF material (-1: none) -> scene material
   size_t skipped_primitives_ = 0;
   size_t primitives_done_ = 0;
@@ -270,7 +288,7 @@ Expected<AccessorView> Extractor::Accessor(int index, AccessorRole role, const s
                   ", indices must be an UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT SCALAR (bad component type)");
   }
   if (a.sparse.isSparse) return Status::Unsupported(path_ + ": " + what + ": sparse accessors are not supported");
-  if (a.count == 0) return AccessorView{nullptr, element_size, 0, a.componentType};
+  if (a.count == 0) return AccessorView{nullptr, nullptr, 0, element_size, element_size, 0, a.componentType};
 
   // Byte range: accessor inside its buffer view, buffer view inside its buffer.
   if (a.bufferView < 0 || static_cast<size_t>(a.bufferView) >= model_.bufferViews.size())
@@ -280,7 +298,10 @@ Expected<AccessorView> Extractor::Accessor(int index, AccessorRole role, const s
   const std::string view_name = "buffer view " + std::to_string(a.bufferView);
   if (view.buffer < 0 || static_cast<size_t>(view.buffer) >= model_.buffers.size())
     return Fail(what + ": " + view_name + " uses buffer " + std::to_string(view.buffer) + ", which does not exist");
-  const size_t buffer_size = model_.buffers[static_cast<size_t>(view.buffer)].data.size();
+  const size_t buffer_index = static_cast<size_t>(view.buffer);
+  const bool in_bin = buffer_index < bin_buffer_length_.size() && bin_buffer_length_[buffer_index] >= 0;
+  const size_t buffer_size =
+      in_bin ? static_cast<size_t>(bin_buffer_length_[buffer_index]) : model_.buffers[buffer_index].data.size();
   const size_t stride = view.byteStride != 0 ? view.byteStride : element_size;
   if (stride < element_size)
     return Fail(what + ": " + view_name + " byte stride " + std::to_string(stride) + " is less than the element size " +
@@ -299,65 +320,56 @@ Expected<AccessorView> Extractor::Accessor(int index, AccessorRole role, const s
                 std::to_string(static_cast<unsigned long long>(std::min(end, 1.8e19L))) + " exceeds " + view_name +
                 " (length " + std::to_string(view.byteLength) + ")");
   }
-  const unsigned char* base = model_.buffers[static_cast<size_t>(view.buffer)].data.data() + view.byteOffset + a.byteOffset;
-  return AccessorView{base, stride, a.count, a.componentType};
+  const size_t offset = view.byteOffset + a.byteOffset;
+  if (in_bin) return AccessorView{nullptr, glb_, offset, stride, element_size, a.count, a.componentType};
+  return AccessorView{model_.buffers[buffer_index].data.data() + offset, nullptr, 0, stride, element_size, a.count,
+                      a.componentType};
 }
 
-// Triangles of a primitive as vertex indices (checked against vertex_count),
-// from TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN. Strip and fan triangles keep
-// the first triangle's winding; triangles with a repeated index (strip
-// stitching) are dropped.
-Expected<std::vector<std::array<uint32_t, 3>>> Extractor::Triangles(const tinygltf::Primitive& prim,
-                                                                    size_t vertex_count,
-                                                                    const std::string& where) const {
-  std::vector<uint32_t> idx;
-  if (prim.indices >= 0) {
-    auto view = Accessor(prim.indices, AccessorRole::kIndices, "indices of " + where);
-    if (!view.ok()) return view.status();
-    idx.resize(view->count);
-    for (size_t i = 0; i < view->count; ++i) {
-      idx[i] = view->Index(i);
-      if (idx[i] >= vertex_count)
+// Checks a primitive's vertex indices against vertex_count and their number
+// against its mode (TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN), reading them
+// once in order; AppendPolygons reads them again.
+Status Extractor::CheckIndices(const tinygltf::Primitive& prim, const IndexSequence& idx, size_t vertex_count,
+                               const std::string& where) const {
+  if (idx.view) {
+    for (size_t i = 0; i < idx.count; ++i) {
+      const uint32_t v = idx[i];
+      if (v >= vertex_count) {
+        HRAD_RETURN_IF_ERROR(ReadStatus());
         return Fail("accessor " + std::to_string(prim.indices) + " (indices of " + where + "): vertex index " +
-                    std::to_string(idx[i]) + " at position " + std::to_string(i) + " is out of range (POSITION has " +
+                    std::to_string(v) + " at position " + std::to_string(i) + " is out of range (POSITION has " +
                     std::to_string(vertex_count) + " vertices)");
+      }
     }
-  } else {
-    if (vertex_count > std::numeric_limits<uint32_t>::max()) return Fail(where + ": more than 2^32 vertices");
-    idx.resize(vertex_count);
-    for (size_t i = 0; i < vertex_count; ++i) idx[i] = static_cast<uint32_t>(i);
+    HRAD_RETURN_IF_ERROR(ReadStatus());
+  } else if (vertex_count > std::numeric_limits<uint32_t>::max()) {
+    return Fail(where + ": more than 2^32 vertices");
   }
-
-  std::vector<std::array<uint32_t, 3>> tris;
-  const size_t n = idx.size();
   switch (prim.mode) {
     case TINYGLTF_MODE_TRIANGLES:
-      if (n % 3 != 0) return Fail(where + ": TRIANGLES with " + std::to_string(n) + " indices, not a multiple of 3");
-      tris.reserve(n / 3);
-      for (size_t i = 0; i + 2 < n; i += 3) tris.push_back({idx[i], idx[i + 1], idx[i + 2]});
-      return tris;
+      if (idx.count % 3 != 0)
+        return Fail(where + ": TRIANGLES with " + std::to_string(idx.count) + " indices, not a multiple of 3");
+      return Status::Ok();
     case TINYGLTF_MODE_TRIANGLE_STRIP:
-      for (size_t i = 0; i + 2 < n; ++i) {
-        std::array<uint32_t, 3> t = i % 2 == 0 ? std::array{idx[i], idx[i + 1], idx[i + 2]}
-                                               : std::array{idx[i], idx[i + 2], idx[i + 1]};
-        if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) tris.push_back(t);
-      }
-      return tris;
     case TINYGLTF_MODE_TRIANGLE_FAN:
-      for (size_t i = 1; i + 1 < n; ++i) tris.push_back({idx[0], idx[i], idx[i + 1]});
-      return tris;
+      return Status::Ok();
     default:
       return Fail(where + ": unknown primitive mode " + std::to_string(prim.mode));
   }
 }
 
-// Appends triangles, merging a consecutive pair into one quad where they share
-// an edge (in opposite directions, so the winding agrees) and the four corners
-// form a planar convex quad. A writer's quad (v0 v1 v2), (v0 v2 v3) comes back
-// as (v0 v1 v2 v3).
-void Extractor::AppendPolygons(const std::vector<std::array<uint32_t, 3>>& tris, uint32_t material) {
-  const auto& pos = scene_.positions;
-  auto merge = [&](const std::array<uint32_t, 3>& t1, const std::array<uint32_t, 3>& t2) -> std::optional<PolygonIndices> {
+// Appends a checked primitive's triangles (vertex indices offset by `base`,
+// winding reversed if `flip`), each index read once, in order. Strip and fan
+// triangles keep the first triangle's winding; strip triangles with a
+// repeated index (stitching) are dropped. A consecutive pair of triangles is
+// merged into one quad where they share an edge (in opposite directions, so
+// the winding agrees) and the four corners form a planar convex quad: a
+// writer's quad (v0 v1 v2), (v0 v2 v3) comes back as (v0 v1 v2 v3).
+void Extractor::AppendPolygons(const tinygltf::Primitive& prim, const IndexSequence& idx, uint32_t base, bool flip,
+                               uint32_t material) {
+  using Tri = std::array<uint32_t, 3>;
+  const auto& pos = positions_;
+  auto merge = [&](const Tri& t1, const Tri& t2) -> std::optional<PolygonIndices> {
     for (int e = 0; e < 3; ++e) {
       // t1 rotated to (p q r): its edge r -> p is the candidate shared edge.
       const uint32_t r = t1[static_cast<size_t>(e)], p = t1[static_cast<size_t>((e + 1) % 3)],
@@ -373,17 +385,51 @@ void Extractor::AppendPolygons(const std::vector<std::array<uint32_t, 3>>& tris,
     }
     return std::nullopt;
   };
-  for (size_t i = 0; i < tris.size(); ++i) {
-    if (options_.merge_quads && i + 1 < tris.size()) {
-      if (auto quad = merge(tris[i], tris[i + 1])) {
-        scene_.AddQuad((*quad)[0], (*quad)[1], (*quad)[2], (*quad)[3], material);
-        ++report_.merged_quads;
-        ++i;
-        continue;
-      }
+  auto add = [&](const PolygonIndices& poly) {
+    polygons_.push_back(poly);
+    polygon_material_.push_back(material);
+  };
+  // One triangle of the primitive; the previous one waits for a merge.
+  std::optional<Tri> pending;
+  auto emit = [&](Tri t) {
+    for (auto& v : t) v += base;
+    if (flip) std::swap(t[1], t[2]);
+    if (!options_.merge_quads) return add({t[0], t[1], t[2], t[2]});
+    if (!pending) {
+      pending = t;
+      return;
     }
-    scene_.AddTriangle(tris[i][0], tris[i][1], tris[i][2], material);
+    if (auto quad = merge(*pending, t)) {
+      add(*quad);
+      ++report_.merged_quads;
+      pending.reset();
+      return;
+    }
+    add({(*pending)[0], (*pending)[1], (*pending)[2], (*pending)[2]});
+    pending = t;
+  };
+  const size_t n = idx.count;
+  if (prim.mode == TINYGLTF_MODE_TRIANGLES) {
+    for (size_t i = 0; i + 2 < n; i += 3) {
+      const uint32_t a = idx[i], b = idx[i + 1], c = idx[i + 2];
+      emit({a, b, c});
+    }
+  } else if (n >= 3) {
+    uint32_t first = idx[0], prev = idx[1];
+    for (size_t i = 2; i < n; ++i) {
+      const uint32_t next = idx[i];
+      if (prim.mode == TINYGLTF_MODE_TRIANGLE_FAN) {
+        emit({first, prev, next});
+      } else {
+        // Strip triangle i - 2 is (first, prev, next), odd ones reversed.
+        const Tri t = (i - 2) % 2 == 0 ? Tri{first, prev, next} : Tri{first, next, prev};
+        if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) emit(t);
+        first = prev;
+      }
+      prev = next;
+    }
   }
+  if (pending) add({(*pending)[0], (*pending)[1], (*pending)[2], (*pending)[2]});
 }
 
 // sRGB transfer function, decoded (IEC 61966-2-1).
@@ -489,18 +535,25 @@ Status Extractor::AddPrimitive(int mesh_index, int prim_index, const glm::dmat4&
   if (pos_it == prim.attributes.end()) return Fail(where + ": has no POSITION attribute");
   auto positions = Accessor(pos_it->second, AccessorRole::kPosition, "POSITION of " + where);
   if (!positions.ok()) return positions.status();
-  auto tris = Triangles(prim, positions->count, where);
-  if (!tris.ok()) return tris.status();
+  std::optional<AccessorView> indices;
+  if (prim.indices >= 0) {
+    auto view = Accessor(prim.indices, AccessorRole::kIndices, "indices of " + where);
+    if (!view.ok()) return view.status();
+    indices = *view;
+  }
+  const IndexSequence idx{indices ? &*indices : nullptr, indices ? indices->count : positions->count};
+  HRAD_RETURN_IF_ERROR(CheckIndices(prim, idx, positions->count, where));
   auto material = MaterialIndex(prim.material);
   if (!material.ok()) return material.status();
 
   // Vertices of one POSITION accessor are transformed and added once per node.
-  auto [base_it, fresh] = vertex_base.emplace(pos_it->second, static_cast<uint32_t>(scene_.positions.size()));
+  auto [base_it, fresh] = vertex_base.emplace(pos_it->second, static_cast<uint32_t>(positions_.size()));
   if (fresh) {
-    if (scene_.positions.size() + positions->count > std::numeric_limits<uint32_t>::max())
+    if (positions_.size() + positions->count > std::numeric_limits<uint32_t>::max())
       return Fail("more than 2^32 vertices in the scene");
     for (size_t i = 0; i < positions->count; ++i)
-      scene_.positions.push_back(glm::vec3(world * glm::dvec4(glm::dvec3(positions->Vec3(i)), 1.0)));
+      positions_.push_back(glm::vec3(world * glm::dvec4(glm::dvec3(positions->Vec3(i)), 1.0)));
+    HRAD_RETURN_IF_ERROR(ReadStatus());
     if (options_.vertex_radiosity) {
       auto rad_it = prim.attributes.find("_RADIOSITY");
       if (rad_it == prim.attributes.end()) return Fail(where + ": has no _RADIOSITY attribute (not a lit scene)");
@@ -511,20 +564,19 @@ Status Extractor::AddPrimitive(int mesh_index, int prim_index, const glm::dmat4&
                     std::to_string(positions->count));
       for (size_t i = 0; i < radiosity->count; ++i) {
         const glm::vec3 b = radiosity->Vec3(i);
-        if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.z))
+        if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.z)) {
+          HRAD_RETURN_IF_ERROR(ReadStatus());
           return Fail(where + ": _RADIOSITY entry " + std::to_string(i) + " is not finite");
-        options_.vertex_radiosity->push_back(b);
+        }
+        radiosity_.push_back(b);
       }
+      HRAD_RETURN_IF_ERROR(ReadStatus());
     }
   }
-  const uint32_t base = base_it->second;
   // A mirroring transform turns front faces into back faces: flip the winding.
   const bool flip = glm::determinant(glm::dmat3(world)) < 0.0;
-  for (auto& t : *tris) {
-    for (auto& v : t) v += base;
-    if (flip) std::swap(t[1], t[2]);
-  }
-  AppendPolygons(*tris, *material);
+  AppendPolygons(prim, idx, base_it->second, flip, *material);
+  HRAD_RETURN_IF_ERROR(ReadStatus());
   ReportProgress(options_.progress, ++primitives_done_);
   return Status::Ok();
 }
@@ -653,14 +705,18 @@ Expected<Scene> Extractor::Run() {
   auto roots = RootNodes();
   if (!roots.ok()) return roots.status();
   HRAD_RETURN_IF_ERROR(VisitNodes(*roots));
+  // Into exactly sized arrays, block by block: the peak is the Scene plus a block.
+  positions_.MoveTo(scene_.positions);
+  polygons_.MoveTo(scene_.polygons);
+  polygon_material_.MoveTo(scene_.polygon_material);
+  if (options_.vertex_radiosity) radiosity_.MoveTo(*options_.vertex_radiosity);
   if (skipped_primitives_ > 0)
     report_.warnings.push_back(path_ + ": skipped " + std::to_string(skipped_primitives_) +
                                " primitive(s) of mode POINTS or LINES (not surfaces)");
   ValidationReport validation;
   HRAD_RETURN_IF_ERROR(ValidateScene(scene_, path_, &validation));
   report_.warnings.insert(report_.warnings.end(), validation.warnings.begin(), validation.warnings.end());
-  // The arrays grew by doubling: give back the slack, which is up to half
-  // of the loaded scene's memory.
+  // Exact already, unless ValidateScene dropped or split polygons.
   scene_.positions.shrink_to_fit();
   scene_.polygons.shrink_to_fit();
   scene_.polygon_material.shrink_to_fit();
@@ -688,9 +744,14 @@ Expected<Scene> LoadScene(const std::string& path, const LoadOptions& options, L
   }
   if (!HasExtension(path, ".glb") && !HasExtension(path, ".gltf"))
     return Status::InvalidInput(path + ": unknown extension (expected .glb, .gltf or .mgf)");
-  auto model = ParseWithTinyGltf(path, rep);
-  if (!model.ok()) return model.status();
-  return Extractor(path, *model, options, rep).Run();
+  auto parsed = ParseWithTinyGltf(path, options, rep);
+  if (!parsed.ok()) return parsed.status();
+#ifdef __GLIBC__
+  // The JSON documents parsed above are freed, but glibc keeps their pages
+  // in its heap, resident, while the geometry is built in mapped blocks.
+  malloc_trim(0);
+#endif
+  return Extractor(path, *parsed, options, rep).Run();
 }
 
 }  // namespace hrad

@@ -122,6 +122,33 @@ inline MiniModel MakeMiniModel(const std::string& name) {
   return m;
 }
 
+// A .glb of `j` (its JSON chunk padded with spaces) and, if `bin` is not
+// empty, a BIN chunk of `bin` padded with zeros to a multiple of 4.
+inline Bytes MakeGlb(const json& j, Bytes bin) {
+  std::string text = j.dump();
+  text.resize((text.size() + 3) / 4 * 4, ' ');
+  bin.resize((bin.size() + 3) / 4 * 4, 0);
+  Bytes b;
+  Append(b, uint32_t{0x46546C67});
+  Append(b, uint32_t{2});
+  Append(b, static_cast<uint32_t>(12 + 8 + text.size() + (bin.empty() ? 0 : 8 + bin.size())));
+  Append(b, static_cast<uint32_t>(text.size()));
+  Append(b, uint32_t{0x4E4F534A});
+  b.insert(b.end(), text.begin(), text.end());
+  if (!bin.empty()) {
+    Append(b, static_cast<uint32_t>(bin.size()));
+    Append(b, uint32_t{0x004E4942});
+    b.insert(b.end(), bin.begin(), bin.end());
+  }
+  return b;
+}
+
+// The MiniModel as a .glb: buffer 0 is the BIN chunk (no uri).
+inline Bytes MiniGlb(MiniModel m) {
+  m.j["buffers"][0].erase("uri");
+  return MakeGlb(m.j, m.bin);
+}
+
 // Overwrites the 4 bytes at `offset` with `v`.
 inline void Poke(Bytes& b, size_t offset, uint32_t v) { std::memcpy(&b[offset], &v, 4); }
 inline void PokeFloat(Bytes& b, size_t offset, float v) { std::memcpy(&b[offset], &v, 4); }

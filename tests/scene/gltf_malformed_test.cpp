@@ -108,6 +108,55 @@ TEST_F(GltfMalformedTest, GlbWithEmptyEmbeddedBuffer) {
   EXPECT_TRUE(LoadFailsWith(WriteGlb("zero.glb", b), "malformed glTF"));
 }
 
+// The BIN chunk is read from the file, not through tinygltf: the same
+// checks hold for it.
+TEST_F(GltfMalformedTest, GlbBufferLongerThanItsBinChunk) {
+  MiniModel m = MakeMiniModel("case");
+  m.j["buffers"][0]["byteLength"] = 96;  // the BIN chunk holds 72
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("short.glb", MiniGlb(m)), "byteLength 96 exceeds the BIN chunk (72 bytes)"));
+}
+
+TEST_F(GltfMalformedTest, GlbBinChunkTruncatedBelowItsBufferViews) {
+  MiniModel m = MakeMiniModel("case");
+  m.bin.resize(48);  // the indices' view (48..72) is gone
+  m.j["buffers"][0]["byteLength"] = 48;
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("cut.glb", MiniGlb(m)), "buffer view 1 byte range 48..72 exceeds buffer 0 (length 48)"));
+}
+
+TEST_F(GltfMalformedTest, GlbAccessorPastTheBinChunk) {
+  MiniModel m = MakeMiniModel("case");
+  m.j["bufferViews"][1]["byteLength"] = 240;
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("past.glb", MiniGlb(m)), "buffer view 1 byte range 48..288 exceeds buffer 0 (length 72)"));
+  m = MakeMiniModel("case");
+  m.j["accessors"][1]["count"] = std::numeric_limits<int64_t>::max();
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("huge.glb", MiniGlb(m)), "exceeds buffer view 1"));
+}
+
+TEST_F(GltfMalformedTest, GlbIndexOutOfRangeAndNanInTheBinChunk) {
+  MiniModel m = MakeMiniModel("case");
+  Poke(m.bin, 48 + 5 * 4, 9);
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("index.glb", MiniGlb(m)), "vertex index 9 at position 5 is out of range"));
+  m = MakeMiniModel("case");
+  PokeFloat(m.bin, 4 * 4, std::numeric_limits<float>::infinity());
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("nan.glb", MiniGlb(m)), "has a non-finite coordinate"));
+}
+
+TEST_F(GltfMalformedTest, GlbBufferWithoutUriAndNoBinChunk) {
+  MiniModel m = MakeMiniModel("case");
+  m.j["buffers"][0].erase("uri");
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("nobin.glb", MakeGlb(m.j, {})), "malformed glTF"));
+}
+
+TEST_F(GltfMalformedTest, GlbEmptyBinChunk) {
+  MiniModel m = MakeMiniModel("case");
+  m.j["buffers"][0].erase("uri");
+  Bytes b = MakeGlb(m.j, {});
+  Append(b, uint32_t{0});
+  Append(b, uint32_t{0x004E4942});
+  Poke(b, 8, static_cast<uint32_t>(b.size()));
+  EXPECT_TRUE(LoadFailsWith(WriteGlb("empty_bin.glb", b), "BIN chunk is empty"));
+}
+
 TEST_F(GltfMalformedTest, BadJson) {
   Write("bad.gltf", std::string(R"({"asset": {"version": "2.0"}, "nodes": [)"));
   EXPECT_TRUE(LoadFailsWith(Path("bad.gltf"), "malformed glTF: tinygltf:"));

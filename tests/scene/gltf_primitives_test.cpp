@@ -264,6 +264,26 @@ TEST_F(GltfPrimitivesTest, TextureAverageIsLinearTimesFactor) {
   EXPECT_NEAR(r.z, 0.8 * 0.5, 1e-4);
 }
 
+// tinygltf decodes an image in a buffer view of the BIN chunk from its copy
+// of the buffer, so such a .glb is loaded whole, as before.
+TEST_F(GltfPrimitivesTest, GlbWithAnImageInItsBinChunk) {
+  MiniModel m = MakeMiniModel("case");
+  const Bytes bmp = Bmp2x1({255, 188, 0}, {0, 188, 255});
+  m.bin.insert(m.bin.end(), bmp.begin(), bmp.end());
+  m.j["buffers"][0]["byteLength"] = m.bin.size();
+  m.j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 72}, {"byteLength", bmp.size()}});
+  m.j["images"] = json::array({{{"bufferView", 2}, {"mimeType", "image/bmp"}}});
+  m.j["textures"] = json::array({{{"source", 0}}});
+  m.j["materials"][0]["pbrMetallicRoughness"] = {{"baseColorFactor", {0.8, 0.8, 0.8, 1.0}},
+                                                {"baseColorTexture", {{"index", 0}}}};
+  Write("tex.glb", MiniGlb(m));
+  auto s = LoadScene(Path("tex.glb"));
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->polygon_count(), 1u);
+  EXPECT_NEAR(s->materials[0].reflectance.x, 0.8 * 0.5, 1e-4);
+  EXPECT_NEAR(s->materials[0].reflectance.y, 0.8 * 0.50289, 1e-4);
+}
+
 TEST_F(GltfPrimitivesTest, TextureWithoutImageIsAnError) {
   MiniModel m = MakeMiniModel("case");
   m.j["textures"] = json::array({json::object()});

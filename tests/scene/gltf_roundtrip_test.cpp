@@ -7,7 +7,10 @@
 #include <glm/geometric.hpp>
 
 #include "gltf_fixture.h"
+#include "scene/glb_file.h"
 #include "scene/gltf_stream_writer.h"
+#include "scene/procedural.h"
+#include "scene/scene_sink.h"
 
 namespace hrad::gltf_test {
 namespace {
@@ -103,6 +106,126 @@ TEST_P(GltfRoundTripTest, SavingTwiceGivesTheSameBytes) {
   ASSERT_TRUE(SaveScene(TestScene(), Path(name)).ok());
   EXPECT_EQ(Read(name), first);
   EXPECT_FALSE(first.empty());
+}
+
+// A .glb's BIN chunk is read from the file through a window of
+// LoadOptions::glb_window_bytes; whatever its size, the scene is the one the
+// whole buffer in memory gives (a .gltf of the same JSON and bytes, which
+// tinygltf loads whole, as it loaded every .glb before).
+class GlbWindowTest : public GltfTest {
+ protected:
+  // A hall of a few thousand polygons in several chunks, as h.glb, and the
+  // same file split into h.gltf + h.bin.
+  void SetUp() override {
+    GltfTest::SetUp();
+    SceneCollector collector;
+    HallParams params;
+    params.rooms_x = 2;
+    params.rooms_z = 1;
+    ASSERT_TRUE(GenerateHall(params, collector).ok());
+    ASSERT_TRUE(SaveScene(collector.scene(), Path("h.glb")).ok());
+    const Bytes glb = Read("h.glb");
+    uint32_t json_length, bin_length;
+    std::memcpy(&json_length, &glb[12], 4);
+    std::memcpy(&bin_length, &glb[20 + json_length], 4);
+    json j = json::parse(glb.begin() + 20, glb.begin() + 20 + json_length);
+    ASSERT_EQ(j["buffers"].size(), 1u);
+    j["buffers"][0]["uri"] = "h.bin";
+    WriteGltf("h", j, Bytes(glb.begin() + 28 + json_length, glb.begin() + 28 + json_length + bin_length));
+  }
+
+  static void ExpectSameScene(const Scene& a, const Scene& b) {
+    EXPECT_EQ(a.positions, b.positions);
+    EXPECT_EQ(a.polygons, b.polygons);
+    EXPECT_EQ(a.polygon_material, b.polygon_material);
+    ASSERT_EQ(a.materials.size(), b.materials.size());
+    for (size_t i = 0; i < a.materials.size(); ++i) {
+      EXPECT_EQ(a.materials[i].name, b.materials[i].name);
+      EXPECT_EQ(a.materials[i].reflectance, b.materials[i].reflectance);
+      EXPECT_EQ(a.materials[i].emission, b.materials[i].emission);
+    }
+    ASSERT_EQ(a.cameras.size(), b.cameras.size());
+    for (size_t i = 0; i < a.cameras.size(); ++i) {
+      EXPECT_EQ(a.cameras[i].eye, b.cameras[i].eye);
+      EXPECT_EQ(a.cameras[i].target, b.cameras[i].target);
+      EXPECT_EQ(a.cameras[i].up, b.cameras[i].up);
+      EXPECT_EQ(a.cameras[i].yfov, b.cameras[i].yfov);
+    }
+  }
+};
+
+TEST_F(GlbWindowTest, AnyWindowGivesTheSceneOfTheWholeBuffer) {
+  LoadReport whole_report;
+  auto whole = LoadScene(Path("h.gltf"), {}, &whole_report);
+  ASSERT_TRUE(whole.ok()) << whole.status().message();
+  EXPECT_GT(whole->polygon_count(), 1000u);
+  // 0 is raised to the smallest window; 100 and 4100 are not multiples of
+  // any element size, so elements start anywhere in a block.
+  for (size_t window : {size_t{0}, size_t{100}, size_t{4100}, size_t{4} << 20}) {
+    SCOPED_TRACE(window);
+    LoadOptions options;
+    options.glb_window_bytes = window;
+    LoadReport report;
+    auto streamed = LoadScene(Path("h.glb"), options, &report);
+    ASSERT_TRUE(streamed.ok()) << streamed.status().message();
+    ExpectSameScene(*streamed, *whole);
+    EXPECT_EQ(report.merged_quads, whole_report.merged_quads);
+    EXPECT_EQ(report.warnings, std::vector<std::string>{});
+  }
+}
+
+TEST_F(GlbWindowTest, VertexRadiosityOfALitGlbIsReadThroughTheWindow) {
+  Scene s;
+  const uint32_t m = s.AddMaterial({"grey", glm::vec3(0.5f), glm::vec3(0.f)});
+  ChunkAttributes attributes;
+  for (int i = 0; i < 40; ++i) {
+    const float x = static_cast<float>(i);
+    s.AddQuad(s.AddVertex({x, 0, 0}), s.AddVertex({x + 1, 0, 0}), s.AddVertex({x + 1, 1, 0}), s.AddVertex({x, 1, 0}), m);
+    for (int k = 0; k < 4; ++k) attributes.radiosity.push_back({x, static_cast<float>(k), 0.5f});
+  }
+  auto writer = GltfStreamWriter::Create(Path("lit.glb"));
+  ASSERT_TRUE(writer.ok()) << writer.status().message();
+  ASSERT_TRUE((*writer)->AddChunk("strip", s, attributes).ok());
+  ASSERT_TRUE((*writer)->Finish().ok());
+  std::vector<glm::vec3> radiosity;
+  LoadOptions options;
+  options.vertex_radiosity = &radiosity;
+  options.glb_window_bytes = 100;
+  auto lit = LoadScene(Path("lit.glb"), options);
+  ASSERT_TRUE(lit.ok()) << lit.status().message();
+  EXPECT_EQ(lit->polygon_count(), 40u);
+  EXPECT_EQ(radiosity, attributes.radiosity);
+  EXPECT_EQ(radiosity.capacity(), radiosity.size());
+}
+
+// GlbFile itself: the BIN chunk read element by element through a small
+// window is the file's bytes, refilled once per window's worth.
+TEST_F(GlbWindowTest, BinReadsAcrossBlockBoundariesAreTheFilesBytes) {
+  const Bytes glb = Read("h.glb");
+  auto file = GlbFile::Open(Path("h.glb"), 100);
+  ASSERT_TRUE(file.ok()) << file.status().message();
+  GlbFile& f = **file;
+  ASSERT_TRUE(f.has_bin());
+  const size_t bin_at = glb.size() - f.bin_length();
+  EXPECT_EQ(f.json().size() + 28, bin_at);
+  const size_t refills_before = f.refills();
+  for (uint64_t at = 0; at + 12 <= f.bin_length(); at += 12)
+    ASSERT_EQ(std::memcmp(f.Bin(at, 12), &glb[bin_at + at], 12), 0) << at;
+  EXPECT_TRUE(f.status().ok());
+  // Each refill starts at the element that did not fit: 100 bytes hold 8 elements.
+  EXPECT_EQ(f.refills() - refills_before, (f.bin_length() / 12 + 7) / 8);
+}
+
+TEST_F(GlbWindowTest, FileCutShortAfterOpeningIsAReadError) {
+  auto file = GlbFile::Open(Path("h.glb"), 100);
+  ASSERT_TRUE(file.ok()) << file.status().message();
+  const uint64_t bin_length = (*file)->bin_length();
+  std::filesystem::resize_file(Path("h.glb"), std::filesystem::file_size(Path("h.glb")) - bin_length / 2);
+  const unsigned char* p = (*file)->Bin(bin_length - 12, 12);
+  EXPECT_EQ(std::count(p, p + 12, 0), 12);  // zeros, never garbage
+  ASSERT_FALSE((*file)->status().ok());
+  EXPECT_EQ((*file)->status().message().rfind(Path("h.glb"), 0), 0u) << (*file)->status().message();
+  EXPECT_NE((*file)->status().message().find("read failed"), std::string::npos) << (*file)->status().message();
 }
 
 INSTANTIATE_TEST_SUITE_P(Formats, GltfRoundTripTest, ::testing::Values(".glb", ".gltf"),
