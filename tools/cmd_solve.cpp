@@ -81,6 +81,10 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["paged_branch_hits"] = s.paged_branch_hits;
   j["paged_transfers_read"] = s.paged_transfers_read;
   j["paged_branches_written"] = s.paged_branches_written;
+  j["paged_textures"] = s.paged_textures;
+  j["texture_resident_peak_bytes"] = s.texture_resident_peak_bytes;
+  j["texture_chunks_read"] = s.texture_chunks_read;
+  j["texture_chunks_written"] = s.texture_chunks_written;
   return j;
 }
 
@@ -326,6 +330,9 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
                 "shoot --memory: page the transfers of link branches that leave memory to a store and read them "
                 "back instead of evaluating them again: the same radiosity, fewer rays, slower today "
                 "(doc/storage.md)");
+  sub->add_flag("--no-page-textures", [args](int64_t) { args->options.page_textures = false; },
+                "shoot --memory: keep every polygon's radiosity texture in memory (and in the budget) instead of "
+                "paging chunks of them to a store (doc/storage.md, \"Radiosity textures\")");
   sub->add_flag("--keep-subdivision", [args](int64_t) { args->options.texture_replacement = false; },
                 "shoot: keep polygons' subdivision instead of replacing it by radiosity textures");
   sub->add_option("--view", args->view,

@@ -69,6 +69,20 @@ struct SolverOptions {
   // link each, at random places of the store: doc/storage.md, "Link
   // branches"). Off until pages are made large enough to pay.
   bool page_branches = false;
+  // Shooting under a budget: the radiosity textures out of core
+  // (doc/storage.md, "Radiosity textures"). They are kept in chunks of
+  // 1,024 polygons; the roots' unshot radiosity (24 bytes a polygon, read
+  // wherever an emitter's receivers are) stays in memory, and of the rest
+  // (20 bytes a polygon and every subdivision node's 44) only the chunks
+  // that fit in the textures' quarter of the budget (at least 8 chunks'
+  // roots): the others wait in a page store (beside the run's --store, or
+  // a temporary one) until the traversal needs them again. The budget then
+  // counts that quarter instead of every texture, so it holds more links.
+  // Used where it counts less than all of them in memory and the scene has
+  // more than 8 chunks. Paging itself never changes the radiosity (chunks
+  // are copied bit for bit); counting the textures so does (off: all of
+  // them in memory and in the budget).
+  bool page_textures = true;
   // Shooting only: replace a polygon's subdivision by its radiosity texture
   // once no link refers to it (off: the subdivision stays, for tests).
   bool texture_replacement = true;
@@ -152,6 +166,12 @@ struct SolveStats {
   // pages written, and the store failure that stopped paging ("": none).
   uint64_t paged_branch_lookups = 0, paged_branch_hits = 0;
   uint64_t paged_transfers_read = 0, paged_branches_written = 0;
+  // Radiosity textures out of core (SolverOptions::page_textures): whether
+  // they were paged, the most of them in memory (bytes), and the chunks
+  // read back from and written to the store.
+  bool paged_textures = false;
+  uint64_t texture_resident_peak_bytes = 0;
+  uint64_t texture_chunks_read = 0, texture_chunks_written = 0;
   std::string paging_failure;
 };
 

@@ -1,80 +1,214 @@
 #include "hierarchy/radiosity_texture.h"
 
+#include <algorithm>
+
 #include "util/check.h"
 #include "util/pool_growth.h"
+#include "util/state_archive.h"
 
 namespace hrad {
 
-RadiosityTextures::RadiosityTextures(const Hierarchy& hierarchy) {
-  const Scene& scene = hierarchy.scene();
-  const size_t n = scene.polygon_count();
-  first_child_.assign(n, kNone);
-  area_.resize(n);
-  radiosity_.resize(n);
-  for (uint32_t p = 0; p < n; ++p) {
-    area_[p] = hierarchy.Area(p);
-    radiosity_[p] = scene.MaterialOf(p).emission;
+RadiosityTextures::RadiosityTextures(const Hierarchy& hierarchy) : hierarchy_(&hierarchy) {
+  const size_t n = hierarchy.scene().polygon_count();
+  chunks_.resize((n + kPolygonsPerChunk - 1) / kPolygonsPerChunk);
+  for (uint32_t i = 0; i < chunks_.size(); ++i) {
+    chunks_[i].roots = PolygonsIn(i);
+    pristine_bytes_ += PristineBytes(i);
   }
-  unshot_ = radiosity_;
-  next_unshot_.assign(n, glm::vec3(0.f));
+  // As built, before any swap: U = B = emission, U' = 0 (the swaps since
+  // are the parity, the same for every chunk).
+  root_unshot_[0].resize(n);
+  for (uint32_t p = 0; p < n; ++p) root_unshot_[0][p] = hierarchy.scene().MaterialOf(p).emission;
+  root_unshot_[1].assign(n, glm::vec3(0.f));
 }
 
-uint32_t RadiosityTextures::Split(uint32_t node, const std::array<float, 4>& areas) {
-  HRAD_CHECK(IsLeaf(node));
-  const glm::vec3 b = radiosity_[node], u = unshot_[node], nu = next_unshot_[node];
-  if (!free_blocks_.empty()) {
-    const uint32_t first = free_blocks_.back();
-    free_blocks_.pop_back();
-    for (uint32_t k = 0; k < 4; ++k) {
-      first_child_[first + k] = kNone;
-      area_[first + k] = areas[k];
-      radiosity_[first + k] = b, unshot_[first + k] = u, next_unshot_[first + k] = nu;
-    }
-    first_child_[node] = first;
-    return first;
+uint32_t RadiosityTextures::PolygonsIn(uint32_t chunk) const {
+  const uint32_t first = chunk * kPolygonsPerChunk;
+  return std::min<uint32_t>(kPolygonsPerChunk, static_cast<uint32_t>(hierarchy_->scene().polygon_count()) - first);
+}
+
+void RadiosityTextures::MakePristine(uint32_t chunk, Chunk& c) const {
+  const Scene& scene = hierarchy_->scene();
+  const uint32_t first = chunk * kPolygonsPerChunk;
+  const uint32_t n = PolygonsIn(chunk);
+  c.first_child.assign(n, kNone);
+  c.area.resize(n);
+  c.radiosity.resize(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    c.area[c.Ix(i)] = hierarchy_->Area(first + i);
+    c.radiosity[c.Ix(i)] = scene.MaterialOf(first + i).emission;
   }
-  const auto first = static_cast<uint32_t>(first_child_.size());
+  c.unshot[0].clear();
+  c.unshot[1].clear();
+  c.free_blocks.clear();
+  c.nodes_in_use = n;
+}
+
+void RadiosityTextures::Decode(uint32_t chunk, std::span<const uint8_t> bytes, Chunk& c) const {
+  MemoryBytes source(std::vector<uint8_t>(bytes.begin(), bytes.end()));
+  StateReader reader(source, 8 * bytes.size() + (uint64_t{1} << 20));
+  uint32_t id = 0;
+  reader(id);
+  if (reader.status().ok() && id != chunk) reader.Fail("the page holds chunk " + std::to_string(id));
+  c.ArchiveArrays(reader);
+  if (reader.status().ok() && source.remaining() != 0) reader.Fail("bytes left after the arrays");
+  if (reader.status().ok()) c.nodes_in_use = NodesInUse(chunk, c);
+  if (!reader.status().ok())
+    throw TextureBackingError("radiosity texture chunk " + std::to_string(chunk) + ": " + reader.status().message());
+}
+
+RadiosityTextures::Chunk& RadiosityTextures::Use(uint32_t chunk) const {
+  Chunk& c = chunks_[chunk];
+  if (c.state != State::kResident) {
+    if (c.state == State::kPristine) {
+      MakePristine(chunk, c);
+      pristine_bytes_ -= PristineBytes(chunk);
+      c.dirty = true;
+    } else {
+      HRAD_CHECK(backing_ != nullptr);
+      backing_->Read(chunk, scratch_);
+      Decode(chunk, scratch_, c);
+      c.dirty = false;  // the stored copy is the same
+      ++chunks_loaded_;
+    }
+    c.state = State::kResident;
+    resident_bytes_ += c.ArrayBytes();
+    c.last_use = ++clock_;
+    if (backing_ && balancing_) backing_->Balance(chunk);
+    return c;
+  }
+  c.last_use = ++clock_;
+  return c;
+}
+
+size_t RadiosityTextures::node_count() const {
+  size_t n = 0;
+  for (const Chunk& c : chunks_) n += c.state == State::kPristine ? 0 : c.nodes_in_use;
+  // Pristine chunks hold their roots alone.
+  for (uint32_t i = 0; i < chunks_.size(); ++i)
+    if (chunks_[i].state == State::kPristine) n += PolygonsIn(i);
+  return n;
+}
+
+uint32_t RadiosityTextures::Split(TexelId t, const std::array<float, 4>& areas) {
+  Chunk& c = Change(t.chunk);
+  HRAD_CHECK(c.first_child[c.Ix(t.node)] == kNone);
+  const uint32_t node = t.node;
+  const size_t before = c.ArrayBytes();
+  const glm::vec3 b = c.radiosity[c.Ix(node)];
+  const glm::vec3 u0 = node < kPolygonsPerChunk ? root_unshot_[0][PolygonOf(t)] : c.unshot[0][node - kPolygonsPerChunk];
+  const glm::vec3 u1 = node < kPolygonsPerChunk ? root_unshot_[1][PolygonOf(t)] : c.unshot[1][node - kPolygonsPerChunk];
+  c.nodes_in_use += 4;
+  if (!c.free_blocks.empty()) {
+    const uint32_t first = c.free_blocks.back();
+    c.free_blocks.pop_back();
+    for (uint32_t k = 0; k < 4; ++k) {
+      c.first_child[c.Ix(first + k)] = kNone;
+      c.area[c.Ix(first + k)] = areas[k];
+      c.radiosity[c.Ix(first + k)] = b;
+      c.unshot[0][first + k - kPolygonsPerChunk] = u0, c.unshot[1][first + k - kPolygonsPerChunk] = u1;
+    }
+    c.first_child[c.Ix(node)] = first;
+    return first;  // no capacity changed
+  }
+  const uint32_t first = c.NextId();
   // Grow by an eighth, not by doubling (capacities are what a budget holds).
-  if (first + 4 > first_child_.capacity()) {
-    const size_t cap = GrownCapacity(first_child_.capacity());
-    first_child_.reserve(cap), area_.reserve(cap);
-    radiosity_.reserve(cap), unshot_.reserve(cap), next_unshot_.reserve(cap);
+  if (c.first_child.size() + 4 > c.first_child.capacity()) {
+    const size_t cap = GrownCapacity(c.first_child.capacity());
+    c.first_child.reserve(cap), c.area.reserve(cap);
+    c.radiosity.reserve(cap), c.unshot[0].reserve(cap - c.roots), c.unshot[1].reserve(cap - c.roots);
   }
   for (uint32_t k = 0; k < 4; ++k) {
-    first_child_.push_back(kNone);
-    area_.push_back(areas[k]);
-    radiosity_.push_back(b);
-    unshot_.push_back(u);
-    next_unshot_.push_back(nu);
+    c.first_child.push_back(kNone);
+    c.area.push_back(areas[k]);
+    c.radiosity.push_back(b);
+    c.unshot[0].push_back(u0);
+    c.unshot[1].push_back(u1);
   }
-  first_child_[node] = first;
+  c.first_child[c.Ix(node)] = first;
+  resident_bytes_ += c.ArrayBytes() - before;
   return first;
 }
 
-void RadiosityTextures::Prune(uint32_t node) {
-  const uint32_t first = first_child_[node];
+void RadiosityTextures::PruneIn(Chunk& c, uint32_t node) {
+  const uint32_t first = c.first_child[c.Ix(node)];
   if (first == kNone) return;
-  for (uint32_t k = 0; k < 4; ++k) Prune(first + k);
-  first_child_[node] = kNone;
-  free_blocks_.push_back(first);
+  for (uint32_t k = 0; k < 4; ++k) PruneIn(c, first + k);
+  c.first_child[c.Ix(node)] = kNone;
+  c.free_blocks.push_back(first);
+  c.nodes_in_use -= 4;
 }
 
-void RadiosityTextures::Reflect(uint32_t node, glm::vec3 delta) {
-  radiosity_[node] += delta;
-  next_unshot_[node] = delta;
-  if (first_child_[node] == kNone) return;
-  for (uint32_t k = 0; k < 4; ++k) Reflect(first_child_[node] + k, delta);
+void RadiosityTextures::Prune(TexelId t) {
+  Chunk& c = Change(t.chunk);
+  const size_t before = c.ArrayBytes();  // free_blocks may grow
+  PruneIn(c, t.node);
+  resident_bytes_ += c.ArrayBytes() - before;
 }
 
-size_t RadiosityTextures::SplitGrowthBytes() const {
-  if (!free_blocks_.empty() || first_child_.size() + 4 <= first_child_.capacity()) return 0;
-  return (GrownCapacity(first_child_.capacity()) - first_child_.capacity()) * kBytesPerNode;
+void RadiosityTextures::ReflectIn(Chunk& c, uint32_t node, glm::vec3 delta) {
+  c.radiosity[c.Ix(node)] += delta;
+  c.unshot[parity_ ^ 1][node - kPolygonsPerChunk] = delta;  // never a root: those are Reflect()'s
+  if (c.first_child[c.Ix(node)] == kNone) return;
+  for (uint32_t k = 0; k < 4; ++k) ReflectIn(c, c.first_child[c.Ix(node)] + k, delta);
 }
 
-size_t RadiosityTextures::bytes() const {
-  return first_child_.capacity() * sizeof(uint32_t) + area_.capacity() * sizeof(float) +
-         (radiosity_.capacity() + unshot_.capacity() + next_unshot_.capacity()) * sizeof(glm::vec3) +
-         free_blocks_.capacity() * sizeof(uint32_t);
+void RadiosityTextures::Reflect(TexelId t, glm::vec3 delta) {
+  Chunk& c = Change(t.chunk);
+  if (t.node >= kPolygonsPerChunk) return ReflectIn(c, t.node, delta);
+  c.radiosity[c.Ix(t.node)] += delta;
+  root_unshot_[parity_ ^ 1][PolygonOf(t)] = delta;
+  if (c.first_child[c.Ix(t.node)] == kNone) return;
+  for (uint32_t k = 0; k < 4; ++k) ReflectIn(c, c.first_child[c.Ix(t.node)] + k, delta);
+}
+
+void RadiosityTextures::ForEachRadiosity(const std::function<void(glm::vec3)>& fn) const {
+  for (uint32_t i = 0; i < chunks_.size(); ++i)
+    for (const glm::vec3& b : Use(i).radiosity) fn(b);
+}
+
+size_t RadiosityTextures::Chunk::ArrayBytes() const {
+  return first_child.capacity() * sizeof(uint32_t) + area.capacity() * sizeof(float) +
+         (radiosity.capacity() + unshot[0].capacity() + unshot[1].capacity()) * sizeof(glm::vec3) +
+         free_blocks.capacity() * sizeof(uint32_t);
+}
+
+size_t RadiosityTextures::ChunkBytes(uint32_t chunk) const { return chunks_[chunk].ArrayBytes(); }
+
+size_t RadiosityTextures::SplitGrowthBytes(uint32_t chunk) const {
+  const Chunk& c = Use(chunk);
+  if (!c.free_blocks.empty() || c.first_child.size() + 4 <= c.first_child.capacity()) return 0;
+  return (GrownCapacity(c.first_child.capacity()) - c.first_child.capacity()) * kBytesPerNode;
+}
+
+void RadiosityTextures::EncodeChunk(uint32_t chunk, std::vector<uint8_t>& out) const {
+  Chunk& c = chunks_[chunk];
+  HRAD_CHECK(c.state == State::kResident);
+  MemoryBytes sink;
+  StateWriter writer(sink);
+  writer(chunk);
+  c.ArchiveArrays(writer);
+  HRAD_CHECK(writer.Flush().ok());  // memory never fails
+  out = sink.bytes();
+}
+
+void RadiosityTextures::Evict(uint32_t chunk) {
+  Chunk& c = chunks_[chunk];
+  HRAD_CHECK(c.state == State::kResident && backing_ != nullptr);
+  const uint32_t nodes = c.nodes_in_use;
+  const uint64_t last = c.last_use;
+  resident_bytes_ -= c.ArrayBytes();
+  c = EmptyChunk(c.roots);
+  c.state = State::kStored;
+  c.nodes_in_use = nodes;
+  c.last_use = last;
+  ++chunks_evicted_;
+}
+
+void RadiosityTextures::LoadAll() {
+  balancing_ = false;  // all of them stay
+  for (uint32_t i = 0; i < chunks_.size(); ++i) Use(i);
+  backing_ = nullptr;
 }
 
 }  // namespace hrad

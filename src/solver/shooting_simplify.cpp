@@ -84,7 +84,7 @@ void ShootingSolver::SimplifyClusters() {
   for (uint32_t c : outermost_simplified_) {
     WalkCluster(c, [](uint32_t) {}, [&](uint32_t p) {
       if (!hierarchy_.IsLeaf(p)) hierarchy_.Collapse(p);
-      textures_.Prune(p);
+      textures_.Prune(RadiosityTextures::Root(p));
     });
   }
 }

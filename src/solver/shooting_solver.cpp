@@ -67,7 +67,8 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
     const ClusterNode& cl = hierarchy_.cluster(static_cast<uint32_t>(c));
     glm::vec3 sum(0.f);
     for (NodeId k : hierarchy_.children(cl))
-      sum += hierarchy_.NodeArea(k) * (k.is_cluster() ? cluster_b_[k.index()] : textures_.radiosity(k.index()));
+      sum += hierarchy_.NodeArea(k) *
+             (k.is_cluster() ? cluster_b_[k.index()] : scene.MaterialOf(k.index()).emission);  // a texture root as built
     cluster_b_[c] = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
   }
   cluster_u_ = cluster_b_;
@@ -96,7 +97,7 @@ size_t ShootingSolver::links_bytes() const {
 
 size_t ShootingSolver::hierarchy_bytes() const {
   return hierarchy_.element_bytes() + (element_texture_.capacity() + refs_.capacity()) * sizeof(uint32_t) +
-         textures_.bytes();
+         TextureBudgetBytes();
 }
 
 size_t ShootingSolver::LiveBytes() const {
@@ -168,17 +169,17 @@ bool ShootingSolver::Splittable(NodeId node) const {
   const size_t resident = ResidentBytes();
   const size_t reserve = iteration_ <= 1 ? budget / 10 : 0;
   if (budget > 0 && std::max(LiveBytes() + reserve, resident > budget / 20 ? resident - budget / 20 : 0) +
-                            SubdivisionGrowthBytes() + 4 * (kElementBytes + RadiosityTextures::kBytesPerNode) >
+                            SubdivisionGrowthBytes(e) + 4 * (kElementBytes + RadiosityTextures::kBytesPerNode) >
                         budget)
     return false;
   return true;
 }
 
-size_t ShootingSolver::SubdivisionGrowthBytes() const {
+size_t ShootingSolver::SubdivisionGrowthBytes(uint32_t e) const {
   size_t own = 0;
   const size_t n = hierarchy_.element_count() - polygons_ + 4;
   if (n > element_texture_.capacity()) own = (GrownCapacity(n) - element_texture_.capacity()) * 2 * sizeof(uint32_t);
-  return hierarchy_.SubdivideGrowthBytes() + textures_.SplitGrowthBytes() + own;
+  return hierarchy_.SubdivideGrowthBytes() + (texture_pager_ ? 0 : textures_.SplitGrowthBytes(TextureOf(e).chunk)) + own;
 }
 
 void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
@@ -203,7 +204,7 @@ void ShootingSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
     }
     // The texture always contains the element subtree: split it where the
     // elements now go deeper than it ever did.
-    const uint32_t t = TextureOf(e);
+    const TexelId t = TextureOf(e);
     if (textures_.IsLeaf(t)) {
       std::array<float, 4> areas;
       for (uint32_t k = 0; k < 4; ++k) areas[k] = hierarchy_.Area(first + k);
@@ -671,8 +672,9 @@ void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vect
     glm::vec3 h = uniform;
     for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
     ShootElement(child.index(), down[k], h);
-    b += area * textures_.radiosity(child.index());
-    u += area * textures_.next_unshot(child.index());
+    const TexelId root = RadiosityTextures::Root(child.index());
+    b += area * textures_.radiosity(root);
+    u += area * textures_.next_unshot(root);
   }
   dirs.resize(mark);
   cluster_b_[c] = cl.area > 0.f ? b / cl.area : glm::vec3(0.f);
@@ -685,7 +687,7 @@ bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3
   Gathered g;
   Arrive(NodeId::Element(e), work, down, g);
   const glm::vec3 h = inherited + g.h;
-  const uint32_t t = TextureOf(e);
+  const TexelId t = TextureOf(e);
   bool referenced = false;
   if (hierarchy_.IsLeaf(e)) {
     // Reflect: the whole texture below the leaf gains the same radiosity.
@@ -699,7 +701,7 @@ bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3
     float area = 0.f;
     for (uint32_t k = 0; k < 4; ++k) {
       referenced = ShootElement(first + k, down[k], h) || referenced;
-      const uint32_t tk = TextureOf(first + k);
+      const TexelId tk = TextureOf(first + k);
       b += textures_.area(tk) * textures_.radiosity(tk);
       u += textures_.area(tk) * textures_.next_unshot(tk);
       area += textures_.area(tk);
@@ -767,6 +769,7 @@ double ShootingSolver::Iterate() {
   // Cluster simplification once the direct light and its first bounce were
   // shot at full resolution (and every cluster's self-link refined once).
   if (iteration_ == 2 && options_.simplify_view) SimplifyClusters();
+  if (texture_pager_) texture_pager_->Balance();
   // Subdivisions made only to emit from (after their polygon was walked).
   if (options_.texture_replacement)
     for (uint32_t p = 0; p < scene_.polygon_count(); ++p) CollapseUnreferenced(p);
@@ -787,37 +790,42 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
   // previous one reflected once more, so the power still to come is the
   // last shot's extrapolated as a geometric series.
   if (run_.iterations == 0) run_.total = emitted_power_;
-  while (!run_.finished && run_.iterations < options_.max_iterations) {
-    Iterate();
-    if (pages_) pages_->Commit();  // before a checkpoint: one write transaction at a time
-    const int it = ++run_.iterations;
-    const double shot = reflected_power_;
-    run_.total += shot;
-    const double remaining = GeometricRemainder(shot, run_.previous);
-    const double residual = run_.total > 0.0 ? std::max(shot, remaining) / run_.total : 0.0;
-    run_.previous = shot;
-    run_.residual = residual;
-    run_.converged = it > 1 && residual < options_.tolerance;
-    run_.finished = run_.converged || it >= options_.max_iterations;
-    run_.elapsed_s = elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (checkpointer) {
-      HRAD_RETURN_IF_ERROR(checkpointer->AfterIteration(run_, ResidentBytes() + LiveBytes(),
-                                                        [this](ByteSink& sink) { return SaveState(sink); }));
-    }
-    if (callbacks.on_iteration) {
-      IterationReport r;
-      r.iteration = it;
-      r.links = links_.live();
-      r.rays = rays_;
-      r.resident_bytes = ResidentBytes();
-      r.residual = residual;
-      r.elapsed_s = run_.elapsed_s;
+  // A radiosity texture chunk that cannot be read back ends the solve.
+  try {
+    while (!run_.finished && run_.iterations < options_.max_iterations) {
+      Iterate();
+      if (pages_) pages_->Commit();  // before a checkpoint: one write transaction at a time
+      const int it = ++run_.iterations;
+      const double shot = reflected_power_;
+      run_.total += shot;
+      const double remaining = GeometricRemainder(shot, run_.previous);
+      const double residual = run_.total > 0.0 ? std::max(shot, remaining) / run_.total : 0.0;
+      run_.previous = shot;
+      run_.residual = residual;
+      run_.converged = it > 1 && residual < options_.tolerance;
+      run_.finished = run_.converged || it >= options_.max_iterations;
+      run_.elapsed_s = elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (checkpointer) {
-        r.store_bytes = checkpointer->store_bytes();
-        checkpointer->ReportIo(r);
+        HRAD_RETURN_IF_ERROR(checkpointer->AfterIteration(run_, ResidentBytes() + LiveBytes(),
+                                                          [this](ByteSink& sink) { return SaveState(sink); }));
       }
-      callbacks.on_iteration(r);
+      if (callbacks.on_iteration) {
+        IterationReport r;
+        r.iteration = it;
+        r.links = links_.live();
+        r.rays = rays_;
+        r.resident_bytes = ResidentBytes();
+        r.residual = residual;
+        r.elapsed_s = run_.elapsed_s;
+        if (checkpointer) {
+          r.store_bytes = checkpointer->store_bytes();
+          checkpointer->ReportIo(r);
+        }
+        callbacks.on_iteration(r);
+      }
     }
+  } catch (const TextureBackingError& e) {
+    return Status::IoError(e.what());
   }
   stats.iterations = run_.iterations;
   stats.residual = run_.residual;
@@ -832,6 +840,33 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
   stats.simplified_clusters = simplified_clusters();
   stats.simplified_polygons = simplified_polygons_;
   stats.cutoff_depth = min_cutoff_ == UINT32_MAX ? -1 : static_cast<int>(min_cutoff_);
+  if (texture_pager_) {
+    stats.paged_textures = true;
+    stats.texture_resident_peak_bytes = texture_pager_->resident_peak_bytes();
+    stats.texture_chunks_read = textures_.chunks_loaded();
+    stats.texture_chunks_written = texture_pager_->chunks_written();
+    if (!texture_pager_->failure().empty() && stats.paging_failure.empty())
+      stats.paging_failure = texture_pager_->failure();
+  }
+  return Status::Ok();
+}
+
+void ShootingSolver::PageTextures(storage::PagedStore& store, uint64_t cap_bytes, uint64_t mapped_limit_bytes,
+                                  EvictionPolicy policy) {
+  texture_pager_ = std::make_unique<TexturePager>(textures_, store, cap_bytes, mapped_limit_bytes, policy);
+}
+
+Status ShootingSolver::FinishSolve() {
+  links_ = LinkPool();
+  visit_ = {}, kept_ = {}, cost_ = {};
+  cache_ = TransferCache(0);
+  if (!texture_pager_) return Status::Ok();
+  try {
+    textures_.LoadAll();
+  } catch (const TextureBackingError& e) {
+    return Status::IoError(e.what());
+  }
+  texture_pager_.reset();
   return Status::Ok();
 }
 

@@ -32,6 +32,7 @@
 #include "hrad/solver.h"
 #include "solver/checkpointer.h"
 #include "solver/radiosity_state.h"
+#include "solver/texture_pager.h"
 #include "solver/transfer_pages.h"
 #include "transport/link_hierarchy.h"
 #include "transport/transfer.h"
@@ -58,6 +59,16 @@ class ShootingSolver {
   // transfers are written there and read back instead of evaluated again.
   // `pages` must outlive the solver; null: none.
   void set_pages(TransferPages* pages) { pages_ = pages; }
+  // Radiosity textures out of core (solver/texture_pager.h): at most
+  // cap_bytes of them resident, the others in `store` (which must outlive
+  // the solver). Call before LoadState() and CommittedBytes().
+  void PageTextures(storage::PagedStore& store, uint64_t cap_bytes, uint64_t mapped_limit_bytes,
+                    EvictionPolicy policy = EvictionPolicy::kLeastRecentlyUsed);
+  const TexturePager* texture_pager() const { return texture_pager_.get(); }
+  // The end of the solve: the links freed, then every texture chunk read
+  // back and the pager gone (before TakeTextures()). An error: a chunk
+  // that could not be read back.
+  Status FinishSolve();
   void set_elapsed_s(double seconds) { run_.elapsed_s = seconds; }
   // One RefineGatherAndPushPull traversal; returns the largest change of a
   // leaf's radiosity (the largest reflected dB, max channel).
@@ -90,6 +101,13 @@ class ShootingSolver {
   // tenth of the budget). Solve() refuses a budget below it.
   size_t CommittedBytes() const { return hierarchy_bytes() + cache_.bytes() + options_.memory_budget_bytes / 10; }
   size_t texture_bytes() const { return textures_.bytes(); }
+  // The textures as the budget counts them: with a pager, what never
+  // leaves memory and the chunks' cap (a constant, so that the budget's decisions do not
+  // depend on which chunks happen to be in memory, and a resumed solve
+  // takes the same ones); without, their bytes.
+  size_t TextureBudgetBytes() const {
+    return texture_pager_ ? textures_.fixed_bytes() + texture_pager_->cap_bytes() : textures_.bytes();
+  }
   size_t cluster_state_bytes() const {
     return 3 * cluster_b_.capacity() * sizeof(glm::vec3) + simplified_.capacity() +
            outermost_simplified_.capacity() * sizeof(uint32_t) +
@@ -172,12 +190,16 @@ class ShootingSolver {
   void FreeChildren(uint32_t id);
   void ChildrenOf(NodeId node, std::vector<NodeId>& kids);
   bool Splittable(NodeId node) const;
-  // What splitting a leaf element now would add to the hierarchy's bytes
+  // What splitting leaf element `e` now would add to the hierarchy's bytes
   // by its pools' growth (elements, textures, this solver's arrays).
-  size_t SubdivisionGrowthBytes() const;
+  size_t SubdivisionGrowthBytes(uint32_t e) const;
   bool IsSource(NodeId node) const;
   glm::vec3 Unshot(NodeId node) const;
-  uint32_t TextureOf(uint32_t e) const { return e < polygons_ ? e : element_texture_[e - polygons_]; }
+  TexelId TextureOf(uint32_t e) const {
+    if (e < polygons_) return RadiosityTextures::Root(e);
+    return {hierarchy_.polygon_of(e) / RadiosityTextures::kPolygonsPerChunk, element_texture_[e - polygons_]};
+  }
+
   bool Referenced(uint32_t e) const { return e >= polygons_ && refs_[e - polygons_] > 0; }
   void Reference(NodeId node, int change);  // counts links naming a subdivided element
   void NoteResident();
@@ -250,6 +272,7 @@ class ShootingSolver {
   size_t resident_peak_ = 0;
   RunProgress run_;
   TransferPages* pages_ = nullptr;
+  std::unique_ptr<TexturePager> texture_pager_;
   // With pages_: per entry of the `fresh` list, its parent link's two place
   // keys (Expand appends both in step); EvaluateFresh's page scratch.
   std::vector<std::pair<uint64_t, uint64_t>> fresh_parent_;

@@ -107,9 +107,9 @@ class BranchStore {
  public:
   // For a run without a store: a fresh folder in the temporary directory,
   // removed with it. Null when none can be made (the solve runs in core).
-  static std::unique_ptr<BranchStore> Make() {
+  static std::unique_ptr<BranchStore> Make(const char* prefix = "hrad-pages-") {
     std::error_code ec;
-    std::string tmpl = (std::filesystem::temp_directory_path(ec) / "hrad-pages-XXXXXX").string();
+    std::string tmpl = (std::filesystem::temp_directory_path(ec) / (std::string(prefix) + "XXXXXX")).string();
     if (ec || mkdtemp(tmpl.data()) == nullptr) return nullptr;
     return Open(tmpl, true);
   }
@@ -123,6 +123,13 @@ class BranchStore {
     std::error_code ec;
     std::filesystem::remove_all(folder, ec);
     return Open(folder, false);
+  }
+  // A fresh store in `folder` (what was there is removed), removed with it:
+  // for what a run needs only while it runs.
+  static std::unique_ptr<BranchStore> FreshIn(const std::string& folder) {
+    std::error_code ec;
+    std::filesystem::remove_all(folder, ec);
+    return Open(folder, true);
   }
   ~BranchStore() {
     paged_.reset();
@@ -204,7 +211,36 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   std::unique_ptr<Solution> solution;
   double resumed_elapsed_s = 0.0;  // what the runs before this one spent on it
   if (options.algorithm == Algorithm::kShoot) {
+    // The radiosity textures' store (before the solver, which uses it
+    // until it is destroyed): beside the run's store, or temporary.
+    std::unique_ptr<BranchStore> texture_store;
     ShootingSolver solver(scene, **visibility, options);
+    // The textures' share of the budget is a quarter: their roots' unshot
+    // values (always in memory, 24 bytes a polygon) and chunks up to the
+    // rest, at least 8 chunks' roots (the chunks in use at once are about
+    // those of a room and of the emitters linked to it). Paged where that
+    // is less than all of them in memory, with chunks enough for some to
+    // leave.
+    constexpr uint64_t kLeastChunks = 8;
+    const uint64_t polygons = scene.polygon_count();
+    const uint64_t share = options.memory_budget_bytes / 4;
+    const uint64_t always = polygons * (RadiosityTextures::kBytesPerNode - RadiosityTextures::kChunkBytesPerRoot);
+    const uint64_t texture_cap =
+        std::max<uint64_t>(share > always ? share - always : 0,
+                           kLeastChunks * RadiosityTextures::kPolygonsPerChunk * RadiosityTextures::kChunkBytesPerRoot);
+    if (options.page_textures && options.memory_budget_bytes > 0 &&
+        always + texture_cap < polygons * RadiosityTextures::kBytesPerNode &&
+        polygons > kLeastChunks * RadiosityTextures::kPolygonsPerChunk) {
+      texture_store = checkpoint.store.empty()
+                          ? BranchStore::Make("hrad-textures-")
+                          : BranchStore::FreshIn((std::filesystem::path(checkpoint.store) / "textures").string());
+      if (texture_store) {
+        const uint64_t mapped = std::max<uint64_t>(options.memory_budget_bytes / 16, uint64_t{2} << 20);
+        solver.PageTextures(texture_store->paged(), texture_cap, mapped);
+      } else {
+        stats.paging_failure = "no store for the radiosity textures could be made: they stay in memory";
+      }
+    }
     if (options.memory_budget_bytes > 0 && solver.CommittedBytes() > options.memory_budget_bytes) {
       char text[320];
       std::snprintf(text, sizeof text,
@@ -236,6 +272,10 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     solver.set_pages(pages.get());
     Status run = solver.Run(stats, callbacks, store->get());
     StoreStats(store->get(), stats);
+    if (texture_store) {
+      AddStorageStats(texture_store->paged().stats(), stats);
+      stats.store_bytes += texture_store->bytes();
+    }
     if (branches) {
       AddStorageStats(branches->paged().stats(), stats);
       stats.store_bytes += branches->bytes();
@@ -251,13 +291,17 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     // Memory, counted where it is allocated (pools know their sizes).
     stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.cluster_state_bytes();
     stats.mem_hierarchy_bytes = solver.hierarchy_bytes();
+    // The polygons' texture roots as far as they are resident: all of them
+    // in core, the cap's share when paged.
     stats.mem_polygons_bytes =
-        solver.hierarchy().polygon_element_bytes() + scene.polygon_count() * RadiosityTextures::kBytesPerNode;
+        solver.hierarchy().polygon_element_bytes() +
+        std::min<uint64_t>(scene.polygon_count() * RadiosityTextures::kBytesPerNode, solver.TextureBudgetBytes());
     stats.mem_textures_bytes = solver.texture_bytes();
     stats.mem_links_bytes = solver.links_bytes();
     std::vector<SimplifiedCluster> simplified;
     std::vector<uint32_t> polygon_cluster;
     solver.SimplifiedOutput(simplified, polygon_cluster);
+    HRAD_RETURN_IF_ERROR(solver.FinishSolve());  // links freed, textures back in memory for the output
     solution = MakeTextureSolution(solver.TakeHierarchy(), solver.TakeTextures(), std::move(simplified),
                                    std::move(polygon_cluster));
   } else {

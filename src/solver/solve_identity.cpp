@@ -39,6 +39,7 @@ uint64_t OptionsFingerprint(const SolverOptions& o) {
   h.AddValue(static_cast<uint8_t>(o.leaf_correction));
   h.AddValue(static_cast<uint32_t>(o.gather));
   h.AddValue(o.memory_budget_bytes);
+  h.AddValue(static_cast<uint8_t>(o.page_textures));  // counting paged textures changes the budget's decisions
   h.AddValue(static_cast<uint8_t>(o.texture_replacement));
   h.AddValue(static_cast<uint8_t>(o.simplify_view.has_value()));
   if (o.simplify_view) {

@@ -20,11 +20,11 @@ class TextureSolution final : public Solution {
     const bool quad = hierarchy_.scene().IsQuad(polygon);
     ElementNode place = hierarchy_.element(polygon);
     place.first_child = kNoChild;
-    uint32_t t = polygon;
+    TexelId t = RadiosityTextures::Root(polygon);
     while (!textures_.IsLeaf(t)) {
       const uint32_t k = Hierarchy::ChildAt(place, quad, u, v);
       place = Hierarchy::ChildPlacement(place, k, quad);
-      t = textures_.first_child(t) + k;
+      t = textures_.Child(t, k);
     }
     return textures_.radiosity(t);
   }
@@ -34,21 +34,21 @@ class TextureSolution final : public Solution {
   }
   void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const override {
     const Scene& scene = hierarchy_.scene();
-    std::vector<std::pair<uint32_t, ElementNode>> stack;
+    std::vector<std::pair<TexelId, ElementNode>> stack;
     LeafPatch patch;
     for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
       const bool quad = scene.IsQuad(p);
       const Material& m = scene.MaterialOf(p);
       ElementNode root = hierarchy_.element(p);
       root.first_child = kNoChild;
-      stack.assign(1, {p, root});
+      stack.assign(1, {RadiosityTextures::Root(p), root});
       const SimplifiedCluster* cluster = ClusterOf(p);
       while (!stack.empty()) {
         const auto [t, place] = stack.back();
         stack.pop_back();
         if (!cluster && !textures_.IsLeaf(t)) {
           for (uint32_t k = 4; k-- > 0;)
-            stack.push_back({textures_.first_child(t) + k, Hierarchy::ChildPlacement(place, k, quad)});
+            stack.push_back({textures_.Child(t, k), Hierarchy::ChildPlacement(place, k, quad)});
           continue;
         }
         std::array<glm::vec3, 4> c;

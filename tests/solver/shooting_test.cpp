@@ -102,7 +102,7 @@ TEST(ShootingTest, MeasuredOverlapsGatherTheirChildrensPower) {
   for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
     const double area = PolygonArea(scene, p);
     for (int ch = 0; ch < 3; ++ch) {
-      const double b = static_cast<double>(solver.textures().radiosity(p)[ch]);
+      const double b = static_cast<double>(solver.textures().radiosity(RadiosityTextures::Root(p))[ch]);
       EXPECT_NEAR(b / ma[p][ch], 1.0, 0.012) << "polygon " << p;
       EXPECT_NEAR(b / 5.0, 1.0, 0.05) << "polygon " << p;
       worst = std::max(worst, std::abs(b / ma[p][ch] - 1.0));
@@ -337,7 +337,7 @@ TEST(ShootingTest, ClusterSimplificationForAView) {
     EXPECT_EQ(solver.CheckLinkHierarchy(), "") << "iteration " << it;
     if (it == 1)
       for (uint32_t p = 0; p < scene.polygon_count(); ++p)
-        if (!solver.textures().IsLeaf(p)) subdivided_before.push_back(p);
+        if (!solver.textures().IsLeaf(RadiosityTextures::Root(p))) subdivided_before.push_back(p);
   }
   EXPECT_GT(solver.simplified_clusters(), 0u);
   EXPECT_LT(solver.simplified_polygons(), scene.polygon_count() / 2);  // the walls and nearest cubes stay
@@ -360,7 +360,7 @@ TEST(ShootingTest, ClusterSimplificationForAView) {
     if (polygon_cluster[p] == kNoChild) continue;
     ++inside;
     EXPECT_FALSE(scene.MaterialOf(p).IsEmitter());
-    EXPECT_TRUE(solver.textures().IsLeaf(p)) << "polygon " << p << " keeps its texture";
+    EXPECT_TRUE(solver.textures().IsLeaf(RadiosityTextures::Root(p))) << "polygon " << p << " keeps its texture";
     EXPECT_TRUE(solver.hierarchy().IsLeaf(p)) << "polygon " << p << " keeps its subdivision";
     pruned += std::count(subdivided_before.begin(), subdivided_before.end(), p);
   }

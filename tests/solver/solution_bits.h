@@ -11,10 +11,7 @@ namespace hrad {
 
 inline std::vector<float> RadiosityBits(const ShootingSolver& solver) {
   std::vector<float> out;
-  for (uint32_t n = 0; n < solver.textures().node_count(); ++n) {
-    const glm::vec3 b = solver.textures().radiosity(n);
-    out.insert(out.end(), {b.x, b.y, b.z});
-  }
+  solver.textures().ForEachRadiosity([&](glm::vec3 b) { out.insert(out.end(), {b.x, b.y, b.z}); });
   return out;
 }
 

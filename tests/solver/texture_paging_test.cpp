@@ -1,0 +1,218 @@
+// The radiosity textures out of core (solver/texture_pager.h): a solve
+// whose texture chunks leave memory and come back gives the in-core
+// radiosity bit for bit; so does a checkpoint of it read back into a fresh
+// solver; a store that fails on write keeps the chunks in memory with the
+// same result; a chunk damaged in the store ends the solve with an error
+// naming it; and under a budget, Solve() pages and keeps the chunks in
+// fewer of them in memory, and the budget holds more links.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "hrad/solver.h"
+#include "scene/procedural.h"
+#include "scene/scene_sink.h"
+#include "solution_bits.h"
+#include "solver/shooting_solver.h"
+#include "solver/texture_pager.h"
+#include "storage/fault_injecting_page_store.h"
+#include "storage/lmdb_page_store.h"
+#include "storage/memory_page_store.h"
+#include "util/state_archive.h"
+#include "visibility/visibility.h"
+
+namespace hrad {
+namespace {
+
+constexpr int kIterations = 3;
+
+class TexturePagingTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    // Three furnished rooms in a row: about 12 K polygons, 12 chunks.
+    SceneCollector collector;
+    HallParams params;
+    params.rooms_x = 3;
+    params.rooms_z = 1;
+    ASSERT_TRUE(GenerateHall(params, collector).ok());
+    scene_ = new Scene(collector.scene());
+    ASSERT_TRUE(ValidateScene(*scene_, "room").ok());
+    ASSERT_GT(scene_->polygon_count(), 8u * RadiosityTextures::kPolygonsPerChunk);
+    auto v = Visibility::Build(*scene_);
+    ASSERT_TRUE(v.ok());
+    visibility_ = v->release();
+    options_.algorithm = Algorithm::kShoot;
+    options_.max_iterations = kIterations;
+    ShootingSolver in_core(*scene_, *visibility_, options_);
+    for (int i = 0; i < kIterations; ++i) in_core.Iterate();
+    expected_ = new std::vector<float>(RadiosityBits(in_core));
+  }
+  static void TearDownTestSuite() {
+    delete expected_;
+    delete visibility_;
+    delete scene_;
+  }
+
+  // Four chunks' worth of root nodes: most chunks are out at any time.
+  static uint64_t SmallCap() { return 4 * RadiosityTextures::kPolygonsPerChunk * RadiosityTextures::kBytesPerNode; }
+  // The largest chunk of a solver whose chunks are all in memory.
+  static uint64_t LargestChunk(const ShootingSolver& solver) {
+    uint64_t most = 0;
+    for (uint32_t c = 0; c < solver.textures().chunk_count(); ++c)
+      most = std::max<uint64_t>(most, solver.textures().ChunkBytes(c));
+    return most;
+  }
+
+  static Scene* scene_;
+  static Visibility* visibility_;
+  static SolverOptions options_;
+  static std::vector<float>* expected_;
+};
+
+Scene* TexturePagingTest::scene_ = nullptr;
+Visibility* TexturePagingTest::visibility_ = nullptr;
+SolverOptions TexturePagingTest::options_;
+std::vector<float>* TexturePagingTest::expected_ = nullptr;
+
+TEST_F(TexturePagingTest, PagedTexturesGiveTheInCoreRadiosity) {
+  auto store = storage::NewMemoryPageStore();
+  storage::PagedStore paged(*store);
+  ShootingSolver solver(*scene_, *visibility_, options_);
+  solver.PageTextures(paged, SmallCap(), 1 << 20);
+  for (int i = 0; i < kIterations; ++i) solver.Iterate();
+  const TexturePager& pager = *solver.texture_pager();
+  EXPECT_TRUE(pager.failure().empty()) << pager.failure();
+  EXPECT_GT(pager.chunks_written(), 16u);
+  EXPECT_GT(solver.textures().chunks_loaded(), 16u);
+  EXPECT_LT(solver.textures().resident_bytes(), solver.textures().bytes());
+  const uint64_t peak = pager.resident_peak_bytes();
+  std::printf("%llu chunks read back, %llu written, resident peak %llu bytes (cap %llu)\n",
+              static_cast<unsigned long long>(solver.textures().chunks_loaded()),
+              static_cast<unsigned long long>(pager.chunks_written()),
+              static_cast<unsigned long long>(pager.resident_peak_bytes()),
+              static_cast<unsigned long long>(SmallCap()));
+  ASSERT_TRUE(solver.FinishSolve().ok());
+  EXPECT_EQ(solver.texture_pager(), nullptr);
+  EXPECT_TRUE(SameBits(RadiosityBits(solver), *expected_));
+  // The chunks in memory stay within the cap, the one being made resident
+  // and the one kept (Balance measures before it evicts).
+  EXPECT_LE(peak, SmallCap() + 2 * LargestChunk(solver));
+}
+
+TEST_F(TexturePagingTest, LmdbStoreAndTheOtherPolicyGiveTheSameBits) {
+  const std::string folder = (std::filesystem::temp_directory_path() / "hrad_texture_paging_lmdb").string();
+  std::filesystem::remove_all(folder);
+  auto store = storage::OpenLmdbPageStore(folder, {});
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  storage::PagedStore paged(**store);
+  for (EvictionPolicy policy : {EvictionPolicy::kLeastRecentlyUsed, EvictionPolicy::kOldestLoaded}) {
+    ShootingSolver solver(*scene_, *visibility_, options_);
+    solver.PageTextures(paged, SmallCap(), 1 << 20, policy);
+    for (int i = 0; i < kIterations; ++i) solver.Iterate();
+    EXPECT_GT(solver.textures().chunks_loaded(), 0u);
+    ASSERT_TRUE(solver.FinishSolve().ok());
+    EXPECT_TRUE(SameBits(RadiosityBits(solver), *expected_)) << static_cast<int>(policy);
+  }
+  store->reset();
+  std::filesystem::remove_all(folder);
+}
+
+TEST_F(TexturePagingTest, ACheckpointOfAPagedSolveResumesBitForBit) {
+  auto store = storage::NewMemoryPageStore();
+  storage::PagedStore paged(*store);
+  MemoryBytes state;
+  {
+    ShootingSolver first(*scene_, *visibility_, options_);
+    first.PageTextures(paged, SmallCap(), 1 << 20);
+    first.Iterate();
+    first.Iterate();
+    ASSERT_TRUE(first.SaveState(state).ok());  // stored chunks are read back into the stream
+  }
+  auto other = storage::NewMemoryPageStore();  // the store of the run that was killed is gone
+  storage::PagedStore other_paged(*other);
+  ShootingSolver resumed(*scene_, *visibility_, options_);
+  resumed.PageTextures(other_paged, SmallCap(), 1 << 20);
+  ASSERT_TRUE(resumed.LoadState(state).ok());
+  EXPECT_LE(resumed.textures().resident_bytes(), SmallCap());  // loading evicts as it goes
+  resumed.Iterate();
+  ASSERT_TRUE(resumed.FinishSolve().ok());
+  EXPECT_TRUE(SameBits(RadiosityBits(resumed), *expected_));
+}
+
+TEST_F(TexturePagingTest, AStoreThatFailsKeepsTheChunksInMemory) {
+  for (bool disk_full : {false, true}) {
+    auto base = storage::NewMemoryPageStore();
+    storage::FaultPlan plan;
+    if (disk_full) {
+      plan.disk_full_after_bytes = 200'000;
+    } else {
+      plan.fail_commit_at = 3;
+    }
+    storage::FaultInjectingPageStore faulty(*base, plan);
+    storage::PagedStore paged(faulty);
+    ShootingSolver solver(*scene_, *visibility_, options_);
+    solver.PageTextures(paged, SmallCap(), 1 << 20);
+    for (int i = 0; i < kIterations; ++i) solver.Iterate();
+    const TexturePager& pager = *solver.texture_pager();
+    EXPECT_FALSE(pager.enabled());
+    EXPECT_NE(pager.failure().find("the solve goes on in core"), std::string::npos) << pager.failure();
+    ASSERT_TRUE(solver.FinishSolve().ok());
+    EXPECT_TRUE(SameBits(RadiosityBits(solver), *expected_)) << "disk full " << disk_full;
+  }
+}
+
+TEST_F(TexturePagingTest, ADamagedChunkEndsTheSolveWithAnError) {
+  for (bool truncate : {false, true}) {
+    auto base = storage::NewMemoryPageStore();
+    storage::FaultPlan plan;
+    if (truncate) {
+      plan.truncate_on_get_at = 5;
+    } else {
+      plan.flip_bit_on_get_at = 5;
+      plan.flip_bit_index = 12345;
+    }
+    storage::FaultInjectingPageStore faulty(*base, plan);
+    storage::PagedStore paged(faulty);
+    ShootingSolver solver(*scene_, *visibility_, options_);
+    solver.PageTextures(paged, SmallCap(), 1 << 20);
+    SolveStats stats;
+    const Status s = solver.Run(stats, {});
+    EXPECT_EQ(s.code(), StatusCode::kIoError) << s.message();
+    EXPECT_NE(s.message().find("chunk"), std::string::npos) << s.message();
+  }
+}
+
+TEST_F(TexturePagingTest, SolveUnderABudgetPagesAndStoresMoreLinks) {
+  SolverOptions options = options_;
+  options.memory_budget_bytes = 2 << 20;  // the texture roots alone are 0.5 MiB, the cap 0.5 MiB
+  SolveStats paged_stats, in_core_stats;
+  auto paged = Solve(*scene_, options, &paged_stats);
+  ASSERT_TRUE(paged.ok()) << paged.status().message();
+  EXPECT_TRUE(paged_stats.paged_textures);
+  EXPECT_GT(paged_stats.texture_chunks_written, 0u);
+  EXPECT_GT(paged_stats.texture_resident_peak_bytes, 0u);
+  options.page_textures = false;
+  auto in_core = Solve(*scene_, options, &in_core_stats);
+  ASSERT_TRUE(in_core.ok()) << in_core.status().message();
+  EXPECT_FALSE(in_core_stats.paged_textures);
+  // Fewer texture bytes in memory at their peak (the chunks', and the
+  // roots' unshot values that never leave) than in core at the end.
+  const uint64_t always = scene_->polygon_count() * 2 * sizeof(glm::vec3);
+  EXPECT_LT(paged_stats.texture_resident_peak_bytes + always, in_core_stats.mem_textures_bytes);
+  // Counting a quarter of the budget for the textures instead of all of
+  // them leaves more of it to links.
+  EXPECT_GT(paged_stats.links, in_core_stats.links);
+  std::printf("budget 2 MiB: paged %llu links, %llu chunks read back, resident peak %llu; in core %llu links, %llu\n",
+              static_cast<unsigned long long>(paged_stats.links),
+              static_cast<unsigned long long>(paged_stats.texture_chunks_read),
+              static_cast<unsigned long long>(paged_stats.mem_resident_peak_bytes),
+              static_cast<unsigned long long>(in_core_stats.links),
+              static_cast<unsigned long long>(in_core_stats.mem_resident_peak_bytes));
+}
+
+}  // namespace
+}  // namespace hrad
