@@ -17,3 +17,7 @@ target_link_libraries(furnace_sums PRIVATE hrad_warnings hrad_solver hrad_scene)
 # zstd levels, a dictionary and page sizes on a store's checkpoint pages (doc/storage.md; not Google Benchmark).
 add_executable(page_codec_bench ${CMAKE_CURRENT_SOURCE_DIR}/page_codec_bench.cpp)
 target_link_libraries(page_codec_bench PRIVATE hrad_warnings hrad_storage)
+
+# Radiosity textures paged against in core, per cap and eviction policy (doc/storage.md; not Google Benchmark).
+add_executable(texture_paging ${CMAKE_CURRENT_SOURCE_DIR}/texture_paging.cpp)
+target_link_libraries(texture_paging PRIVATE hrad_warnings hrad_solver hrad_visibility hrad_scene hrad_storage)

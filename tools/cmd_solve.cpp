@@ -58,6 +58,7 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["simplified_polygons"] = s.simplified_polygons;
   j["mem_refine_peak_bytes"] = s.mem_refine_peak_bytes;
   j["peak_rss_bytes"] = s.peak_rss_bytes;
+  j["load_peak_rss_bytes"] = s.load_peak_rss_bytes;
   j["iterations"] = s.iterations;
   j["rays"] = s.rays;
   j["epsilon"] = s.epsilon;
@@ -259,7 +260,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (!solution.ok()) return ReportError(solution.status());
   PrintTable(stats);
   if (!stats.paging_failure.empty())
-    Warn("link branches were kept in core after a store failure (the result is the same, the solve slower): " +
+    Warn("paging stopped after a store failure, what was to leave memory stayed (the result is the same): " +
          stats.paging_failure);
   if (stats.mem_budget_bytes > 0 &&
       static_cast<double>(stats.mem_resident_peak_bytes) > 1.1 * static_cast<double>(stats.mem_budget_bytes)) {

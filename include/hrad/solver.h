@@ -130,6 +130,9 @@ struct SolveStats {
   // in mem_total_bytes, but part of the peak RSS.
   uint64_t mem_refine_peak_bytes = 0;
   uint64_t peak_rss_bytes = 0;       // getrusage at the end
+  // The process's peak RSS when Solve() began: for hrad solve, the load's
+  // own peak (the scene read, before any solver structure).
+  uint64_t load_peak_rss_bytes = 0;
   // Shooting: radiosity texture nodes and their bytes (in mem_hierarchy_bytes),
   // the budget, the largest resident links + elements + textures seen
   // during the solve, and the shallowest cut-off depth of stored links that

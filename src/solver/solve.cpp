@@ -196,6 +196,7 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   if (scene.polygon_count() == 0) return Status::InvalidInput("the scene has no polygons");
   const auto start = std::chrono::steady_clock::now();
   SolveStats stats;
+  stats.load_peak_rss_bytes = PeakRssBytes();
 
   if (options.simplify_view && options.algorithm != Algorithm::kShoot)
     return Status::InvalidInput("cluster simplification for a view needs the shooting solver");
