@@ -12,6 +12,7 @@
 #include "solver/radiosity_state.h"
 #include "solver/shooting_solver.h"
 #include "solver/solve_identity.h"
+#include "solver/scratch_store.h"
 #include "solver/store_checkpointer.h"
 #include "solver/transfer_pages.h"
 #include "storage/lmdb_page_store.h"
@@ -101,69 +102,6 @@ Expected<std::unique_ptr<StoreCheckpointer>> PrepareStore(const Scene& scene, co
   return store;
 }
 
-// The store of the shooting solver's link branches (transfer_pages.h): a
-// cache, in an LMDB store of its own that is not flushed on commit.
-class BranchStore {
- public:
-  // For a run without a store: a fresh folder in the temporary directory,
-  // removed with it. Null when none can be made (the solve runs in core).
-  static std::unique_ptr<BranchStore> Make(const char* prefix = "hrad-pages-") {
-    std::error_code ec;
-    std::string tmpl = (std::filesystem::temp_directory_path(ec) / (std::string(prefix) + "XXXXXX")).string();
-    if (ec || mkdtemp(tmpl.data()) == nullptr) return nullptr;
-    return Open(tmpl, true);
-  }
-  // The link branches of a run with a store: the folder `branches` in it,
-  // kept with the run (a resumed run reads back what was paged before).
-  // A cache, not flushed: one that does not open (damaged by a power
-  // loss) is made again.
-  static std::unique_ptr<BranchStore> InRun(const std::string& run_store) {
-    const std::string folder = (std::filesystem::path(run_store) / "branches").string();
-    if (auto kept = Open(folder, false)) return kept;
-    std::error_code ec;
-    std::filesystem::remove_all(folder, ec);
-    return Open(folder, false);
-  }
-  // A fresh store in `folder` (what was there is removed), removed with it:
-  // for what a run needs only while it runs.
-  static std::unique_ptr<BranchStore> FreshIn(const std::string& folder) {
-    std::error_code ec;
-    std::filesystem::remove_all(folder, ec);
-    return Open(folder, true);
-  }
-  ~BranchStore() {
-    paged_.reset();
-    store_.reset();
-    std::error_code ec;
-    if (remove_) std::filesystem::remove_all(folder_, ec);
-  }
-  storage::PagedStore& paged() { return *paged_; }
-  uint64_t bytes() const { return store_->bytes_used(); }
-
- private:
-  static std::unique_ptr<BranchStore> Open(const std::string& folder, bool remove) {
-    storage::LmdbOptions options;
-    options.durable = false;
-    auto store = storage::OpenLmdbPageStore(folder, options);
-    if (!store.ok()) {
-      std::error_code ec;
-      if (remove) std::filesystem::remove_all(folder, ec);
-      return nullptr;
-    }
-    auto s = std::unique_ptr<BranchStore>(new BranchStore(folder, std::move(*store), remove));
-    return s;
-  }
-  BranchStore(std::string folder, std::unique_ptr<storage::PageStore> store, bool remove)
-      : folder_(std::move(folder)),
-        store_(std::move(store)),
-        paged_(std::make_unique<storage::PagedStore>(*store_)),
-        remove_(remove) {}
-  std::string folder_;
-  std::unique_ptr<storage::PageStore> store_;
-  std::unique_ptr<storage::PagedStore> paged_;
-  bool remove_;
-};
-
 // Adds a store's figures (the checkpoints' and the link branches' stores
 // are counted together).
 void AddStorageStats(const storage::StorageStats& s, SolveStats& stats) {
@@ -213,8 +151,8 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   double resumed_elapsed_s = 0.0;  // what the runs before this one spent on it
   if (options.algorithm == Algorithm::kShoot) {
     // The radiosity textures' store (before the solver, which uses it
-    // until it is destroyed): beside the run's store, or temporary.
-    std::unique_ptr<BranchStore> texture_store;
+    // until it is destroyed).
+    std::unique_ptr<ScratchStore> texture_store;
     ShootingSolver solver(scene, **visibility, options);
     // The textures' share of the budget is a quarter: their roots' unshot
     // values (always in memory, 24 bytes a polygon) and chunks up to the
@@ -232,9 +170,10 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     if (options.page_textures && options.memory_budget_bytes > 0 &&
         always + texture_cap < polygons * RadiosityTextures::kBytesPerNode &&
         polygons > kLeastChunks * RadiosityTextures::kPolygonsPerChunk) {
-      texture_store = checkpoint.store.empty()
-                          ? BranchStore::Make("hrad-textures-")
-                          : BranchStore::FreshIn((std::filesystem::path(checkpoint.store) / "textures").string());
+      // Scratch for this run only (a checkpoint holds every chunk): in the
+      // temporary folder ($TMPDIR), also beside a --store, whose folder must
+      // hold nothing else when it is made.
+      texture_store = ScratchStore::Make("hrad-textures-");
       if (texture_store) {
         const uint64_t mapped = std::max<uint64_t>(options.memory_budget_bytes / 16, uint64_t{2} << 20);
         solver.PageTextures(texture_store->paged(), texture_cap, mapped);
@@ -258,10 +197,10 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     resumed_elapsed_s = solver.progress().elapsed_s;
     // Link branches go beside the run's store (a store of their own: not
     // flushed, and never in the checkpoints' way), or to a temporary one.
-    std::unique_ptr<BranchStore> branches;
+    std::unique_ptr<ScratchStore> branches;
     std::unique_ptr<TransferPages> pages;
     if (options.page_branches && options.memory_budget_bytes > 0) {
-      branches = *store ? BranchStore::InRun(checkpoint.store) : BranchStore::Make();
+      branches = *store ? ScratchStore::InRun(checkpoint.store, "branches") : ScratchStore::Make("hrad-pages-");
       if (branches) {
         // A sixteenth of the budget, at least 2 MiB, may stay mapped.
         const uint64_t mapped = std::max<uint64_t>(options.memory_budget_bytes / 16, uint64_t{2} << 20);
