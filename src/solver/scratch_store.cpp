@@ -6,10 +6,28 @@
 #include <cerrno>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <string>
 
 namespace hrad {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// Whether process `pid` is gone: no such process, or a zombie (killed and
+// not yet reaped: in a container whose init does not reap, a run killed
+// with -9 stays one).
+bool ProcessGone(long pid) {
+  if (kill(static_cast<pid_t>(pid), 0) != 0) return errno == ESRCH;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return false;
+  const size_t close = line.rfind(')');  // the state follows the command name in parentheses
+  return close != std::string::npos && close + 2 < line.size() && line[close + 2] == 'Z';
+}
+
+}  // namespace
 
 int RemoveStaleScratch(const std::string& dir, const std::string& prefix) {
   int removed = 0;
@@ -20,7 +38,7 @@ int RemoveStaleScratch(const std::string& dir, const std::string& prefix) {
     char* rest = nullptr;
     const long pid = std::strtol(name.c_str() + prefix.size(), &rest, 10);
     if (pid <= 0 || rest == nullptr || *rest != '-') continue;
-    if (kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to know
+    if (!ProcessGone(pid)) continue;  // alive, or not ours to know
     std::error_code rm;
     fs::remove_all(it->path(), rm);
     if (!rm) ++removed;

@@ -26,11 +26,21 @@ TEST(ScratchStoreTest, FoldersOfDeadProcessesAreRemovedOthersKept) {
   if (child == 0) _exit(0);
   ASSERT_EQ(waitpid(child, nullptr, 0), child);  // its pid is now free
   const std::string dead = "hrad-x-" + std::to_string(child) + "-abc";
+  // A zombie (killed, not reaped) counts as gone.
+  const pid_t zombie = fork();
+  ASSERT_GE(zombie, 0);
+  if (zombie == 0) _exit(0);
+  for (int i = 0; i < 200 && !fs::exists("/proc/" + std::to_string(zombie) + "/stat"); ++i) usleep(1000);
+  usleep(50'000);  // let it exit; it stays a zombie until waitpid below
+  const std::string undead = "hrad-x-" + std::to_string(zombie) + "-ghi";
+  fs::create_directories(dir / undead);
   const std::string alive = "hrad-x-" + std::to_string(getpid()) + "-def";
   for (const std::string& name : {dead, alive, std::string("hrad-x-notapid"), std::string("other-1-x")})
     fs::create_directories(dir / name / "inside");
-  EXPECT_EQ(RemoveStaleScratch(dir.string(), "hrad-x-"), 1);
+  EXPECT_EQ(RemoveStaleScratch(dir.string(), "hrad-x-"), 2);
   EXPECT_FALSE(fs::exists(dir / dead));
+  EXPECT_FALSE(fs::exists(dir / undead));
+  waitpid(zombie, nullptr, 0);
   EXPECT_TRUE(fs::exists(dir / alive));
   EXPECT_TRUE(fs::exists(dir / "hrad-x-notapid"));
   EXPECT_TRUE(fs::exists(dir / "other-1-x"));

@@ -214,5 +214,40 @@ TEST_F(TexturePagingTest, SolveUnderABudgetPagesAndStoresMoreLinks) {
               static_cast<unsigned long long>(in_core_stats.mem_resident_peak_bytes));
 }
 
+// Through Solve() with a run's store: checkpoints of a paged solve, and a
+// resume from the last of them, give the radiosity of the solve without a
+// store (the texture chunks' scratch store lives apart from the run's).
+TEST_F(TexturePagingTest, SolveWithAStoreCheckpointsAndResumesAPagedSolve) {
+  SolverOptions options = options_;
+  options.memory_budget_bytes = 2 << 20;
+  SolveStats plain_stats;
+  auto plain = Solve(*scene_, options, &plain_stats);
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  const std::string folder = (std::filesystem::temp_directory_path() / "hrad_texture_paging_run").string();
+  std::filesystem::remove_all(folder);
+  auto same_radiosity = [&](const Solution& a, const Solution& b) {
+    for (uint32_t p = 0; p < scene_->polygon_count(); ++p)
+      if (a.RadiosityAt(p, 0.25f, 0.25f) != b.RadiosityAt(p, 0.25f, 0.25f)) return false;
+    return true;
+  };
+  CheckpointOptions checkpoint;
+  checkpoint.store = folder;
+  checkpoint.max_time_share = 0.0;  // after every iteration
+  SolveStats stored_stats;
+  auto stored = Solve(*scene_, options, &stored_stats, {}, checkpoint);
+  ASSERT_TRUE(stored.ok()) << stored.status().message();
+  EXPECT_TRUE(stored_stats.paged_textures);
+  EXPECT_EQ(stored_stats.checkpoints, static_cast<uint64_t>(kIterations));
+  EXPECT_EQ(stored_stats.links, plain_stats.links);
+  EXPECT_TRUE(same_radiosity(**plain, **stored));
+  checkpoint.resume = true;
+  SolveStats resumed_stats;
+  auto resumed = Solve(*scene_, options, &resumed_stats, {}, checkpoint);
+  ASSERT_TRUE(resumed.ok()) << resumed.status().message();
+  EXPECT_EQ(resumed_stats.resumed_from_iteration, kIterations);
+  EXPECT_TRUE(same_radiosity(**plain, **resumed));
+  std::filesystem::remove_all(folder);
+}
+
 }  // namespace
 }  // namespace hrad
