@@ -52,3 +52,7 @@ endforeach()
 add_test(NAME kill_resume_shoot_paged
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:hrad> 10 shoot 2e-5 250KB)
 set_tests_properties(kill_resume_shoot_paged PROPERTIES TIMEOUT 900)
+# SH under 6 MiB: its radiosity textures paged (minutes a solve: slow).
+add_test(NAME kill_resume_shoot_textures
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.sh $<TARGET_FILE:hrad> 5 shoot 1e-4 6MiB SH)
+set_tests_properties(kill_resume_shoot_textures PROPERTIES LABELS slow TIMEOUT 3600)

@@ -2,18 +2,25 @@
 # kill -9 at random moments, then resume: the result must be the
 # uninterrupted one, byte for byte (the lit scene and its statistics'
 # radiosity-dependent counts).
-# Usage: kill_resume.sh HRAD KILLS [ALGORITHM] [EPSILON] [MEMORY]
-# With MEMORY (shoot --memory) link branches are paged to the store too:
-# a resumed run reads back what the killed one paged, so it casts fewer
-# rays; the radiosity must still be the same, bit for bit.
+# Usage: kill_resume.sh HRAD KILLS [ALGORITHM] [EPSILON] [MEMORY] [SCENE]
+# With MEMORY (shoot --memory) on the Cornell box, link branches are paged
+# to the store too: a resumed run reads back what the killed one paged, so
+# it casts fewer rays; the radiosity must still be the same, bit for bit.
+# SCENE: cornell (the default) or a hall preset (SH, MH, ...), whose
+# radiosity textures a budget pages (more than 8 chunks of polygons).
 set -euo pipefail
-hrad="$1"; kills="$2"; algorithm="${3:-shoot}"; epsilon="${4:-2e-5}"; memory="${5:-}"
+hrad="$1"; kills="$2"; algorithm="${3:-shoot}"; epsilon="${4:-2e-5}"; memory="${5:-}"; scene="${6:-cornell}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 cd "$work"
-"$hrad" -q generate cornell -o scene.glb
+if [ "$scene" = cornell ]; then
+  "$hrad" -q generate cornell -o scene.glb
+else
+  "$hrad" -q generate hall --preset "$scene" -o scene.glb
+fi
 opts=(--algorithm "$algorithm" --epsilon "$epsilon" --max-iterations 60)
-[ -n "$memory" ] && opts+=(--memory "$memory" --page-branches)
+[ -n "$memory" ] && opts+=(--memory "$memory")
+[ -n "$memory" ] && [ "$scene" = cornell ] && opts+=(--page-branches)
 
 now() { date +%s.%N; }
 # delay FRACTION_PER_MILLE DIVISOR: that share of the uninterrupted time.
