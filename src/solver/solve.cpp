@@ -128,6 +128,15 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
                                           const SolveCallbacks& callbacks, const CheckpointOptions& checkpoint) {
   if (!(options.epsilon > 0.0) || !std::isfinite(options.epsilon))
     return Status::InvalidInput("epsilon must be a positive number");
+  // NaN compares false with everything: without these a NaN tolerance ran
+  // every iteration and reported success.
+  if (!(options.tolerance >= 0.0) || !std::isfinite(options.tolerance))
+    return Status::InvalidInput("tolerance must be a number >= 0");
+  if (!std::isfinite(options.variation_tolerance) || !(options.epsilon_floor >= 0.0) ||
+      !std::isfinite(options.epsilon_floor))
+    return Status::InvalidInput("variation tolerance and epsilon floor must be finite numbers (the floor >= 0)");
+  if (!std::isfinite(options.min_element_area))
+    return Status::InvalidInput("the smallest element area must be a finite number");
   if (options.visibility_samples < 0 || options.visibility_samples > 64)
     return Status::InvalidInput("visibility samples must be in [0, 64]");
   if (options.max_iterations < 1) return Status::InvalidInput("max iterations must be at least 1");

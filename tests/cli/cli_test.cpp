@@ -345,6 +345,16 @@ namespace {
 // hrad solve --store / --resume through the binary: the recorded command
 // is run again without a scene, refusals are one line with exit 1, and
 // the statistics carry the store's figures.
+TEST_F(CliTest, NonFiniteSolverOptionsAreRefused) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  for (const char* option : {"--tolerance nan", "--tolerance -1", "--epsilon inf", "--min-area nan"}) {
+    RunResult r = Run("-q solve " + Path("c.glb") + " " + option + " -o " + Path("nan.glb"));
+    EXPECT_EQ(r.exit_code, 1) << option;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << option << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(Path("nan.glb"))) << option;
+  }
+}
+
 TEST_F(CliTest, StoreAndResume) {
   ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
   ASSERT_EQ(Run("generate furnace --reflectance 0.5 -o " + Path("f.glb")).exit_code, 0);
