@@ -32,7 +32,7 @@ constexpr uint32_t kDrawsPerSample = 3;
 }  // namespace
 
 Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options)
-    : scene_(&scene), sample_seed_(options.seed) {
+    : scene_(&scene), sample_seed_(options.seed), samples_per_cluster_(options.samples_per_cluster) {
   const auto n = static_cast<uint32_t>(scene.polygon_count());
   // Input polygons are elements 0..n-1 (implicit but for their first child).
   root_child_.assign(n, kNoChild);
@@ -81,16 +81,19 @@ uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vecto
   if (polygons.empty()) node.lo = node.hi = glm::vec3(0.f);
 
   // Representative points: polygons drawn by area, a stratified point on each.
-  node.first_sample = static_cast<uint32_t>(sample_polygons_.size());
-  node.sample_count = polygons.empty() ? 0 : options.samples_per_cluster;
-  if (node.sample_count > 0) {
+  // Pre-order: this cluster's samples start at self x samples_per_cluster
+  // (an empty cluster's places are filled with polygon 0, never read).
+  HRAD_CHECK(sample_polygons_.size() == size_t{self} * options.samples_per_cluster);
+  const uint32_t samples = polygons.empty() ? 0 : options.samples_per_cluster;
+  if (samples == 0) sample_polygons_.resize(sample_polygons_.size() + options.samples_per_cluster, 0);
+  if (samples > 0) {
     std::vector<double> prefix(polygons.size());
     double sum = 0.0;
     for (size_t i = 0; i < polygons.size(); ++i) prefix[i] = sum += static_cast<double>(element_area_[polygons[i]]);
     // The stream SamplePlaceOf() draws again (seed, cluster index).
     Rng rng(sample_seed_, self);
-    for (uint32_t k = 0; k < node.sample_count; ++k) {
-      double target = (k + rng.UniformDouble()) / node.sample_count * sum;
+    for (uint32_t k = 0; k < samples; ++k) {
+      double target = (k + rng.UniformDouble()) / samples * sum;
       size_t i = static_cast<size_t>(std::lower_bound(prefix.begin(), prefix.end(), target) - prefix.begin());
       i = std::min(i, polygons.size() - 1);
       // Only the polygon is kept; the parameters are drawn again on demand.
@@ -125,11 +128,10 @@ uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vecto
 }
 
 SamplePlace Hierarchy::SamplePlaceOf(uint32_t cluster, uint32_t k) const {
-  const ClusterNode& c = clusters_[cluster];
-  HRAD_CHECK(k < c.sample_count);
+  HRAD_CHECK(k < sample_count(cluster));
   Rng rng(sample_seed_, cluster);
   for (uint32_t d = 0; d < kDrawsPerSample * k; ++d) rng.Next();
-  const uint32_t polygon = sample_polygons_[c.first_sample + k];
+  const uint32_t polygon = sample_polygons(cluster)[k];
   rng.UniformDouble();  // the polygon's draw
   const glm::vec2 ab = DrawSampleParams(rng, scene_->IsQuad(polygon));
   return {polygon, ab.x, ab.y};
@@ -141,11 +143,11 @@ ClusterSample Hierarchy::Sample(uint32_t cluster, uint32_t k) const {
 }
 
 uint32_t Hierarchy::Samples(uint32_t cluster, std::span<ClusterSample> out) const {
-  const ClusterNode& c = clusters_[cluster];
-  const auto n = static_cast<uint32_t>(std::min<size_t>(c.sample_count, out.size()));
+  const std::span<const uint32_t> polygons = sample_polygons(cluster);
+  const auto n = static_cast<uint32_t>(std::min<size_t>(polygons.size(), out.size()));
   Rng rng(sample_seed_, cluster);
   for (uint32_t k = 0; k < n; ++k) {
-    const uint32_t polygon = sample_polygons_[c.first_sample + k];
+    const uint32_t polygon = polygons[k];
     rng.UniformDouble();  // the polygon's draw
     const glm::vec2 ab = DrawSampleParams(rng, scene_->IsQuad(polygon));
     out[k] = {PointOnPolygon(polygon, ab.x, ab.y), Normal(polygon)};

@@ -55,9 +55,10 @@ struct ClusterNode {
   glm::vec3 rho_area;        // sum of reflectance * area over contained polygons
   float area;                // total area of contained polygons
   uint32_t first_child;      // into Hierarchy::cluster_children()
-  uint32_t child_count;
-  uint32_t first_sample;     // into Hierarchy::sample_polygons()
-  uint32_t sample_count;
+  uint32_t child_count;      // 0: an empty cluster (no polygons, no samples)
+  // Its samples are Hierarchy::sample_polygons(index): every cluster but an
+  // empty one has samples_per_cluster of them, at index x that count (8
+  // bytes a cluster that a first sample and a count would take).
 };
 
 // Where a cluster's representative point lies: on `polygon`, at parameter
@@ -119,8 +120,11 @@ class Hierarchy {
   // normal made from them by PointOnPolygon() and Normal(), so that they
   // are the same floats the build would have stored (a hall has 0.25 to 0.4
   // clusters a polygon: 24 bytes a sample were 48 to 75 bytes a polygon).
-  std::span<const uint32_t> sample_polygons(const ClusterNode& c) const {
-    return {sample_polygons_.data() + c.first_sample, c.sample_count};
+  std::span<const uint32_t> sample_polygons(uint32_t cluster) const {
+    return {sample_polygons_.data() + size_t{cluster} * samples_per_cluster_, sample_count(cluster)};
+  }
+  uint32_t sample_count(uint32_t cluster) const {
+    return clusters_[cluster].child_count > 0 ? samples_per_cluster_ : 0;
   }
   // Sample k (< sample_count) of cluster `cluster`: its place, its point.
   SamplePlace SamplePlaceOf(uint32_t cluster, uint32_t k) const;
@@ -212,6 +216,7 @@ class Hierarchy {
   std::vector<NodeId> cluster_children_;
   std::vector<uint32_t> sample_polygons_;  // per cluster sample: its polygon
   uint64_t sample_seed_ = 0;               // HierarchyOptions::seed, for the samples' draws
+  uint32_t samples_per_cluster_ = 0;       // HierarchyOptions::samples_per_cluster
   void set_first_child(uint32_t element, uint32_t first);
   ElementNode& subdivided(uint32_t element) { return elements_[element - root_child_.size()]; }
 

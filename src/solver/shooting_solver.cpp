@@ -61,17 +61,19 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   polygons_ = static_cast<uint32_t>(n);
   // Unshot = radiosity = emission at the polygons, pulled up the clusters.
   const size_t nc = hierarchy_.cluster_count();
-  cluster_b_.assign(nc, glm::vec3(0.f));
+  cluster_u_.assign(nc, glm::vec3(0.f));
   cluster_next_u_.assign(nc, glm::vec3(0.f));
   for (size_t c = nc; c-- > 0;) {  // pre-order ids: children after their parent
     const ClusterNode& cl = hierarchy_.cluster(static_cast<uint32_t>(c));
     glm::vec3 sum(0.f);
     for (NodeId k : hierarchy_.children(cl))
       sum += hierarchy_.NodeArea(k) *
-             (k.is_cluster() ? cluster_b_[k.index()] : scene.MaterialOf(k.index()).emission);  // a texture root as built
-    cluster_b_[c] = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
+             (k.is_cluster() ? cluster_u_[k.index()] : scene.MaterialOf(k.index()).emission);  // a texture root as built
+    cluster_u_[c] = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
   }
-  cluster_u_ = cluster_b_;
+  // A cluster's radiosity is read only where it is simplified (its output):
+  // without a view it is not kept (12 bytes a cluster).
+  if (options.simplify_view) cluster_b_ = cluster_u_;
   self_transfer_.assign(nc, SelfTransfer{});
   if (options.simplify_view) simplified_.assign(nc, 0);
   HierLink root;
@@ -663,7 +665,7 @@ void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vect
     const float area = hierarchy_.NodeArea(child);
     if (child.is_cluster()) {
       ShootCluster(child.index(), down[k], dirs, uniform);
-      b += area * cluster_b_[child.index()];
+      if (!cluster_b_.empty()) b += area * cluster_b_[child.index()];
       u += area * cluster_next_u_[child.index()];
       continue;
     }
@@ -673,11 +675,11 @@ void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vect
     for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
     ShootElement(child.index(), down[k], h);
     const TexelId root = RadiosityTextures::Root(child.index());
-    b += area * textures_.radiosity(root);
+    if (!cluster_b_.empty()) b += area * textures_.radiosity(root);
     u += area * textures_.next_unshot(root);
   }
   dirs.resize(mark);
-  cluster_b_[c] = cl.area > 0.f ? b / cl.area : glm::vec3(0.f);
+  if (!cluster_b_.empty()) cluster_b_[c] = cl.area > 0.f ? b / cl.area : glm::vec3(0.f);
   cluster_next_u_[c] = cl.area > 0.f ? u / cl.area : glm::vec3(0.f);
   Finalize(work);
 }

@@ -109,7 +109,8 @@ class ShootingSolver {
     return texture_pager_ ? textures_.fixed_bytes() + texture_pager_->cap_bytes() : textures_.bytes();
   }
   size_t cluster_state_bytes() const {
-    return 3 * cluster_b_.capacity() * sizeof(glm::vec3) + simplified_.capacity() +
+    return (cluster_b_.capacity() + cluster_u_.capacity() + cluster_next_u_.capacity()) * sizeof(glm::vec3) +
+           simplified_.capacity() +
            outermost_simplified_.capacity() * sizeof(uint32_t) +
            self_transfer_.capacity() * sizeof(SelfTransfer);
   }
@@ -230,6 +231,8 @@ class ShootingSolver {
   uint32_t polygons_ = 0;
   std::vector<uint32_t> element_texture_;
   std::vector<uint32_t> refs_;
+  // Per cluster: unshot radiosity shot and gathered, and (with a
+  // simplification view only) radiosity.
   std::vector<glm::vec3> cluster_b_, cluster_u_, cluster_next_u_;
   // Per cluster, its self-link's transfer (the mean irradiance over its
   // surfaces per unit of its own unshot radiosity), recorded whenever that

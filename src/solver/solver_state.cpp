@@ -102,7 +102,7 @@ void ShootingSolver::Archive(Ar& ar) {
   if constexpr (Ar::kLoading) {
     if (!ar.status().ok()) return;
     const size_t nc = hierarchy_.cluster_count();
-    if (polygons != polygons_ || cluster_b_.size() != nc || cluster_u_.size() != nc ||
+    if (polygons != polygons_ || cluster_b_.size() != (options_.simplify_view ? nc : 0) || cluster_u_.size() != nc ||
         cluster_next_u_.size() != nc || self_transfer_.size() != nc ||
         element_texture_.size() + polygons_ != hierarchy_.element_count() ||
         refs_.size() != element_texture_.size() || visit_.size() > links_.slot_count() ||

@@ -53,7 +53,7 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
     // front-facing ones (energy loss at every box-shaped cluster).
     // The samples are made on demand (Hierarchy::Samples), the first 64 at
     // once; any past those one by one.
-    const uint32_t count = hierarchy_.cluster(node.index()).sample_count;
+    const uint32_t count = hierarchy_.sample_count(node.index());
     std::array<ClusterSample, 64> samples;
     const uint32_t made = hierarchy_.Samples(node.index(), samples);
     std::array<glm::vec3, 64> facing;

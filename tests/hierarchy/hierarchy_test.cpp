@@ -60,7 +60,7 @@ TEST(HierarchyTest, ClustersCoverEveryPolygonOnceWithConsistentTotals) {
     }
     EXPECT_NEAR(sum, cl.area, 1e-3f * cl.area);
     EXPECT_LE(cl.child_count, 8u);
-    for (uint32_t k = 0; k < cl.sample_count; ++k) {
+    for (uint32_t k = 0; k < h.sample_count(c); ++k) {
       const glm::vec3 p = h.Sample(c, k).point;
       EXPECT_TRUE(glm::all(glm::greaterThanEqual(p, cl.lo - 1e-5f)));
       EXPECT_TRUE(glm::all(glm::lessThanEqual(p, cl.hi + 1e-5f)));
@@ -165,7 +165,7 @@ TEST(HierarchyTest, PoolBytesMatchAnIndependentCount) {
   EXPECT_GE(h.element_bytes(), elements_lower_bound);
   EXPECT_LE(h.element_bytes(), elements_lower_bound + 64 * (sizeof(ElementNode) + sizeof(float)));
   size_t children = 0, samples = 0;
-  for (uint32_t c = 0; c < h.cluster_count(); ++c) children += h.cluster(c).child_count, samples += h.cluster(c).sample_count;
+  for (uint32_t c = 0; c < h.cluster_count(); ++c) children += h.cluster(c).child_count, samples += h.sample_count(c);
   EXPECT_EQ(h.cluster_bytes(),
             h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + samples * sizeof(uint32_t));
 }
@@ -179,18 +179,18 @@ TEST(HierarchyTest, CompactClusterSamplesLieOnTheirPolygons) {
   size_t samples = 0, children = 0;
   for (uint32_t c = 0; c < h.cluster_count(); ++c) {
     const ClusterNode& cl = h.cluster(c);
-    children += cl.child_count, samples += cl.sample_count;
-    ASSERT_EQ(cl.sample_count, 5u);
-    ASSERT_EQ(h.sample_polygons(cl).size(), 5u);
+    children += cl.child_count, samples += h.sample_count(c);
+    ASSERT_EQ(h.sample_count(c), 5u);
+    ASSERT_EQ(h.sample_polygons(c).size(), 5u);
     std::multiset<uint32_t> below;
     CollectPolygons(h, NodeId::Cluster(c), below);
     std::array<ClusterSample, 8> all;
     ASSERT_EQ(h.Samples(c, all), 5u);
     std::array<ClusterSample, 2> first_two;
     ASSERT_EQ(h.Samples(c, first_two), 2u);
-    for (uint32_t k = 0; k < cl.sample_count; ++k) {
+    for (uint32_t k = 0; k < h.sample_count(c); ++k) {
       const SamplePlace place = h.SamplePlaceOf(c, k);
-      EXPECT_EQ(place.polygon, h.sample_polygons(cl)[k]);
+      EXPECT_EQ(place.polygon, h.sample_polygons(c)[k]);
       EXPECT_TRUE(below.contains(place.polygon));
       // Well inside the parameter domain (a quad's square, a triangle's corner).
       EXPECT_GE(place.a, 0.f);
