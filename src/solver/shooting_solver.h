@@ -102,11 +102,13 @@ class ShootingSolver {
   size_t CommittedBytes() const { return hierarchy_bytes() + cache_.bytes() + options_.memory_budget_bytes / 10; }
   size_t texture_bytes() const { return textures_.bytes(); }
   // The textures as the budget counts them: with a pager, what never
-  // leaves memory and the chunks' cap (a constant, so that the budget's decisions do not
+  // leaves memory, the chunks' cap and what of the store may stay mapped
+  // (a constant, so that the budget's decisions do not
   // depend on which chunks happen to be in memory, and a resumed solve
   // takes the same ones); without, their bytes.
   size_t TextureBudgetBytes() const {
-    return texture_pager_ ? textures_.fixed_bytes() + texture_pager_->cap_bytes() : textures_.bytes();
+    return texture_pager_ ? textures_.fixed_bytes() + texture_pager_->cap_bytes() + texture_pager_->mapped_limit_bytes()
+                          : textures_.bytes();
   }
   size_t cluster_state_bytes() const {
     return (cluster_b_.capacity() + cluster_u_.capacity() + cluster_next_u_.capacity()) * sizeof(glm::vec3) +

@@ -176,16 +176,19 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     const uint64_t texture_cap =
         std::max<uint64_t>(share > always ? share - always : 0,
                            kLeastChunks * RadiosityTextures::kPolygonsPerChunk * RadiosityTextures::kChunkBytesPerRoot);
+    // The store's pages stay mapped in the process until given back: a
+    // quarter of the cap (a batch of evictions writes that much) and a
+    // little for its B-tree, counted with the textures.
+    const uint64_t texture_mapped = texture_cap / 4 + (uint64_t{64} << 10);
     if (options.page_textures && options.memory_budget_bytes > 0 &&
-        always + texture_cap < polygons * RadiosityTextures::kBytesPerNode &&
+        always + texture_cap + texture_mapped < polygons * RadiosityTextures::kBytesPerNode &&
         polygons > kLeastChunks * RadiosityTextures::kPolygonsPerChunk) {
       // Scratch for this run only (a checkpoint holds every chunk): in the
       // temporary folder ($TMPDIR), also beside a --store, whose folder must
       // hold nothing else when it is made.
       texture_store = ScratchStore::Make("hrad-textures-");
       if (texture_store) {
-        const uint64_t mapped = std::max<uint64_t>(options.memory_budget_bytes / 16, uint64_t{2} << 20);
-        solver.PageTextures(texture_store->paged(), texture_cap, mapped);
+        solver.PageTextures(texture_store->paged(), texture_cap, texture_mapped);
       } else {
         stats.paging_failure = "no store for the radiosity textures could be made: they stay in memory";
       }

@@ -8,8 +8,9 @@ namespace hrad {
 
 namespace {
 constexpr storage::PageKind kKind = storage::PageKind::kChunk;
-// Store look-ups between two checks of the mapped bytes.
-constexpr uint64_t kReadsPerCheck = 64;
+// Store look-ups between two checks of the mapped bytes (/proc/self/statm):
+// between two checks the map may grow by this many chunks past its limit.
+constexpr uint64_t kReadsPerCheck = 8;
 }  // namespace
 
 TexturePager::TexturePager(RadiosityTextures& textures, storage::PagedStore& store, uint64_t cap_bytes,

@@ -51,6 +51,7 @@ class TexturePager final : public TextureBacking {
   void Balance(uint32_t keep = kNoChunk) override;
 
   uint64_t cap_bytes() const { return cap_; }
+  uint64_t mapped_limit_bytes() const { return mapped_limit_; }
   bool enabled() const { return enabled_; }
   const std::string& failure() const { return failure_; }
   uint64_t chunks_written() const { return chunks_written_; }

@@ -3,8 +3,7 @@
 // radiosity bit for bit; so does a checkpoint of it read back into a fresh
 // solver; a store that fails on write keeps the chunks in memory with the
 // same result; a chunk damaged in the store ends the solve with an error
-// naming it; and under a budget, Solve() pages and keeps the chunks in
-// fewer of them in memory, and the budget holds more links.
+// naming it; and under a budget, Solve() pages where it saves memory.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -52,6 +51,7 @@ class TexturePagingTest : public ::testing::Test {
     expected_ = new std::vector<float>(RadiosityBits(in_core));
   }
   static void TearDownTestSuite() {
+    delete hall_;
     delete expected_;
     delete visibility_;
     delete scene_;
@@ -67,13 +67,37 @@ class TexturePagingTest : public ::testing::Test {
     return most;
   }
 
+  // For Solve(), which pages only where it saves memory: eight rooms,
+  // about 32 K polygons (the three rooms' textures, 0.5 MB, are less than
+  // what paging them keeps in memory).
+  static const Scene& Hall() {
+    if (!hall_) {
+      SceneCollector collector;
+      HallParams params;
+      params.rooms_x = 8;
+      params.rooms_z = 1;
+      EXPECT_TRUE(GenerateHall(params, collector).ok());
+      hall_ = new Scene(collector.scene());
+      EXPECT_TRUE(ValidateScene(*hall_, "hall").ok());
+    }
+    return *hall_;
+  }
+  static SolverOptions HallOptions() {
+    SolverOptions options = options_;
+    options.max_iterations = 2;
+    options.memory_budget_bytes = 2 << 20;  // the textures' quarter: 0.5 MiB of their 1.4 MB
+    return options;
+  }
+
   static Scene* scene_;
+  static Scene* hall_;
   static Visibility* visibility_;
   static SolverOptions options_;
   static std::vector<float>* expected_;
 };
 
 Scene* TexturePagingTest::scene_ = nullptr;
+Scene* TexturePagingTest::hall_ = nullptr;
 Visibility* TexturePagingTest::visibility_ = nullptr;
 SolverOptions TexturePagingTest::options_;
 std::vector<float>* TexturePagingTest::expected_ = nullptr;
@@ -186,47 +210,44 @@ TEST_F(TexturePagingTest, ADamagedChunkEndsTheSolveWithAnError) {
   }
 }
 
-TEST_F(TexturePagingTest, SolveUnderABudgetPagesAndStoresMoreLinks) {
-  SolverOptions options = options_;
-  options.memory_budget_bytes = 2 << 20;  // the texture roots alone are 0.5 MiB, the cap 0.5 MiB
+// Under a budget Solve() pages where it saves memory: the textures' share
+// of the budget is less than all of them, so a budget that the in-core
+// solve refuses (the roots alone do not fit) solves, with chunks read back.
+TEST_F(TexturePagingTest, SolveUnderABudgetPagesWhereInCoreCannot) {
+  SolverOptions options = HallOptions();
   SolveStats paged_stats, in_core_stats;
-  auto paged = Solve(*scene_, options, &paged_stats);
+  auto paged = Solve(Hall(), options, &paged_stats);
   ASSERT_TRUE(paged.ok()) << paged.status().message();
   EXPECT_TRUE(paged_stats.paged_textures);
   EXPECT_GT(paged_stats.texture_chunks_written, 0u);
-  EXPECT_GT(paged_stats.texture_resident_peak_bytes, 0u);
+  EXPECT_GT(paged_stats.texture_chunks_read, 0u);
+  EXPECT_GT(paged_stats.links, 0u);
+  // The chunks in memory at their peak: less than a third of the textures.
+  EXPECT_LT(paged_stats.texture_resident_peak_bytes,
+            Hall().polygon_count() * RadiosityTextures::kBytesPerNode / 3);
   options.page_textures = false;
-  auto in_core = Solve(*scene_, options, &in_core_stats);
-  ASSERT_TRUE(in_core.ok()) << in_core.status().message();
-  EXPECT_FALSE(in_core_stats.paged_textures);
-  // Fewer texture bytes in memory at their peak (the chunks', and the
-  // roots' unshot values that never leave) than in core at the end.
-  const uint64_t always = scene_->polygon_count() * 2 * sizeof(glm::vec3);
-  EXPECT_LT(paged_stats.texture_resident_peak_bytes + always, in_core_stats.mem_textures_bytes);
-  // Counting a quarter of the budget for the textures instead of all of
-  // them leaves more of it to links.
-  EXPECT_GT(paged_stats.links, in_core_stats.links);
-  std::printf("budget 2 MiB: paged %llu links, %llu chunks read back, resident peak %llu; in core %llu links, %llu\n",
+  auto in_core = Solve(Hall(), options, &in_core_stats);
+  ASSERT_FALSE(in_core.ok());
+  EXPECT_NE(in_core.status().message().find("is below what this scene takes before any link"), std::string::npos)
+      << in_core.status().message();
+  std::printf("budget 2 MiB: paged %llu links, %llu chunks read back, at most %llu bytes of chunks in memory\n",
               static_cast<unsigned long long>(paged_stats.links),
               static_cast<unsigned long long>(paged_stats.texture_chunks_read),
-              static_cast<unsigned long long>(paged_stats.mem_resident_peak_bytes),
-              static_cast<unsigned long long>(in_core_stats.links),
-              static_cast<unsigned long long>(in_core_stats.mem_resident_peak_bytes));
+              static_cast<unsigned long long>(paged_stats.texture_resident_peak_bytes));
 }
 
 // Through Solve() with a run's store: checkpoints of a paged solve, and a
 // resume from the last of them, give the radiosity of the solve without a
 // store (the texture chunks' scratch store lives apart from the run's).
 TEST_F(TexturePagingTest, SolveWithAStoreCheckpointsAndResumesAPagedSolve) {
-  SolverOptions options = options_;
-  options.memory_budget_bytes = 2 << 20;
+  SolverOptions options = HallOptions();
   SolveStats plain_stats;
-  auto plain = Solve(*scene_, options, &plain_stats);
+  auto plain = Solve(Hall(), options, &plain_stats);
   ASSERT_TRUE(plain.ok()) << plain.status().message();
   const std::string folder = (std::filesystem::temp_directory_path() / "hrad_texture_paging_run").string();
   std::filesystem::remove_all(folder);
   auto same_radiosity = [&](const Solution& a, const Solution& b) {
-    for (uint32_t p = 0; p < scene_->polygon_count(); ++p)
+    for (uint32_t p = 0; p < Hall().polygon_count(); ++p)
       if (a.RadiosityAt(p, 0.25f, 0.25f) != b.RadiosityAt(p, 0.25f, 0.25f)) return false;
     return true;
   };
@@ -234,17 +255,17 @@ TEST_F(TexturePagingTest, SolveWithAStoreCheckpointsAndResumesAPagedSolve) {
   checkpoint.store = folder;
   checkpoint.max_time_share = 0.0;  // after every iteration
   SolveStats stored_stats;
-  auto stored = Solve(*scene_, options, &stored_stats, {}, checkpoint);
+  auto stored = Solve(Hall(), options, &stored_stats, {}, checkpoint);
   ASSERT_TRUE(stored.ok()) << stored.status().message();
   EXPECT_TRUE(stored_stats.paged_textures);
-  EXPECT_EQ(stored_stats.checkpoints, static_cast<uint64_t>(kIterations));
+  EXPECT_EQ(stored_stats.checkpoints, static_cast<uint64_t>(options.max_iterations));
   EXPECT_EQ(stored_stats.links, plain_stats.links);
   EXPECT_TRUE(same_radiosity(**plain, **stored));
   checkpoint.resume = true;
   SolveStats resumed_stats;
-  auto resumed = Solve(*scene_, options, &resumed_stats, {}, checkpoint);
+  auto resumed = Solve(Hall(), options, &resumed_stats, {}, checkpoint);
   ASSERT_TRUE(resumed.ok()) << resumed.status().message();
-  EXPECT_EQ(resumed_stats.resumed_from_iteration, kIterations);
+  EXPECT_EQ(resumed_stats.resumed_from_iteration, options.max_iterations);
   EXPECT_TRUE(same_radiosity(**plain, **resumed));
   std::filesystem::remove_all(folder);
 }
