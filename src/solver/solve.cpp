@@ -163,32 +163,14 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     // until it is destroyed).
     std::unique_ptr<ScratchStore> texture_store;
     ShootingSolver solver(scene, **visibility, options);
-    // The textures' share of the budget is a quarter: their roots' unshot
-    // values (always in memory, 24 bytes a polygon) and chunks up to the
-    // rest, at least 8 chunks' roots (the chunks in use at once are about
-    // those of a room and of the emitters linked to it). Paged where that
-    // is less than all of them in memory, with chunks enough for some to
-    // leave.
-    constexpr uint64_t kLeastChunks = 8;
-    const uint64_t polygons = scene.polygon_count();
-    const uint64_t share = options.memory_budget_bytes / 4;
-    const uint64_t always = polygons * (RadiosityTextures::kBytesPerNode - RadiosityTextures::kChunkBytesPerRoot);
-    const uint64_t texture_cap =
-        std::max<uint64_t>(share > always ? share - always : 0,
-                           kLeastChunks * RadiosityTextures::kPolygonsPerChunk * RadiosityTextures::kChunkBytesPerRoot);
-    // The store's pages stay mapped in the process until given back: a
-    // quarter of the cap (a batch of evictions writes that much) and a
-    // little for its B-tree, counted with the textures.
-    const uint64_t texture_mapped = texture_cap / 4 + (uint64_t{64} << 10);
-    if (options.page_textures && options.memory_budget_bytes > 0 &&
-        always + texture_cap + texture_mapped < polygons * RadiosityTextures::kBytesPerNode &&
-        polygons > kLeastChunks * RadiosityTextures::kPolygonsPerChunk) {
+    const TexturePagingPlan plan = PlanTexturePaging(scene.polygon_count(), options.memory_budget_bytes);
+    if (options.page_textures && plan.page) {
       // Scratch for this run only (a checkpoint holds every chunk): in the
       // temporary folder ($TMPDIR), also beside a --store, whose folder must
       // hold nothing else when it is made.
       texture_store = ScratchStore::Make("hrad-textures-");
       if (texture_store) {
-        solver.PageTextures(texture_store->paged(), texture_cap, texture_mapped);
+        solver.PageTextures(texture_store->paged(), plan.cap_bytes, plan.mapped_bytes);
       } else {
         stats.paging_failure = "no store for the radiosity textures could be made: they stay in memory";
       }

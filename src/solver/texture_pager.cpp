@@ -13,6 +13,19 @@ constexpr storage::PageKind kKind = storage::PageKind::kChunk;
 constexpr uint64_t kReadsPerCheck = 8;
 }  // namespace
 
+TexturePagingPlan PlanTexturePaging(uint64_t polygons, uint64_t budget_bytes) {
+  constexpr uint64_t kLeastChunks = 8;
+  const uint64_t share = budget_bytes / 4;
+  const uint64_t always = polygons * (RadiosityTextures::kBytesPerNode - RadiosityTextures::kChunkBytesPerRoot);
+  TexturePagingPlan plan;
+  plan.cap_bytes = std::max<uint64_t>(share > always ? share - always : 0, kLeastChunks * RadiosityTextures::kPolygonsPerChunk *
+                                                                               RadiosityTextures::kChunkBytesPerRoot);
+  plan.mapped_bytes = plan.cap_bytes / 4 + (uint64_t{64} << 10);
+  plan.page = budget_bytes > 0 && polygons > kLeastChunks * RadiosityTextures::kPolygonsPerChunk &&
+              always + plan.cap_bytes + plan.mapped_bytes < polygons * RadiosityTextures::kBytesPerNode;
+  return plan;
+}
+
 TexturePager::TexturePager(RadiosityTextures& textures, storage::PagedStore& store, uint64_t cap_bytes,
                            uint64_t mapped_limit_bytes, EvictionPolicy policy)
     : textures_(textures),

@@ -32,6 +32,21 @@ enum class EvictionPolicy : uint8_t {
   kOldestLoaded,       // first in, first out: for the comparison
 };
 
+// Whether a budgeted solve of `polygons` pages its textures, and how. The
+// textures' share of the budget is a quarter: their roots' unshot values
+// (always in memory, 24 bytes a polygon) and chunks up to the rest, at
+// least kLeastChunks chunks' roots (the chunks in use at once are about
+// those of a room and of the emitters linked to it), and the store's pages
+// that stay mapped in the process until given back (a quarter of the cap:
+// a batch of evictions writes that much; and 64 KiB for its B-tree). Paged
+// where that is less than all textures in memory, with more than
+// kLeastChunks chunks.
+struct TexturePagingPlan {
+  bool page = false;
+  uint64_t cap_bytes = 0, mapped_bytes = 0;
+};
+TexturePagingPlan PlanTexturePaging(uint64_t polygons, uint64_t budget_bytes);
+
 class TexturePager final : public TextureBacking {
  public:
   // `textures` and `store` must outlive the pager; the pager attaches
