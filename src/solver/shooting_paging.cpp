@@ -1,6 +1,8 @@
-// The shooting solver's side of link branches out of core
-// (solver/transfer_pages.h): reading the transfers of a refined link's
-// children back from its page, and writing the ones it had to evaluate.
+// The shooting solver's side of what goes out of core: link branches
+// (solver/transfer_pages.h: reading the transfers of a refined link's
+// children back from its page, and writing the ones it had to evaluate)
+// and radiosity texture chunks (solver/texture_pager.h: attaching the
+// pager, and bringing every chunk back at the end).
 #include <algorithm>
 
 #include "solver/shooting_solver.h"
@@ -64,6 +66,27 @@ void ShootingSolver::WritePagedTransfers(const std::vector<uint32_t>& todo, cons
     }
     pages_->Write(parent.first, parent.second, scratch_page_);
   });
+}
+
+// ---- radiosity textures out of core (texture_pager.h) -------------------------
+
+void ShootingSolver::PageTextures(storage::PagedStore& store, uint64_t cap_bytes, uint64_t mapped_limit_bytes,
+                                  EvictionPolicy policy) {
+  texture_pager_ = std::make_unique<TexturePager>(textures_, store, cap_bytes, mapped_limit_bytes, policy);
+}
+
+Status ShootingSolver::FinishSolve() {
+  links_ = LinkPool();
+  visit_ = {}, kept_ = {}, cost_ = {};
+  cache_ = TransferCache(0);
+  if (!texture_pager_) return Status::Ok();
+  try {
+    textures_.LoadAll();
+  } catch (const TextureBackingError& e) {
+    return Status::IoError(e.what());
+  }
+  texture_pager_.reset();
+  return Status::Ok();
 }
 
 }  // namespace hrad

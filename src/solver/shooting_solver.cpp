@@ -853,23 +853,4 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
   return Status::Ok();
 }
 
-void ShootingSolver::PageTextures(storage::PagedStore& store, uint64_t cap_bytes, uint64_t mapped_limit_bytes,
-                                  EvictionPolicy policy) {
-  texture_pager_ = std::make_unique<TexturePager>(textures_, store, cap_bytes, mapped_limit_bytes, policy);
-}
-
-Status ShootingSolver::FinishSolve() {
-  links_ = LinkPool();
-  visit_ = {}, kept_ = {}, cost_ = {};
-  cache_ = TransferCache(0);
-  if (!texture_pager_) return Status::Ok();
-  try {
-    textures_.LoadAll();
-  } catch (const TextureBackingError& e) {
-    return Status::IoError(e.what());
-  }
-  texture_pager_.reset();
-  return Status::Ok();
-}
-
 }  // namespace hrad
