@@ -19,12 +19,6 @@ namespace hrad {
 
 namespace {
 
-// Per subdivided element: the node, its cached area, its texture node and
-// its reference count.
-constexpr size_t kElementBytes = sizeof(ElementNode) + sizeof(float) + 2 * sizeof(uint32_t);
-// Per link slot: the link, its free-list entry and flag, and its three
-// bytes of traversal state (visit, kept, cost).
-constexpr size_t kLinkBytes = sizeof(HierLink) + sizeof(uint32_t) + 4;
 constexpr size_t kCacheSlotBytes = 16;
 // An occlusion ray costs about as much as this many point form factors
 // (SH hall, 2 cores: 294 M kernels in the first 20 s of a solve at 8 MiB,
@@ -80,57 +74,6 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   root.receiver = root.emitter = hierarchy_.root();
   root.set_must_refine(true);  // its coefficient is known once its children were seen
   root_link_ = NewLink(root);
-}
-
-// ---- memory ----------------------------------------------------------------
-
-size_t ShootingSolver::ResidentBytes() const { return links_bytes() + hierarchy_bytes(); }
-
-void ShootingSolver::NoteResident() { resident_peak_ = std::max(resident_peak_, ResidentBytes()); }
-
-size_t ShootingSolver::links_bytes() const {
-  // The batch map's nodes hold a key, a value and a next pointer (libstdc++).
-  const size_t scratch = (scratch_todo_.capacity() + scratch_cost_.capacity()) * sizeof(uint32_t) +
-                         scratch_mirrored_.capacity() * sizeof(std::pair<uint32_t, uint32_t>) +
-                         scratch_batch_.bucket_count() * sizeof(void*) +
-                         scratch_batch_.size() * (sizeof(void*) + sizeof(uint64_t) + sizeof(uint64_t));
-  return links_.bytes() + visit_.capacity() + kept_.capacity() + cost_.capacity() + cache_.bytes() + scratch;
-}
-
-size_t ShootingSolver::hierarchy_bytes() const {
-  return hierarchy_.element_bytes() + (element_texture_.capacity() + refs_.capacity()) * sizeof(uint32_t) +
-         TextureBudgetBytes();
-}
-
-size_t ShootingSolver::LiveBytes() const {
-  return links_.live() * kLinkBytes + cache_.bytes() + hierarchy_bytes();
-}
-
-size_t ShootingSolver::OnTheFlyReserve() const {
-  const size_t measured = transient_links_ * kLinkBytes;
-  return std::max(options_.memory_budget_bytes / 10, measured + measured / 8);
-}
-
-void ShootingSolver::EstimateCutoff() {
-  cutoff_ = UINT32_MAX;
-  if (options_.memory_budget_bytes == 0 || last_demand_.empty()) return;
-  // The deepest level whose links, with all the levels above, fit in what
-  // the budget leaves after the hierarchy, the cache and the links the
-  // last traversal used on the fly (the most alive at once beyond those it
-  // stored, with an eighth for the pool's growth step; at least a tenth of
-  // the budget), from the demand measured last time.
-  const size_t hierarchy = hierarchy_bytes();
-  const double fixed = static_cast<double>(cache_.bytes());
-  const double room = static_cast<double>(options_.memory_budget_bytes) - static_cast<double>(OnTheFlyReserve()) -
-                      static_cast<double>(hierarchy) - fixed;
-  double used = 0.0;
-  cutoff_ = 0;
-  for (size_t d = 0; d < last_demand_.size(); ++d) {
-    used += static_cast<double>(last_demand_[d] * kLinkBytes);
-    if (used > room) break;
-    cutoff_ = static_cast<uint32_t>(d);
-  }
-  if (used <= room) cutoff_ = UINT32_MAX;  // everything fits
 }
 
 // ---- nodes -----------------------------------------------------------------

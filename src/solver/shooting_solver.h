@@ -144,6 +144,12 @@ class ShootingSolver {
     glm::vec3 uniform{0.f};  // at a cluster, from its self-link: every contained surface alike
     std::vector<DirectionalIrradiance> dirs;  // at a cluster, from other nodes
   };
+  // Per subdivided element: the node, its cached area, its texture node and
+  // its reference count.
+  static constexpr size_t kElementBytes = sizeof(ElementNode) + sizeof(float) + 2 * sizeof(uint32_t);
+  // Per link slot: the link, its free-list entry and flag, and its three
+  // bytes of traversal state (visit, kept, cost).
+  static constexpr size_t kLinkBytes = sizeof(HierLink) + sizeof(uint32_t) + 4;
   enum class Step : uint8_t { kGather, kSplitSelf, kSplitReceiver, kSplitEmitter };
   enum Visit : uint8_t { kNotVisited = 0, kGathered = 1, kRefined = 2, kSkipped = 3 };
 
