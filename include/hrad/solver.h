@@ -75,11 +75,13 @@ struct SolverOptions {
   // wherever an emitter's receivers are) stays in memory, and of the rest
   // (20 bytes a polygon and every subdivision node's 44) only the chunks
   // that fit in the textures' quarter of the budget (at least 8 chunks'
-  // roots): the others wait in a page store (beside the run's --store, or
-  // a temporary one) until the traversal needs them again. The budget then
-  // counts that quarter instead of every texture, so it holds more links.
-  // Used where it counts less than all of them in memory and the scene has
-  // more than 8 chunks. Paging itself never changes the radiosity (chunks
+  // roots, with the store's pages that stay mapped): the others wait in a
+  // page store (a temporary one, in $TMPDIR) until the traversal needs
+  // them again. The budget then counts that quarter instead of every
+  // texture, so it holds more links, and a budget too small for every
+  // texture root can still be solved. Used where it counts less than all
+  // of them in memory and the scene has more than 8 chunks
+  // (PlanTexturePaging, solver/texture_pager.h). Paging itself never changes the radiosity (chunks
   // are copied bit for bit); counting the textures so does (off: all of
   // them in memory and in the budget).
   bool page_textures = true;
