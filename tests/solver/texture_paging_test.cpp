@@ -29,17 +29,22 @@ namespace {
 
 constexpr int kIterations = 3;
 
+// A row of `rooms` furnished rooms (about 4 K polygons each), validated.
+Scene* MakeRooms(uint32_t rooms) {
+  SceneCollector collector;
+  HallParams params;
+  params.rooms_x = rooms;
+  params.rooms_z = 1;
+  EXPECT_TRUE(GenerateHall(params, collector).ok());
+  auto* scene = new Scene(collector.scene());
+  EXPECT_TRUE(ValidateScene(*scene, "rooms").ok());
+  return scene;
+}
+
 class TexturePagingTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    // Three furnished rooms in a row: about 12 K polygons, 12 chunks.
-    SceneCollector collector;
-    HallParams params;
-    params.rooms_x = 3;
-    params.rooms_z = 1;
-    ASSERT_TRUE(GenerateHall(params, collector).ok());
-    scene_ = new Scene(collector.scene());
-    ASSERT_TRUE(ValidateScene(*scene_, "room").ok());
+    scene_ = MakeRooms(3);  // about 12 K polygons, 12 chunks
     ASSERT_GT(scene_->polygon_count(), 8u * RadiosityTextures::kPolygonsPerChunk);
     auto v = Visibility::Build(*scene_);
     ASSERT_TRUE(v.ok());
@@ -71,15 +76,7 @@ class TexturePagingTest : public ::testing::Test {
   // about 32 K polygons (the three rooms' textures, 0.5 MB, are less than
   // what paging them keeps in memory).
   static const Scene& Hall() {
-    if (!hall_) {
-      SceneCollector collector;
-      HallParams params;
-      params.rooms_x = 8;
-      params.rooms_z = 1;
-      EXPECT_TRUE(GenerateHall(params, collector).ok());
-      hall_ = new Scene(collector.scene());
-      EXPECT_TRUE(ValidateScene(*hall_, "hall").ok());
-    }
+    if (!hall_) hall_ = MakeRooms(8);
     return *hall_;
   }
   static SolverOptions HallOptions() {
