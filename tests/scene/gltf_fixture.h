@@ -18,6 +18,8 @@
 
 #include "hrad/scene.h"
 #include "hrad/scene_io.h"
+#include "scene/procedural.h"
+#include "scene/scene_sink.h"
 
 namespace hrad::gltf_test {
 
@@ -56,6 +58,17 @@ class GltfTest : public ::testing::Test {
     for (const auto& e : std::filesystem::directory_iterator(dir_)) names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
     return names;
+  }
+
+  // Writes a hall of two furnished rooms (a few thousand polygons, several
+  // 1,024-polygon chunks and GLB window refills) as `name`.
+  void WriteTwoRoomHall(const std::string& name) const {
+    SceneCollector collector;
+    HallParams params;
+    params.rooms_x = 2;
+    params.rooms_z = 1;
+    ASSERT_TRUE(GenerateHall(params, collector).ok());
+    ASSERT_TRUE(SaveScene(collector.scene(), Path(name)).ok());
   }
 
   // Writes NAME.gltf with `j` and, if `bin` is not empty, NAME.bin (which

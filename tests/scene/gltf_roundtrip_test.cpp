@@ -118,12 +118,7 @@ class GlbWindowTest : public GltfTest {
   // same file split into h.gltf + h.bin.
   void SetUp() override {
     GltfTest::SetUp();
-    SceneCollector collector;
-    HallParams params;
-    params.rooms_x = 2;
-    params.rooms_z = 1;
-    ASSERT_TRUE(GenerateHall(params, collector).ok());
-    ASSERT_TRUE(SaveScene(collector.scene(), Path("h.glb")).ok());
+    ASSERT_NO_FATAL_FAILURE(WriteTwoRoomHall("h.glb"));
     const Bytes glb = Read("h.glb");
     uint32_t json_length, bin_length;
     std::memcpy(&json_length, &glb[12], 4);

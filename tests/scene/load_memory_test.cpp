@@ -14,12 +14,7 @@ namespace {
 class LoadMemoryTest : public gltf_test::GltfTest {};
 
 TEST_F(LoadMemoryTest, LoadedArraysCarryNoSlack) {
-  SceneCollector collector;
-  HallParams params;
-  params.rooms_x = 2;
-  params.rooms_z = 1;
-  ASSERT_TRUE(GenerateHall(params, collector).ok());
-  ASSERT_TRUE(SaveScene(collector.scene(), Path("h.glb")).ok());
+  ASSERT_NO_FATAL_FAILURE(WriteTwoRoomHall("h.glb"));
   Expected<Scene> scene = LoadScene(Path("h.glb"));
   ASSERT_TRUE(scene.ok()) << scene.status().message();
   const size_t exact = scene->positions.size() * sizeof(glm::vec3) + scene->polygons.size() * sizeof(PolygonIndices) +
