@@ -21,3 +21,7 @@ target_link_libraries(page_codec_bench PRIVATE hrad_warnings hrad_storage)
 # Radiosity textures paged against in core, per cap and eviction policy (doc/storage.md; not Google Benchmark).
 add_executable(texture_paging ${CMAKE_CURRENT_SOURCE_DIR}/texture_paging.cpp)
 target_link_libraries(texture_paging PRIVATE hrad_warnings hrad_solver hrad_visibility hrad_scene hrad_storage)
+
+# Stopping and energy at the defaults in closed bright scenes, both solvers (issue 15; not Google Benchmark).
+add_executable(convergence ${CMAKE_CURRENT_SOURCE_DIR}/convergence.cpp)
+target_link_libraries(convergence PRIVATE hrad_warnings hrad_solver hrad_scene)

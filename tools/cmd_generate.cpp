@@ -82,7 +82,7 @@ void AddGenerateCommand(CLI::App& app, const GlobalOptions& global, CommandList&
 
   CLI::App* hard = gen->add_subcommand("hardcase", "small hard cases for tests");
   add_output(hard);
-  hard->add_option("name", args->hard_case, "shared-edge, tiny-light, coplanar-overlap or piercing")->required();
+  hard->add_option("name", args->hard_case, "shared-edge, tiny-light, coplanar-overlap, piercing or bright-room")->required();
   commands.push_back({hard, [args] {
                         Expected<HardCase> which = ParseHardCase(args->hard_case);
                         if (!which.ok()) return ReportError(which.status());

@@ -58,8 +58,17 @@ enum class HardCase {
   kTinyBrightLight,   // a 1 cm^2 light of 10^6 W/m^2 over a floor
   kCoplanarOverlap,   // two coplanar polygons overlapping in part
   kPiercingPolygon,   // a polygon passing through a wall
+  kBrightRoom,        // MakeBrightRoom() at kBrightRoomReflectance
 };
 Expected<HardCase> ParseHardCase(const std::string& name);
 Scene MakeHardCase(HardCase which);
+
+// A closed bright room: a 2 m cube seen from inside, every surface (walls,
+// floor, ceiling, a 0.6 m box on the floor and the light itself)
+// reflecting `reflectance`, lit by one 0.2 m square ceiling light of
+// 100 W/m^2. Nothing escapes, so the light bounces ~1 / (1 - rho) times:
+// the case where a solver stops before it has converged or gains energy.
+inline constexpr float kBrightRoomReflectance = 0.95f;
+Scene MakeBrightRoom(float reflectance = kBrightRoomReflectance);
 
 }  // namespace hrad

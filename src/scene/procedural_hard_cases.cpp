@@ -48,11 +48,13 @@ Expected<HardCase> ParseHardCase(const std::string& name) {
   if (n == "tiny-light") return HardCase::kTinyBrightLight;
   if (n == "coplanar-overlap") return HardCase::kCoplanarOverlap;
   if (n == "piercing") return HardCase::kPiercingPolygon;
+  if (n == "bright-room") return HardCase::kBrightRoom;
   return Status::InvalidInput("unknown hard case '" + name +
-                              "' (expected shared-edge, tiny-light, coplanar-overlap or piercing)");
+                              "' (expected shared-edge, tiny-light, coplanar-overlap, piercing or bright-room)");
 }
 
 Scene MakeHardCase(HardCase which) {
+  if (which == HardCase::kBrightRoom) return MakeBrightRoom();
   Scene s;
   MeshBuilder mb(s);
   const uint32_t grey = s.AddMaterial({"grey", kGrey, glm::vec3(0.f)});
@@ -98,7 +100,30 @@ Scene MakeHardCase(HardCase which) {
       s.cameras.push_back(LookAt("dark side", {1.f, 1.2f, 3.f}, {1.f, 0.5f, 1.f}));
       break;
     }
+    case HardCase::kBrightRoom:
+      break;  // made above
   }
+  return s;
+}
+
+Scene MakeBrightRoom(float reflectance) {
+  Scene s;
+  MeshBuilder mb(s);
+  const glm::vec3 rho(reflectance);
+  const uint32_t surface = s.AddMaterial({"bright", rho, glm::vec3(0.f)});
+  const uint32_t light = s.AddMaterial({"light", rho, glm::vec3(kLightExitance)});
+  constexpr double kSide = 2.0, kLight = 0.2;
+  // Six inward-facing faces of [0, 2]^3 (the box's faces face outward).
+  mb.Quad({0, 0, 0}, {0, 0, kSide}, {kSide, 0, kSide}, {kSide, 0, 0}, surface);              // floor, +y
+  mb.Quad({0, kSide, 0}, {kSide, kSide, 0}, {kSide, kSide, kSide}, {0, kSide, kSide}, surface);  // ceiling, -y
+  mb.Quad({0, 0, 0}, {kSide, 0, 0}, {kSide, kSide, 0}, {0, kSide, 0}, surface);              // z = 0, +z
+  mb.Quad({0, 0, kSide}, {0, kSide, kSide}, {kSide, kSide, kSide}, {kSide, 0, kSide}, surface);  // z = 2, -z
+  mb.Quad({0, 0, 0}, {0, kSide, 0}, {0, kSide, kSide}, {0, 0, kSide}, surface);              // x = 0, +x
+  mb.Quad({kSide, 0, 0}, {kSide, 0, kSide}, {kSide, kSide, kSide}, {kSide, kSide, 0}, surface);  // x = 2, -x
+  // The light 1 mm below the ceiling (not coplanar with it), facing down.
+  AddCeilingLight(mb, {1.0, kSide - 1e-3, 1.0}, kLight, light);
+  mb.Box({0.5, 0.0, 0.6}, {1.1, 0.6, 1.2}, surface, kBoxBottom);
+  s.cameras.push_back(LookAt("room", {1.8f, 1.4f, 1.9f}, {0.7f, 0.4f, 0.6f}));
   return s;
 }
 

@@ -1,0 +1,80 @@
+// Stopping and energy at the defaults, in closed bright scenes: the furnace
+// (analytic B = E / (1 - rho)) and the bright room (MakeBrightRoom), for both
+// solvers. Each is solved with the default options and again with a tolerance
+// of 1e-7 (the converged result the stopping rule must be close to), and the
+// area-weighted mean radiosity of each is printed with its error, the worst
+// leaf against the analytic value (furnace), iterations and time.
+//   convergence [scene ...]   scenes: furnace0.9 furnace0.99 room0.95 room0.99 (default: all)
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "hrad/solver.h"
+#include "scene/procedural.h"
+
+namespace {
+
+using namespace hrad;
+
+struct Result {
+  double mean_b = 0.0, worst_leaf = 0.0, seconds = 0.0;
+  int iterations = 0;
+  bool converged = false, sane = true;
+};
+
+Result Run(const Scene& scene, SolverOptions options, double analytic) {
+  Result r;
+  SolveStats stats;
+  const auto start = std::chrono::steady_clock::now();
+  auto solution = Solve(scene, options, &stats);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!solution.ok()) {
+    std::fprintf(stderr, "solve failed: %s\n", solution.status().message().c_str());
+    r.sane = false;
+    return r;
+  }
+  double power = 0.0, area = 0.0;
+  (*solution)->ForEachLeaf([&](const LeafPatch& p) {
+    const double b = static_cast<double>(p.radiosity.x);
+    if (!std::isfinite(b) || b < 0.0) r.sane = false;
+    power += b * static_cast<double>(p.area);
+    area += static_cast<double>(p.area);
+    if (analytic > 0.0) r.worst_leaf = std::max(r.worst_leaf, std::abs(b / analytic - 1.0));
+  });
+  r.mean_b = power / area;
+  r.iterations = stats.iterations;
+  r.converged = stats.converged;
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
+  std::vector<std::string> names = {"furnace0.9", "furnace0.99", "room0.95", "room0.99"};
+  if (argc > 1) names.assign(argv + 1, argv + argc);
+  std::printf("%-12s %-6s %10s %10s %9s %9s %11s %6s %8s %6s %8s\n", "scene", "solver", "mean B", "converged",
+              "error", "analytic", "worst leaf", "iters", "time s", "iters*", "time* s");
+  for (const std::string& name : names) {
+    const bool furnace = name.rfind("furnace", 0) == 0;
+    const float rho = std::stof(name.substr(furnace ? 7 : 4));
+    const Scene scene = furnace ? MakeFurnace(rho, 1.f) : MakeBrightRoom(rho);
+    const double analytic = furnace ? 1.0 / (1.0 - static_cast<double>(rho)) : 0.0;
+    for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
+      SolverOptions defaults;
+      defaults.algorithm = algorithm;
+      SolverOptions tight = defaults;
+      tight.tolerance = 1e-7;
+      tight.max_iterations = 20000;
+      const Result d = Run(scene, defaults, analytic), c = Run(scene, tight, analytic);
+      std::printf("%-12s %-6s %10.4f %10.4f %8.2f%% %8.2f%% %10.2f%% %6d %8.2f %6d %8.2f%s%s\n", name.c_str(),
+                  algorithm == Algorithm::kHrc ? "hrc" : "shoot", d.mean_b, c.mean_b,
+                  100.0 * (d.mean_b / c.mean_b - 1.0), analytic > 0 ? 100.0 * (d.mean_b / analytic - 1.0) : 0.0,
+                  100.0 * d.worst_leaf, d.iterations, d.seconds, c.iterations, c.seconds,
+                  d.converged ? "" : " (not converged)", d.sane && c.sane ? "" : " (NaN or negative)");
+    }
+  }
+  return 0;
+}
