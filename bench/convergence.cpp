@@ -1,16 +1,19 @@
 // Stopping and energy at the defaults, in closed bright scenes: the furnace
-// (analytic B = E / (1 - rho)) and the bright room (MakeBrightRoom), for both
-// solvers. Each is solved with the default options and again with a tolerance
+// (B = E / (1 - rho) everywhere) and the bright room (MakeBrightRoom), for
+// both solvers. Both are closed and of one reflectance, so the mean
+// radiosity is exactly (emitted power) / ((1 - rho) x area). Each is solved with the default options and again with a tolerance
 // of 1e-7 (the converged result the stopping rule must be close to), and the
 // area-weighted mean radiosity of each is printed with its error, the worst
 // leaf against the analytic value (furnace), iterations and time.
 //   convergence [scene ...]   scenes: furnace0.9 furnace0.99 room0.95 room0.99 (default: all)
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "geometry/polygon.h"
 #include "hrad/solver.h"
 #include "scene/procedural.h"
 
@@ -24,7 +27,8 @@ struct Result {
   bool converged = false, sane = true;
 };
 
-Result Run(const Scene& scene, SolverOptions options, double analytic) {
+// uniform > 0: every leaf's exact radiosity (the furnace).
+Result Run(const Scene& scene, SolverOptions options, double uniform) {
   Result r;
   SolveStats stats;
   const auto start = std::chrono::steady_clock::now();
@@ -41,7 +45,7 @@ Result Run(const Scene& scene, SolverOptions options, double analytic) {
     if (!std::isfinite(b) || b < 0.0) r.sane = false;
     power += b * static_cast<double>(p.area);
     area += static_cast<double>(p.area);
-    if (analytic > 0.0) r.worst_leaf = std::max(r.worst_leaf, std::abs(b / analytic - 1.0));
+    if (uniform > 0.0) r.worst_leaf = std::max(r.worst_leaf, std::abs(b / uniform - 1.0));
   });
   r.mean_b = power / area;
   r.iterations = stats.iterations;
@@ -61,17 +65,25 @@ int main(int argc, char** argv) {
     const bool furnace = name.rfind("furnace", 0) == 0;
     const float rho = std::stof(name.substr(furnace ? 7 : 4));
     const Scene scene = furnace ? MakeFurnace(rho, 1.f) : MakeBrightRoom(rho);
-    const double analytic = furnace ? 1.0 / (1.0 - static_cast<double>(rho)) : 0.0;
+    double emitted = 0.0, area = 0.0;
+    for (size_t p = 0; p < scene.polygon_count(); ++p) {
+      const std::array<glm::vec3, 4> c = scene.Corners(p);
+      const double a = geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
+      emitted += a * static_cast<double>(scene.MaterialOf(p).emission.x);
+      area += a;
+    }
+    const double analytic = emitted / ((1.0 - static_cast<double>(rho)) * area);
+    const double uniform = furnace ? analytic : 0.0;
     for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
       SolverOptions defaults;
       defaults.algorithm = algorithm;
       SolverOptions tight = defaults;
       tight.tolerance = 1e-7;
       tight.max_iterations = 20000;
-      const Result d = Run(scene, defaults, analytic), c = Run(scene, tight, analytic);
+      const Result d = Run(scene, defaults, uniform), c = Run(scene, tight, uniform);
       std::printf("%-12s %-6s %10.4f %10.4f %8.2f%% %8.2f%% %10.2f%% %6d %8.2f %6d %8.2f%s%s\n", name.c_str(),
                   algorithm == Algorithm::kHrc ? "hrc" : "shoot", d.mean_b, c.mean_b,
-                  100.0 * (d.mean_b / c.mean_b - 1.0), analytic > 0 ? 100.0 * (d.mean_b / analytic - 1.0) : 0.0,
+                  100.0 * (d.mean_b / c.mean_b - 1.0), 100.0 * (d.mean_b / analytic - 1.0),
                   100.0 * d.worst_leaf, d.iterations, d.seconds, c.iterations, c.seconds,
                   d.converged ? "" : " (not converged)", d.sane && c.sane ? "" : " (NaN or negative)");
     }

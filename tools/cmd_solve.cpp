@@ -64,6 +64,8 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["epsilon"] = s.epsilon;
   j["residual"] = s.residual;
   j["converged"] = s.converged;
+  j["diverged"] = s.diverged;
+  j["energy_gain"] = s.energy_gain;
   j["checkpoints"] = s.checkpoints;
   j["resumed_from_iteration"] = s.resumed_from_iteration;
   j["store_pages_written"] = s.store_pages_written;
@@ -259,6 +261,27 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   progress.Finish();
   if (!solution.ok()) return ReportError(solution.status());
   PrintTable(stats);
+  // A farm reads exit codes and logs: a result that did not converge says so
+  // (the lit scene is still written, as far as it got).
+  if (stats.diverged) {
+    Warn(args.scene + ": the solve diverged after " + std::to_string(stats.iterations) +
+         " iterations (its change kept growing: transfers that gain energy in a closed scene of reflectance near "
+         "1); the result is too bright, try --algorithm hrc");
+  }
+  if (stats.energy_gain > 0.02) {
+    char gain[32];
+    std::snprintf(gain, sizeof gain, "%.1f%%", 100.0 * stats.energy_gain);
+    Warn(args.scene + ": the solution holds " + gain +
+         " more light than the scene can (emitted power / (1 - largest reflectance)): its transfers gain energy, "
+         "and the result is at least that much too bright; try --algorithm hrc, or --leaf-correction with it");
+  }
+  if (!stats.diverged && !stats.converged) {
+    char residual[64];
+    std::snprintf(residual, sizeof residual, "%.3g", stats.residual);
+    Warn(args.scene + ": not converged after " + std::to_string(stats.iterations) +
+         " iterations (--max-iterations): the remaining change is estimated at " + residual +
+         " of the radiosity, above --tolerance");
+  }
   if (!stats.paging_failure.empty())
     Warn("paging stopped after a store failure, what was to leave memory stayed (the result is the same): " +
          stats.paging_failure);

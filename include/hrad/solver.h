@@ -103,8 +103,12 @@ struct SolverOptions {
   std::optional<Camera> simplify_view;
   int simplify_height = 512;
   double simplify_pixels = 16.0;
-  // Stop when the estimated remaining change of radiosity (the last change
-  // extrapolated geometrically) is below tolerance x the largest radiosity...
+  // Stop when the estimated power of the change still to come (the last
+  // iteration's, continued as a geometric series of the measured ratio of
+  // successive changes) is below tolerance x the power of the radiosity:
+  // the mean radiosity is then within about `tolerance` of the converged
+  // one on the same mesh (the standard solver also waits for its
+  // refinement to settle)...
   double tolerance = 1e-3;
   int max_iterations = 2000;  // ... or after this many iterations
   uint64_t seed = 1;
@@ -154,6 +158,16 @@ struct SolveStats {
   double time_s = 0.0;
   double residual = 0.0;             // last estimated remaining relative change
   bool converged = false;
+  // Stopped because the change had grown for several iterations in a row
+  // (transfers that gain energy: a closed scene of reflectance near 1);
+  // the result is not converged and too bright.
+  bool diverged = false;
+  // How far the solution's power exceeds what any scene can hold (the sum
+  // of area x B over (emitted power) / (1 - largest reflectance), per
+  // channel, minus 1; 0 where it does not): a proven energy gain, from
+  // form-factor sums above 1 in closed bright scenes. hrad solve warns
+  // above 2%.
+  double energy_gain = 0.0;
   // With a store (CheckpointOptions): the checkpoints committed, the
   // iteration a resumed solve started from (0: a fresh one), the pages and
   // bytes (raw: before compression; stored: in the store) written and

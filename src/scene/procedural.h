@@ -65,9 +65,11 @@ Scene MakeHardCase(HardCase which);
 
 // A closed bright room: a 2 m cube seen from inside, every surface (walls,
 // floor, ceiling, a 0.6 m box on the floor and the light itself)
-// reflecting `reflectance`, lit by one 0.2 m square ceiling light of
-// 100 W/m^2. Nothing escapes, so the light bounces ~1 / (1 - rho) times:
-// the case where a solver stops before it has converged or gains energy.
+// reflecting `reflectance`, lit by one 0.2 m square light of 100 W/m^2
+// set in the ceiling (4 W). Nothing escapes, so the light bounces
+// ~1 / (1 - rho) times and the sum of area x B over every surface is
+// exactly 4 W / (1 - rho): the case where a solver stops before it has
+// converged or gains energy.
 inline constexpr float kBrightRoomReflectance = 0.95f;
 Scene MakeBrightRoom(float reflectance = kBrightRoomReflectance);
 

@@ -112,16 +112,24 @@ Scene MakeBrightRoom(float reflectance) {
   const glm::vec3 rho(reflectance);
   const uint32_t surface = s.AddMaterial({"bright", rho, glm::vec3(0.f)});
   const uint32_t light = s.AddMaterial({"light", rho, glm::vec3(kLightExitance)});
-  constexpr double kSide = 2.0, kLight = 0.2;
-  // Six inward-facing faces of [0, 2]^3 (the box's faces face outward).
+  constexpr double kSide = 2.0, kLo = 0.9, kHi = 1.1;  // the light: [0.9, 1.1]^2 in the ceiling
+  // Inward-facing walls and floor of [0, 2]^3 (the box's faces face outward).
   mb.Quad({0, 0, 0}, {0, 0, kSide}, {kSide, 0, kSide}, {kSide, 0, 0}, surface);              // floor, +y
-  mb.Quad({0, kSide, 0}, {kSide, kSide, 0}, {kSide, kSide, kSide}, {0, kSide, kSide}, surface);  // ceiling, -y
   mb.Quad({0, 0, 0}, {kSide, 0, 0}, {kSide, kSide, 0}, {0, kSide, 0}, surface);              // z = 0, +z
   mb.Quad({0, 0, kSide}, {0, kSide, kSide}, {kSide, kSide, kSide}, {kSide, 0, kSide}, surface);  // z = 2, -z
   mb.Quad({0, 0, 0}, {0, kSide, 0}, {0, kSide, kSide}, {0, 0, kSide}, surface);              // x = 0, +x
   mb.Quad({kSide, 0, 0}, {kSide, 0, kSide}, {kSide, kSide, kSide}, {kSide, kSide, 0}, surface);  // x = 2, -x
-  // The light 1 mm below the ceiling (not coplanar with it), facing down.
-  AddCeilingLight(mb, {1.0, kSide - 1e-3, 1.0}, kLight, light);
+  // The ceiling (facing -y) around the light, which fills its hole: the
+  // room is closed, so nothing escapes and the power balance is exact:
+  // sum of area x B = emitted power / (1 - rho).
+  auto ceiling = [&](double x0, double x1, double z0, double z1, uint32_t material) {
+    mb.Quad({x0, kSide, z0}, {x1, kSide, z0}, {x1, kSide, z1}, {x0, kSide, z1}, material);
+  };
+  ceiling(0, kLo, 0, kSide, surface);
+  ceiling(kHi, kSide, 0, kSide, surface);
+  ceiling(kLo, kHi, 0, kLo, surface);
+  ceiling(kLo, kHi, kHi, kSide, surface);
+  ceiling(kLo, kHi, kLo, kHi, light);
   mb.Box({0.5, 0.0, 0.6}, {1.1, 0.6, 1.2}, surface, kBoxBottom);
   s.cameras.push_back(LookAt("room", {1.8f, 1.4f, 1.9f}, {0.7f, 0.4f, 0.6f}));
   return s;

@@ -4,6 +4,7 @@
 // (util/state_archive.h): no store, file or format.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 
@@ -18,7 +19,12 @@ struct RunProgress {
   int32_t iterations = 0;   // completed
   uint8_t converged = 0;    // the stopping test passed
   uint8_t finished = 0;     // converged, or the iteration limit reached: nothing left to do
-  double previous = 0.0;    // the last iteration's change (shooting: the power it shot)
+  double previous = 0.0;    // the last iteration's change, as power (shooting: the power it shot)
+  // Its ratio to the change before (HUGE_VAL: not known yet): RemainingChange.
+  double previous_ratio = HUGE_VAL;
+  // Consecutive iterations whose change did not fall (RemainingChange):
+  // kDivergingAfter of them end the solve as diverging.
+  int32_t rising = 0;
   double total = 0.0;       // shooting: the power shot so far, the emission included
   double residual = 0.0;    // the last estimated remaining relative change
   // The solve's time up to now, over every process that ran it (recorded

@@ -228,7 +228,7 @@ void HrcSolver::Gather() {
 }
 
 glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 from_clusters, glm::vec3 from_elements,
-                                     double& max_delta) {
+                                     LeafChange& change) {
   if (options_.gather == GatherMethod::kGaussSeidel && !element_link_first_.empty()) {
     // Gather now, from the radiosity as updated so far in this sweep.
     glm::vec3 own(0.f);
@@ -243,8 +243,11 @@ glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 from_clusters, glm::v
     const glm::vec3 h = from_clusters + state_.element_irradiance[e] + state_.element_correction[e] * from_elements;
     const Material& m = scene_.MaterialOf(el.polygon);
     const glm::vec3 b = m.emission + m.reflectance * h;
-    const glm::vec3 change = glm::abs(b - state_.element_radiosity[e]);
-    max_delta = std::max(max_delta, static_cast<double>(MaxChannel(change)));
+    const double delta = static_cast<double>(MaxChannel(glm::abs(b - state_.element_radiosity[e])));
+    const double area = static_cast<double>(hierarchy_.Area(e));
+    change.largest = std::max(change.largest, delta);
+    change.power += area * delta;
+    change.total_power += area * static_cast<double>(MaxChannel(b));
     state_.element_radiosity[e] = b;
     state_.element_irradiance[e] = h;  // a leaf keeps its total (see RadiosityState)
     return b;
@@ -254,7 +257,7 @@ glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 from_clusters, glm::v
   float area = 0.f;
   for (uint32_t k = 0; k < 4; ++k) {
     const float a = hierarchy_.Area(first + k);
-    sum += a * PushPullElement(first + k, from_clusters, from_elements + state_.element_irradiance[e], max_delta);
+    sum += a * PushPullElement(first + k, from_clusters, from_elements + state_.element_irradiance[e], change);
     area += a;
   }
   const glm::vec3 b = area > 0.f ? sum / area : glm::vec3(0.f);
@@ -262,13 +265,13 @@ glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 from_clusters, glm::v
   return b;
 }
 
-glm::vec3 HrcSolver::PushPullNode(NodeId node, std::vector<DirectionalIrradiance>& dirs, double& max_delta) {
+glm::vec3 HrcSolver::PushPullNode(NodeId node, std::vector<DirectionalIrradiance>& dirs, LeafChange& change) {
   if (!node.is_cluster()) {
     // An input polygon: turn the clusters' directional irradiance into its own.
     const glm::vec3 n = hierarchy_.Normal(node.index());
     glm::vec3 h(0.f);
     for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
-    return PushPullElement(node.index(), h, glm::vec3(0.f), max_delta);
+    return PushPullElement(node.index(), h, glm::vec3(0.f), change);
   }
   const uint32_t c = node.index();
   const size_t mark = dirs.size();
@@ -276,18 +279,18 @@ glm::vec3 HrcSolver::PushPullNode(NodeId node, std::vector<DirectionalIrradiance
     dirs.push_back(state_.cluster_irradiance[i]);
   const ClusterNode& cl = hierarchy_.cluster(c);
   glm::vec3 sum(0.f);
-  for (NodeId child : hierarchy_.children(cl)) sum += hierarchy_.NodeArea(child) * PushPullNode(child, dirs, max_delta);
+  for (NodeId child : hierarchy_.children(cl)) sum += hierarchy_.NodeArea(child) * PushPullNode(child, dirs, change);
   dirs.resize(mark);
   const glm::vec3 b = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
   state_.cluster_radiosity[c] = b;
   return b;
 }
 
-double HrcSolver::PushPull() {
+LeafChange HrcSolver::PushPull() {
   std::vector<DirectionalIrradiance> dirs;
-  double max_delta = 0.0;
-  PushPullNode(hierarchy_.root(), dirs, max_delta);
-  return max_delta;
+  LeafChange change;
+  PushPullNode(hierarchy_.root(), dirs, change);
+  return change;
 }
 
 std::vector<float> HrcSolver::CoefficientSums() {
@@ -325,20 +328,16 @@ Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkp
     if (options_.leaf_correction && (it == 1 || refined > 0))
       ComputeLeafCorrections(hierarchy_, transfer_, links_, {element_link_first_, element_link_arrivals_}, *pool_,
                              state_.element_correction);
-    const double delta = PushPull();
-    // Largest leaf radiosity, the scale of the stopping test.
-    float b_max = 0.f;
-    for (size_t e = 0; e < hierarchy_.element_count(); ++e)
-      if (hierarchy_.IsLeaf(static_cast<uint32_t>(e))) b_max = std::max(b_max, MaxChannel(state_.element_radiosity[e]));
-    // Remaining change: the last one extrapolated as a geometric series.
-    const double remaining = GeometricRemainder(delta, run_.previous);
-    const double residual = b_max > 0.f ? std::max(delta, remaining) / static_cast<double>(b_max) : 0.0;
+    const LeafChange change = PushPull();
+    // The power of the change still to come, relative to the leaves' (see
+    // RemainingChange), once refinement has settled.
+    const double remaining = RemainingChange(run_, change.power);
+    const double residual = change.total_power > 0.0 ? std::max(change.power, remaining) / change.total_power : 0.0;
     const bool refinement_settled = refined <= links_before / 1000;
     run_.iterations = it;
-    run_.previous = delta;
     run_.residual = residual;
     run_.converged = it > 1 && refinement_settled && residual < options_.tolerance;
-    run_.finished = run_.converged || it >= options_.max_iterations;
+    run_.finished = run_.converged || it >= options_.max_iterations || Diverging(run_);
     run_.elapsed_s = elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (checkpointer) {
       const uint64_t expected = links_bytes() + hierarchy_.element_bytes() + state_.element_bytes();
@@ -363,6 +362,7 @@ Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkp
   stats.iterations = run_.iterations;
   stats.residual = run_.residual;
   stats.converged = run_.converged != 0;
+  stats.diverged = Diverging(run_);
   stats.rays = rays_;
   stats.mem_refine_peak_bytes = refine_peak_bytes_;
   stats.links = links_.size();

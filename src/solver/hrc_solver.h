@@ -14,6 +14,7 @@
 #include "hrad/solver.h"
 #include "solver/checkpointer.h"
 #include "solver/radiosity_state.h"
+#include "solver/solver_common.h"
 #include "transport/link.h"
 #include "transport/transfer.h"
 #include "util/parallel.h"
@@ -51,7 +52,7 @@ class HrcSolver {
   // The three traversals, public for tests.
   uint64_t Refine();       // returns the number of links refined
   void Gather();
-  double PushPull();       // returns the largest change of a leaf's radiosity
+  LeafChange PushPull();   // the change of the leaves' radiosity it made
 
   // Per element (0 for inner ones): the total coefficient a leaf gathers
   // over its own and its ancestors' links, i.e. its irradiance if every
@@ -69,10 +70,10 @@ class HrcSolver {
   glm::vec3 Contribution(const Link& link, bool to_b) const;
   bool Splittable(NodeId node) const;
   glm::vec3 NodeRadiosity(NodeId node) const;
-  glm::vec3 PushPullNode(NodeId node, std::vector<DirectionalIrradiance>& dirs, double& max_delta);
+  glm::vec3 PushPullNode(NodeId node, std::vector<DirectionalIrradiance>& dirs, LeafChange& change);
   // from_clusters: irradiance pushed down from clusters (already with this
   // polygon's orientation); from_elements: from the element's ancestors.
-  glm::vec3 PushPullElement(uint32_t element, glm::vec3 from_clusters, glm::vec3 from_elements, double& max_delta);
+  glm::vec3 PushPullElement(uint32_t element, glm::vec3 from_clusters, glm::vec3 from_elements, LeafChange& change);
   void Pull();
 
   const Scene& scene_;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -743,12 +745,11 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
       const int it = ++run_.iterations;
       const double shot = reflected_power_;
       run_.total += shot;
-      const double remaining = GeometricRemainder(shot, run_.previous);
+      const double remaining = RemainingChange(run_, shot);
       const double residual = run_.total > 0.0 ? std::max(shot, remaining) / run_.total : 0.0;
-      run_.previous = shot;
       run_.residual = residual;
       run_.converged = it > 1 && residual < options_.tolerance;
-      run_.finished = run_.converged || it >= options_.max_iterations;
+      run_.finished = run_.converged || it >= options_.max_iterations || Diverging(run_);
       run_.elapsed_s = elapsed_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (checkpointer) {
         HRAD_RETURN_IF_ERROR(checkpointer->AfterIteration(run_, ResidentBytes() + LiveBytes(),
@@ -775,6 +776,7 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
   stats.iterations = run_.iterations;
   stats.residual = run_.residual;
   stats.converged = run_.converged != 0;
+  stats.diverged = Diverging(run_);
   stats.rays = rays_;
   stats.links = links_.live();
   stats.elements = hierarchy_.live_element_count();

@@ -253,6 +253,7 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     stats.mem_links_bytes = solver.links_bytes();
     solution.reset(new HierarchySolution(solver.TakeHierarchy(), solver.TakeState()));
   }
+  stats.energy_gain = EnergyBoundExcess(scene, *solution);
   stats.mem_total_bytes = stats.mem_init_bytes + stats.mem_clusters_bytes + stats.mem_hierarchy_bytes +
                           stats.mem_links_bytes + stats.mem_visibility_bytes;
   // A resumed solve's time includes what the runs before it spent.

@@ -1,10 +1,41 @@
 #include "solver/solver_common.h"
 
+#include <algorithm>
+#include <cmath>
+
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
 #include "geometry/polygon.h"
 
 namespace hrad {
+
+double RemainingChange(RunProgress& run, double change) {
+  const double ratio = run.previous > 0.0 ? change / run.previous : HUGE_VAL;
+  const double r = std::max(ratio, run.previous_ratio);
+  run.previous = change;
+  run.previous_ratio = ratio;
+  run.rising = ratio >= 1.0 && ratio < HUGE_VAL ? run.rising + 1 : 0;
+  if (!(r < 1.0)) return HUGE_VAL;
+  return change * r / (1.0 - r);
+}
+
+double EnergyBoundExcess(const Scene& scene, const Solution& solution) {
+  glm::dvec3 emitted(0.0), rho_max(0.0), held(0.0);
+  for (size_t p = 0; p < scene.polygon_count(); ++p) {
+    const Material& m = scene.MaterialOf(p);
+    rho_max = glm::max(rho_max, glm::dvec3(m.reflectance));
+  }
+  solution.ForEachLeaf([&](const LeafPatch& leaf) {
+    const double a = static_cast<double>(leaf.area);
+    emitted += a * glm::dvec3(scene.MaterialOf(leaf.polygon).emission);
+    held += a * glm::dvec3(leaf.radiosity);
+  });
+  double excess = 0.0;
+  for (int c = 0; c < 3; ++c)
+    if (emitted[c] > 0.0 && rho_max[c] < 1.0) excess = std::max(excess, held[c] * (1.0 - rho_max[c]) / emitted[c] - 1.0);
+  return excess;
+}
 
 TransferOptions MakeTransferOptions(const SolverOptions& o) {
   TransferOptions t;

@@ -8,20 +8,51 @@
 
 #include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
+#include "solver/checkpointer.h"
 #include "transport/transfer.h"
 
 namespace hrad {
 
 inline float MaxChannel(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
 
-// What is still to come after a change of `last` that followed one of
-// `previous`, if the changes fall geometrically (each iteration the last
-// reflected once more): last r / (1 - r), r = last / previous; infinite
-// while they do not fall.
-inline double GeometricRemainder(double last, double previous) {
-  const double ratio = previous > 0.0 ? last / previous : 1.0;
-  return ratio < 1.0 ? last * ratio / (1.0 - ratio) : HUGE_VAL;
-}
+// What one iteration changed at the leaves (largest channel of each): the
+// largest change of a leaf's radiosity, the power of the changes (sum of
+// area x |change|) and the power of the radiosity itself (sum of area x B).
+struct LeafChange {
+  double largest = 0.0, power = 0.0, total_power = 0.0;
+};
+
+// The stopping rule both solvers share. An iteration's change is measured
+// as power (HRC: the sum over leaves of area x |change of B|; shooting: the
+// power it shot), and what is still to come is that change continued as a
+// geometric series: change x r / (1 - r). Each iteration the changes are
+// the last ones reflected once more, so r is the operator's contraction,
+// measured as the ratio of successive changes; it is the larger of the
+// last two ratios, since refinement changes the operator between
+// iterations and one ratio taken across a refinement can be low. Power,
+// not the largest change of one leaf: that falls from the light's own
+// peak while most of the light is still to come, and scaled by the largest
+// radiosity (the light's) it stopped a bright room 5.5% short (issue 15).
+// Updates run.previous, run.previous_ratio and run.rising; returns HUGE_VAL
+// until two ratios are known, and while the changes do not fall.
+double RemainingChange(RunProgress& run, double change);
+
+// Iterations in a row whose change did not fall that make a solve
+// diverging: a spectral radius of at least 1, which a closed scene of
+// reflectance near 1 reaches with transfers that gain energy (form-factor
+// sums above 1: issue 15). It stops, not converged (SolveStats::diverged),
+// instead of running to the iteration limit with a result that grows
+// without bound.
+inline constexpr int32_t kDivergingAfter = 10;
+inline bool Diverging(const RunProgress& run) { return run.rising >= kDivergingAfter; }
+
+// How far a solution's power exceeds what any scene can hold, per channel:
+// B = E + rho H and what arrives is at most what leaves (H's power at most
+// B's), so the sum of area x B is at most (emitted power) / (1 - rho_max),
+// with equality only in a closed scene of one reflectance. Returns the
+// largest channel's sum over that bound, minus 1 (0 where the bound holds
+// or nothing is emitted): a proven energy gain, whatever the scene.
+double EnergyBoundExcess(const Scene& scene, const Solution& solution);
 
 // The transfer settings a solve's options ask for.
 TransferOptions MakeTransferOptions(const SolverOptions& options);

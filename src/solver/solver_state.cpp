@@ -18,7 +18,8 @@ constexpr uint32_t kHrcMagic = 0x48524353u;       // "HRCS"
 // The record layouts both streams copy as they are.
 uint64_t RecordLayout() {
   const uint64_t sizes[] = {sizeof(ElementNode), sizeof(HierLink), sizeof(Link), sizeof(glm::vec3),
-                            sizeof(DirectionalIrradiance), sizeof(NodeId), sizeof(void*)};
+                            sizeof(DirectionalIrradiance), sizeof(NodeId), sizeof(void*),
+                            sizeof(RunProgress)};
   return LayoutFingerprint(sizes);
 }
 
@@ -29,6 +30,8 @@ void ArchiveProgress(Ar& ar, RunProgress& p) {
   ar(p.converged);
   ar(p.finished);
   ar(p.previous);
+  ar(p.previous_ratio);
+  ar(p.rising);
   ar(p.total);
   ar(p.residual);
   // Not elapsed_s: a timing, not state (two runs to the same iteration

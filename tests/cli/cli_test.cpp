@@ -431,10 +431,21 @@ TEST_F(CliTest, DamagedStoreIsNeverReadAsData) {
   ASSERT_EQ(first.exit_code, 0) << first.err;
   const std::string good = ReadFile(store + "/data.mdb");
   const std::string whole = ReadFile(Path("whole.glb"));
+  // The part in use: up to the last page that is not zero (the file is
+  // reserved ahead). Where the last checkpoint's pages lie in it depends on
+  // how many commits freed pages before it, so the 24 places are spread
+  // over all of it.
+  size_t used = good.size();
+  auto zero_page = [&](size_t end) {
+    return std::all_of(good.begin() + static_cast<long>(end - 4096), good.begin() + static_cast<long>(end),
+                       [](char c) { return c == '\0'; });
+  };
+  while (used > 8192 && zero_page(used)) used -= 4096;
+  ASSERT_GT(used, 8192u + 24 * 64);
+  const size_t stride = (used - 8192) / 24;
   int refused = 0, same = 0;
-  for (size_t offset = 8192; offset < 8192 + 24 * 61440; offset += 61440) {
+  for (size_t offset = 8192; offset + 64 <= used; offset += stride) {
     std::string bytes = good;
-    ASSERT_LT(offset + 64, bytes.size());
     for (size_t i = offset; i < offset + 64; ++i) bytes[i] = static_cast<char>(bytes[i] ^ 0xFF);
     std::ofstream(store + "/data.mdb", std::ios::binary | std::ios::trunc) << bytes;
     std::filesystem::remove(Path("resumed.glb"));

@@ -1,0 +1,80 @@
+// The stopping rule at the defaults (issue 15): in closed bright scenes,
+// where the light bounces 1 / (1 - rho) times, both solvers stop with the
+// mean radiosity within 0.5% of the converged result on the same options.
+// The stopping test on the largest change relative to the largest
+// radiosity stopped the standard solver 5.5% short in the room at 0.95 and
+// 18% short at 0.99. The cases at 0.99 take minutes: tests/solver/slow/.
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "scene/procedural.h"
+#include "solver/solver_common.h"
+#include "tests/solver/bright_scenes.h"
+
+namespace hrad {
+namespace {
+
+TEST(StoppingTest, BrightRoomStandardSolver) { testing::ExpectStopsNearConverged("room0.95", Algorithm::kHrc, 0.005); }
+TEST(StoppingTest, BrightRoomShootingSolver) { testing::ExpectStopsNearConverged("room0.95", Algorithm::kShoot, 0.005); }
+TEST(StoppingTest, FurnaceStandardSolver) { testing::ExpectStopsNearConverged("furnace0.9", Algorithm::kHrc, 0.005); }
+TEST(StoppingTest, FurnaceShootingSolver) { testing::ExpectStopsNearConverged("furnace0.9", Algorithm::kShoot, 0.005); }
+
+// The power bound (EnergyBoundExcess): in the furnace, closed and of one
+// reflectance, the sum of area x B meets it exactly, so the excess is the
+// mean's error against E / (1 - rho); an open scene stays below it. The
+// shooting solver's transfers gain energy in the furnace at 0.99 (issue
+// 15, item 2): each shot returns about 0.995 of the last where the
+// reflectance allows 0.99, and after 200 iterations it already holds more
+// light than the furnace can (after 2,000, 3.8 times as much).
+TEST(StoppingTest, EnergyGainIsMeasuredAgainstThePowerBound) {
+  {
+    const Scene furnace = testing::MakeBrightScene("furnace0.9");
+    const testing::MeanRadiosity r = testing::SolveMean(furnace, SolverOptions{});
+    EXPECT_NEAR(r.stats.energy_gain, r.mean / testing::ExactMeanRadiosity(furnace) - 1.0, 1e-4);
+    EXPECT_GT(r.stats.energy_gain, 0.0);  // plain HRC: 3.9% (doc/solver.md)
+  }
+  EXPECT_EQ(testing::SolveMean(MakeCornellBox(), SolverOptions{}).stats.energy_gain, 0.0);
+  SolverOptions options;
+  options.algorithm = Algorithm::kShoot;
+  options.max_iterations = 200;
+  const testing::MeanRadiosity r = testing::SolveMean(testing::MakeBrightScene("furnace0.99"), options);
+  EXPECT_GT(r.stats.energy_gain, 0.02);
+  EXPECT_FALSE(r.stats.converged);
+  EXPECT_FALSE(r.stats.diverged);  // its shots still fall, by too little
+  std::printf("shooting, furnace at 0.99, 200 iterations: %.1f%% over the bound\n", 100.0 * r.stats.energy_gain);
+}
+
+// The estimate itself: changes falling by r each iteration leave
+// change r / (1 - r) to come, measured from the larger of the last two ratios.
+TEST(RemainingChangeTest, ContinuesTheChangesAsAGeometricSeries) {
+  RunProgress run;
+  EXPECT_EQ(RemainingChange(run, 8.0), HUGE_VAL);  // no ratio yet
+  EXPECT_EQ(RemainingChange(run, 4.0), HUGE_VAL);  // one ratio: not trusted alone
+  EXPECT_DOUBLE_EQ(RemainingChange(run, 2.0), 2.0);  // r = 0.5: 2 x 0.5 / 0.5
+  // A low ratio after a higher one (a refinement between): the higher one counts.
+  EXPECT_DOUBLE_EQ(RemainingChange(run, 0.2), 0.2);  // ratios 0.5, 0.1: r = 0.5
+  EXPECT_NEAR(RemainingChange(run, 0.18), 0.18 * 0.9 / 0.1, 1e-12);  // ratios 0.1, 0.9: r = 0.9
+  EXPECT_EQ(run.rising, 0);
+  // Changes that do not fall leave an unbounded remainder, and are counted.
+  EXPECT_EQ(RemainingChange(run, 0.2), HUGE_VAL);
+  EXPECT_EQ(run.rising, 1);
+}
+
+// Ten ratios of at least 1 in a row make a solve diverging; one below
+// resets the count.
+TEST(RemainingChangeTest, CountsChangesThatDoNotFall) {
+  RunProgress run;
+  double change = 1.0;
+  RemainingChange(run, change);
+  for (int i = 0; i < kDivergingAfter - 1; ++i) RemainingChange(run, change *= 1.01);
+  EXPECT_FALSE(Diverging(run));
+  RemainingChange(run, change *= 0.99);
+  EXPECT_EQ(run.rising, 0);
+  for (int i = 0; i < kDivergingAfter; ++i) RemainingChange(run, change *= 1.0);
+  EXPECT_TRUE(Diverging(run));
+}
+
+}  // namespace
+}  // namespace hrad
