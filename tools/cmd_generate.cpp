@@ -1,4 +1,5 @@
 // hrad generate: procedural scenes written as glTF.
+#include <cstdio>
 #include <memory>
 #include <string>
 
@@ -19,6 +20,7 @@ struct GenerateArgs {
   float reflectance = 0.5f;
   float emission = 1.f;
   std::string hard_case;
+  std::string rooms;  // "XxZ", or empty: the preset's grid
 };
 
 int SaveSmall(Expected<Scene> scene, const std::string& path) {
@@ -39,6 +41,14 @@ int GenerateHallCommand(const GenerateArgs& args, const GlobalOptions& global) {
   HallParams params;
   params.preset = *preset;
   params.seed = args.seed;
+  if (!args.rooms.empty()) {
+    unsigned x = 0, z = 0;
+    char tail = 0;
+    if (std::sscanf(args.rooms.c_str(), "%ux%u%c", &x, &z, &tail) != 2 || x < 1 || z < 1 || x > 4096 || z > 4096)
+      return ReportError(Status::InvalidInput("--rooms '" + args.rooms + "': expected XxZ, e.g. 2x3 (1 to 4096 each)"));
+    params.rooms_x = x;
+    params.rooms_z = z;
+  }
   if (Status st = GenerateHall(params, **writer, &progress); !st.ok()) return ReportError(st);
   progress.Finish();
   if (Status st = (*writer)->Finish(); !st.ok()) return ReportError(st);
@@ -65,6 +75,8 @@ void AddGenerateCommand(CLI::App& app, const GlobalOptions& global, CommandList&
   hall->add_option("--preset", args->preset, "SH (~65K polygons), MH (~169K), CH (~676K), XL (~5M), XXL (~20M)")
       ->capture_default_str();
   hall->add_option("--seed", args->seed, "random seed: the same seed gives the same bytes")->capture_default_str();
+  hall->add_option("--rooms", args->rooms,
+                   "a grid of XxZ rooms furnished as the preset's instead of the preset's own (e.g. 1x1: one room)");
   commands.push_back({hall, [args, &global] { return GenerateHallCommand(*args, global); }});
 
   CLI::App* furnace = gen->add_subcommand("furnace", "closed emitting cube: B = E / (1 - R)");
@@ -82,7 +94,7 @@ void AddGenerateCommand(CLI::App& app, const GlobalOptions& global, CommandList&
 
   CLI::App* hard = gen->add_subcommand("hardcase", "small hard cases for tests");
   add_output(hard);
-  hard->add_option("name", args->hard_case, "shared-edge, tiny-light, coplanar-overlap, piercing or bright-room")->required();
+  hard->add_option("name", args->hard_case, "shared-edge, tiny-light, coplanar-overlap, piercing, bright-room or two-sided")->required();
   commands.push_back({hard, [args] {
                         Expected<HardCase> which = ParseHardCase(args->hard_case);
                         if (!which.ok()) return ReportError(which.status());

@@ -59,6 +59,7 @@ enum class HardCase {
   kCoplanarOverlap,   // two coplanar polygons overlapping in part
   kPiercingPolygon,   // a polygon passing through a wall
   kBrightRoom,        // MakeBrightRoom() at kBrightRoomReflectance
+  kTwoSided,          // MakeTwoSided(MakeCornellBox())
 };
 Expected<HardCase> ParseHardCase(const std::string& name);
 Scene MakeHardCase(HardCase which);
@@ -72,5 +73,12 @@ Scene MakeHardCase(HardCase which);
 // converged or gains energy.
 inline constexpr float kBrightRoomReflectance = 0.95f;
 Scene MakeBrightRoom(float reflectance = kBrightRoomReflectance);
+
+// `scene` with every surface two-sided as MGF's default reads it: each
+// polygon that emits nothing followed by its back-to-back twin (the same
+// vertices, turned round). Of the Cornell box the twins face the outside
+// and the insides of the blocks, which no light reaches: its radiosity is
+// the one-sided box's, at twice the polygons, coincident in pairs.
+Scene MakeTwoSided(Scene scene);
 
 }  // namespace hrad

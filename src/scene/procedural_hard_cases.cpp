@@ -49,12 +49,14 @@ Expected<HardCase> ParseHardCase(const std::string& name) {
   if (n == "coplanar-overlap") return HardCase::kCoplanarOverlap;
   if (n == "piercing") return HardCase::kPiercingPolygon;
   if (n == "bright-room") return HardCase::kBrightRoom;
+  if (n == "two-sided") return HardCase::kTwoSided;
   return Status::InvalidInput("unknown hard case '" + name +
-                              "' (expected shared-edge, tiny-light, coplanar-overlap, piercing or bright-room)");
+                              "' (expected shared-edge, tiny-light, coplanar-overlap, piercing, bright-room or two-sided)");
 }
 
 Scene MakeHardCase(HardCase which) {
   if (which == HardCase::kBrightRoom) return MakeBrightRoom();
+  if (which == HardCase::kTwoSided) return MakeTwoSided(MakeCornellBox());
   Scene s;
   MeshBuilder mb(s);
   const uint32_t grey = s.AddMaterial({"grey", kGrey, glm::vec3(0.f)});
@@ -101,9 +103,29 @@ Scene MakeHardCase(HardCase which) {
       break;
     }
     case HardCase::kBrightRoom:
+    case HardCase::kTwoSided:
       break;  // made above
   }
   return s;
+}
+
+Scene MakeTwoSided(Scene scene) {
+  Scene out = scene;
+  out.polygons.clear();
+  out.polygon_material.clear();
+  for (size_t p = 0; p < scene.polygon_count(); ++p) {
+    const PolygonIndices& i = scene.polygons[p];
+    const uint32_t m = scene.polygon_material[p];
+    out.polygons.push_back(i);
+    out.polygon_material.push_back(m);
+    if (scene.materials[m].IsEmitter()) continue;
+    if (scene.VertexCount(p) == 3) {
+      out.AddTriangle(i[2], i[1], i[0], m);
+    } else {
+      out.AddQuad(i[3], i[2], i[1], i[0], m);
+    }
+  }
+  return out;
 }
 
 Scene MakeBrightRoom(float reflectance) {

@@ -344,7 +344,11 @@ namespace {
 
 // The part of a convex polygon on the front of the plane through `o` with
 // normal `n` (corners within `slack` of the plane count as on it), by
-// Sutherland-Hodgman; up to one corner more than the input.
+// Sutherland-Hodgman; up to one corner more than the input. A polygon that
+// lies in the plane (no corner in front) keeps nothing: it is seen, and
+// sees, only at grazing angles, where the kernel is 0 (coplanar
+// neighbours; a two-sided surface's back-to-back twin, which before cost an
+// adaptive quadrature of a kernel that is 0 everywhere).
 struct Clipped {
   std::array<glm::vec3, 8> corners;
   size_t count = 0;
@@ -359,14 +363,17 @@ Clipped ClipToFront(std::span<const glm::vec3> polygon, const glm::dvec3& n, con
   };
   glm::vec3 a = polygon.back();
   double da = side(a);
+  bool in_front = false;
   for (const glm::vec3& b : polygon) {
     const double db = side(b);
     if ((da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0))
       out.corners[out.count++] = glm::vec3(glm::dvec3(a) + (da / (da - db)) * (glm::dvec3(b) - glm::dvec3(a)));
     if (db >= 0.0) out.corners[out.count++] = b;
+    in_front = in_front || db > 0.0;
     a = b;
     da = db;
   }
+  if (!in_front) out.count = 0;
   return out;
 }
 

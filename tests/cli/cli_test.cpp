@@ -155,7 +155,7 @@ TEST_F(CliTest, FurnaceAndHardCasesGenerate) {
   EXPECT_EQ(info["input_polygons"].get<int>(), 6);
   EXPECT_NEAR(info["area_m2"].get<double>(), 6.0, 1e-5);
   EXPECT_NEAR(info["emitted_power_w"][0].get<double>(), 6.0, 1e-5);
-  for (const char* name : {"shared-edge", "tiny-light", "coplanar-overlap", "piercing"}) {
+  for (const char* name : {"shared-edge", "tiny-light", "coplanar-overlap", "piercing", "bright-room", "two-sided"}) {
     RunResult r = Run(std::string("generate hardcase ") + name + " -o " + Path("h.glb"));
     EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
     EXPECT_GE(Info(Path("h.glb"))["emitter_polygons"].get<int>(), 1) << name;
@@ -171,6 +171,23 @@ TEST_F(CliTest, HallPresetsHaveThePapersPolygonCounts) {
     nlohmann::json info = Info(Path("h.glb"));
     EXPECT_NEAR(info["input_polygons"].get<double>(), target, 0.05 * target) << preset;
     EXPECT_EQ(info["cameras"].get<int>(), 1) << preset;
+  }
+}
+
+// --rooms: a grid of the preset's rooms, for quick runs at one room's size
+// (one SH room: 4,048 polygons; two by three, six times as many and the
+// doors between them). Malformed grids are refused naming the option.
+TEST_F(CliTest, HallRoomsGivesAGridOfThePresetsRooms) {
+  ASSERT_EQ(Run("generate hall --preset SH --rooms 1x1 -o " + Path("one.glb")).exit_code, 0);
+  ASSERT_EQ(Run("generate hall --preset SH --rooms 2x3 -o " + Path("six.glb")).exit_code, 0);
+  const int one = Info(Path("one.glb"))["input_polygons"].get<int>(), six = Info(Path("six.glb"))["input_polygons"].get<int>();
+  EXPECT_GT(one, 1000);
+  EXPECT_GT(six, 5 * one);
+  EXPECT_LT(six, 7 * one);
+  for (const char* bad : {"2", "0x3", "2x", "x2", "2x3x4", "ax3"}) {
+    RunResult r = Run(std::string("generate hall --rooms ") + bad + " -o " + Path("bad.glb"));
+    EXPECT_EQ(r.exit_code, 1) << bad;
+    EXPECT_NE(r.err.find("--rooms"), std::string::npos) << r.err;
   }
 }
 

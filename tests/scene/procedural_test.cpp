@@ -450,7 +450,7 @@ TEST(HallTest, HalfGivenRoomGridIsRejected) {
 // ---- Hard cases --------------------------------------------------------------
 
 TEST(HardCaseTest, EachValidatesWithOneEmitterAndACamera) {
-  for (const char* name : {"shared-edge", "tiny-light", "coplanar-overlap", "piercing", "bright-room"}) {
+  for (const char* name : {"shared-edge", "tiny-light", "coplanar-overlap", "piercing", "bright-room", "two-sided"}) {
     Expected<HardCase> which = ParseHardCase(name);
     ASSERT_TRUE(which.ok()) << name;
     Scene s = MakeHardCase(*which);

@@ -220,19 +220,29 @@ TEST(EnergyTest, JacobiAndGaussSeidelAgree) {
       EXPECT_NEAR((*a)->RadiosityAt(p, u, 0.25f).x, (*b)->RadiosityAt(p, u, 0.25f).x, 0.02f * b_max) << p;
 }
 
+// Each hard case (open, one light), both solvers at the defaults: finite
+// and non-negative, absorbed at most what is emitted, under the power bound
+// (SolveStats::energy_gain), converged.
 TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
   for (HardCase which : {HardCase::kSharedEdge, HardCase::kTinyBrightLight, HardCase::kCoplanarOverlap,
-                         HardCase::kPiercingPolygon}) {
+                         HardCase::kPiercingPolygon, HardCase::kTwoSided}) {
     Scene scene = MakeHardCase(which);
     ASSERT_TRUE(ValidateScene(scene, "hard case").ok());
-    auto solution = Solve(scene, SolverOptions{});
-    ASSERT_TRUE(solution.ok()) << solution.status().message();
-    ExpectSane(**solution);
-    const Power p = Balance(scene, **solution);
-    for (int c = 0; c < 3; ++c)
-      if (p.emitted[c] > 0.0) {
-        EXPECT_LE(p.absorbed[c], 1.01 * p.emitted[c]) << static_cast<int>(which);
-      }
+    for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
+      SolverOptions options;
+      options.algorithm = algorithm;
+      SolveStats stats;
+      auto solution = Solve(scene, options, &stats);
+      ASSERT_TRUE(solution.ok()) << solution.status().message();
+      ExpectSane(**solution);
+      const Power p = Balance(scene, **solution);
+      for (int c = 0; c < 3; ++c)
+        if (p.emitted[c] > 0.0) {
+          EXPECT_LE(p.absorbed[c], 1.01 * p.emitted[c]) << static_cast<int>(which) << " " << static_cast<int>(algorithm);
+        }
+      EXPECT_EQ(stats.energy_gain, 0.0) << static_cast<int>(which) << " " << static_cast<int>(algorithm);
+      EXPECT_TRUE(stats.converged) << static_cast<int>(which) << " " << static_cast<int>(algorithm);
+    }
   }
 }
 
@@ -306,6 +316,60 @@ TEST(StatsTest, ShootingPolygonRecordsArePartOfItsHierarchy) {
   EXPECT_EQ(s.mem_polygons_bytes, scene.polygon_count() * (8u + 44u));
   EXPECT_GE(s.mem_hierarchy_bytes, s.mem_polygons_bytes + (s.texture_nodes - scene.polygon_count()) * 44u);
   EXPECT_GT(s.texture_nodes, scene.polygon_count());
+}
+
+}  // namespace
+}  // namespace hrad
+
+namespace hrad {
+namespace {
+
+// Two-sided surfaces (MGF's default): the Cornell box with every surface
+// but the light doubled by its back-to-back twin. The twins face the
+// outside and the blocks' insides, which no light reaches, so both solvers
+// give the one-sided box's radiosity on the front faces, within 2% of the
+// brightest, and next to nothing on the twins, with at most 1.25x its
+// links (twin pairs exchange nothing:
+// FormFactorTest.CoplanarPairsExchangeNothingAtOnce). The twins inside a
+// block get a little from the floor's leaves that reach under it.
+TEST(EnergyTest, TwoSidedSurfacesGiveTheOneSidedRadiosity) {
+  const Scene one = MakeCornellBox(), two = MakeTwoSided(MakeCornellBox());
+  ASSERT_EQ(two.polygon_count(), 2 * one.polygon_count() - 1);  // the light stays one-sided
+  for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
+    SolverOptions options;
+    options.algorithm = algorithm;
+    SolveStats s1, s2;
+    auto a = Solve(one, options, &s1), b = Solve(two, options, &s2);
+    ASSERT_TRUE(a.ok() && b.ok());
+    ExpectSane(**b);
+    float b_max = 0.f;
+    (*a)->ForEachLeaf([&](const LeafPatch& l) { b_max = std::max(b_max, l.radiosity.x); });
+    double worst = 0.0;
+    uint32_t q = 0;  // polygon p's index in the two-sided scene
+    for (uint32_t p = 0; p < one.polygon_count(); ++p) {
+      for (float u : {0.25f, 0.5f, 0.75f}) {
+        const glm::vec3 x = (*a)->RadiosityAt(p, u, 0.5f), y = (*b)->RadiosityAt(q, u, 0.5f);
+        worst = std::max(worst, static_cast<double>(std::abs(x.x - y.x) / b_max));
+      }
+      q += one.MaterialOf(p).IsEmitter() ? 1 : 2;
+    }
+    // Power on the twins (odd ids after the light's pair, see MakeTwoSided)
+    // against the front faces'.
+    double front = 0.0, twins = 0.0;
+    std::vector<bool> is_twin(two.polygon_count(), false);
+    for (uint32_t p = 0, i = 0; p < one.polygon_count(); ++p, ++i)
+      if (!one.MaterialOf(p).IsEmitter()) is_twin[++i] = true;
+    (*b)->ForEachLeaf([&](const LeafPatch& l) {
+      (is_twin[l.polygon] ? twins : front) += static_cast<double>(l.area * l.radiosity.x);
+    });
+    EXPECT_LT(twins, 0.01 * front) << "algorithm " << static_cast<int>(algorithm);
+    EXPECT_LT(worst, 0.02) << "algorithm " << static_cast<int>(algorithm);
+    EXPECT_LE(s2.links, s1.links + s1.links / 4) << "algorithm " << static_cast<int>(algorithm);
+    std::printf("%s: one-sided %llu links, two-sided %llu; largest difference %.4f of the brightest; "
+                "twins hold %.4f of the front faces' power\n",
+                algorithm == Algorithm::kHrc ? "hrc" : "shoot", static_cast<unsigned long long>(s1.links),
+                static_cast<unsigned long long>(s2.links), worst, twins / front);
+  }
 }
 
 }  // namespace

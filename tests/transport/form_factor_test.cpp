@@ -567,3 +567,30 @@ TEST(FormFactorTest, GradedRulesMatchTheAdaptiveQuadrature) {
 
 }  // namespace
 }  // namespace hrad::transport
+
+namespace hrad::transport {
+namespace {
+
+// Polygons that lie in each other's plane exchange nothing (the kernel is
+// 0 at grazing angles), and FormFactor says so at once (rule_order -1, no
+// kernel evaluated): a two-sided surface's back-to-back twin, and coplanar
+// neighbours. Before, the twin cost an adaptive quadrature of a kernel 0
+// everywhere, and the two-sided Cornell box (hrad generate hardcase
+// two-sided) took 3.1x the one-sided box's time instead of 1.2x.
+TEST(FormFactorTest, CoplanarPairsExchangeNothingAtOnce) {
+  const Quad front = Rect({0, 0, 0}, {1, 0, 0}, {0, 1, 0});  // faces +z
+  const Quad back = {front[3], front[2], front[1], front[0]};  // the same square, facing -z
+  const Quad beside = Rect({1, 0, 0}, {1, 0, 0}, {0, 1, 0});  // coplanar, sharing an edge, facing +z
+  const Quad overlapping = Rect({0.5f, 0.5f, 0}, {1, 0, 0}, {0, 1, 0});
+  for (const Quad* other : {&back, &beside, &overlapping}) {
+    for (const auto& [r, e] : {std::pair{&front, other}, std::pair{other, &front}}) {
+      const FormFactorResult f = FormFactor(*r, *e);
+      EXPECT_EQ(f.value, 0.0);
+      EXPECT_EQ(f.rule_order, -1);
+      EXPECT_EQ(f.evaluations, 0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hrad::transport
