@@ -73,18 +73,22 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
   if (!lit.ok()) return ReportError(lit.status());
   Expected<ReferenceSet> ref = LoadReference(args.reference);
   if (!ref.ok()) return ReportError(ref.status());
-  auto visibility = Visibility::Build(*lit);
+  VisibilityOptions by_side;
+  by_side.hits_by_side = true;  // of a two-sided surface's twins, the one facing the point's way
+  auto visibility = Visibility::Build(*lit, by_side);
   if (!visibility.ok()) return ReportError(visibility.status());
   glm::vec3 lo(INFINITY), hi(-INFINITY);
   for (const glm::vec3& p : lit->positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
   // A millimetre in a 50 m hall: below the thinnest objects, above float precision.
   const float delta = 2e-5f * glm::length(hi - lo);
   // Each reference point onto the lit surface: along its normal, from just
-  // in front, then from just behind.
+  // in front onto a polygon's front, then from just behind onto its back,
+  // so that of two back-to-back coincident polygons (a two-sided surface)
+  // it is always the one facing the point's way.
   std::vector<Ray> rays;
   for (const ReferenceSample& s : ref->samples) {
-    rays.push_back({s.at.point + delta * s.normal, -s.normal, 2.f * delta});
-    rays.push_back({s.at.point - delta * s.normal, s.normal, 2.f * delta});
+    rays.push_back({s.at.point + delta * s.normal, -s.normal, 2.f * delta, Ray::Side::kFront});
+    rays.push_back({s.at.point - delta * s.normal, s.normal, 2.f * delta, Ray::Side::kBack});
   }
   std::vector<Hit> hits(rays.size());
   (*visibility)->Intersect(rays, hits);

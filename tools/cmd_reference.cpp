@@ -73,7 +73,9 @@ Status ReferenceImage(const Scene& scene, const Visibility& visibility, const Re
 int RunReference(ReferenceArgs args, const GlobalOptions& global) {
   Expected<Scene> scene = LoadSceneForCommand(args.scene, global);
   if (!scene.ok()) return ReportError(scene.status());
-  auto visibility = Visibility::Build(*scene);
+  VisibilityOptions by_side;
+  by_side.hits_by_side = true;  // two-sided surfaces: paths go on from the twin facing them (ReferenceTracer)
+  auto visibility = Visibility::Build(*scene, by_side);
   if (!visibility.ok()) return ReportError(visibility.status());
   const auto start = std::chrono::steady_clock::now();
   ReferenceSet r;

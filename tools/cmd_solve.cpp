@@ -1,8 +1,10 @@
 // hrad solve: radiosity of a scene, with its statistics, image and lit scene.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <initializer_list>
 #include <fstream>
+#include <iostream>
 #include <memory>
 #include <optional>
 #include <unistd.h>
@@ -91,6 +93,28 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   return j;
 }
 
+// The time a solve has left, from its residual: each iteration divides it
+// by about 1 / r (r, the ratio of the last two residuals) until it is below
+// the tolerance, and an iteration takes about the last one's time. Unknown
+// (-1) until two residuals have fallen; the standard solver may also wait
+// for its refinement to settle, which this does not see.
+class SolveEta {
+ public:
+  explicit SolveEta(double tolerance) : tolerance_(tolerance) {}
+  double Update(double residual, double elapsed_s) {
+    const double ratio = previous_ > 0.0 && std::isfinite(previous_) ? residual / previous_ : HUGE_VAL;
+    const double step = elapsed_s - elapsed_;
+    previous_ = residual, elapsed_ = elapsed_s;
+    if (!(residual > tolerance_)) return 0.0;
+    if (!(ratio > 0.0 && ratio < 1.0) || !std::isfinite(residual)) return -1.0;
+    return std::ceil(std::log(tolerance_ / residual) / std::log(ratio)) * step;
+  }
+
+ private:
+  double tolerance_;
+  double previous_ = 0.0, elapsed_ = 0.0;
+};
+
 void PrintTable(const SolveStats& s) {
   auto mb = [](uint64_t b) { return static_cast<double>(b) / (1024.0 * 1024.0); };
   std::fprintf(stderr,
@@ -122,7 +146,7 @@ Status CheckOutputs(const SolveArgs& args) {
   HRAD_RETURN_IF_ERROR(check(args.boxes_path, {".glb", ".gltf"}));
   if (args.boxes_path && !args.view) return Status::InvalidInput("--boxes needs --view (the clusters it simplifies)");
   HRAD_RETURN_IF_ERROR(check(args.stats_path, {}));
-  HRAD_RETURN_IF_ERROR(check(args.iteration_log, {}));
+  if (args.iteration_log != "-") HRAD_RETURN_IF_ERROR(check(args.iteration_log, {}));
   return Status::Ok();
 }
 
@@ -207,14 +231,19 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   // iteration's links and residual, not a percentage.
   Progress progress("solving", 0, global.ProgressEnabled());
   SolveCallbacks callbacks;
-  std::ofstream log;
-  if (args.iteration_log) {
+  std::ofstream log_file;
+  std::ostream* log = nullptr;  // "-": standard output, for farm tooling (the table goes to stderr)
+  if (args.iteration_log == "-") {
+    log = &std::cout;
+  } else if (args.iteration_log) {
     // A resumed run adds to the log of the runs before it.
-    log.open(*args.iteration_log, args.resume ? std::ios::app : std::ios::trunc);
-    if (!log) return ReportError(Status::IoError(*args.iteration_log + ": cannot write the iteration log"));
+    log_file.open(*args.iteration_log, args.resume ? std::ios::app : std::ios::trunc);
+    if (!log_file) return ReportError(Status::IoError(*args.iteration_log + ": cannot write the iteration log"));
+    log = &log_file;
   }
+  SolveEta eta(args.options.tolerance);
   callbacks.on_iteration = [&](const IterationReport& r) {
-    if (log.is_open()) {
+    if (log) {
       nlohmann::ordered_json j;
       j["iteration"] = r.iteration;
       j["links"] = r.links;
@@ -235,7 +264,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
                                            : 0.0;
         j["store_io_s"] = r.store_io_s;
       }
-      log << j.dump() << "\n" << std::flush;
+      *log << j.dump() << "\n" << std::flush;
     }
     char detail[160];
     int n = std::snprintf(detail, sizeof detail, "it %d links %llu (+%llu refined) residual %.2e", r.iteration,
@@ -245,8 +274,11 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
       n += std::snprintf(detail + n, sizeof detail - static_cast<size_t>(n), " resident %.1f MiB",
                          static_cast<double>(r.resident_bytes) / 1048576.0);
     if ((args.store || args.resume) && n > 0 && static_cast<size_t>(n) < sizeof detail)
-      std::snprintf(detail + n, sizeof detail - static_cast<size_t>(n), " store %.1f MiB",
-                    static_cast<double>(r.store_bytes) / 1048576.0);
+      n += std::snprintf(detail + n, sizeof detail - static_cast<size_t>(n), " store %.1f MiB",
+                         static_cast<double>(r.store_bytes) / 1048576.0);
+    const double left = eta.Update(r.residual, r.elapsed_s);
+    if (left >= 0.0 && n > 0 && static_cast<size_t>(n) < sizeof detail)
+      std::snprintf(detail + n, sizeof detail - static_cast<size_t>(n), " ETA %.0fs", left);
     progress.Update(static_cast<uint64_t>(r.iteration), detail);
   };
   CheckpointOptions checkpoint;
@@ -266,14 +298,18 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (stats.diverged) {
     Warn(args.scene + ": the solve diverged after " + std::to_string(stats.iterations) +
          " iterations (its change kept growing: transfers that gain energy in a closed scene of reflectance near "
-         "1); the result is too bright, try --algorithm hrc");
+         "1); the result is too bright, try " +
+         std::string(args.options.algorithm == Algorithm::kShoot ? "--algorithm hrc --leaf-correction"
+                                                                 : "--leaf-correction"));
   }
   if (stats.energy_gain > 0.02) {
     char gain[32];
     std::snprintf(gain, sizeof gain, "%.1f%%", 100.0 * stats.energy_gain);
     Warn(args.scene + ": the solution holds " + gain +
          " more light than the scene can (emitted power / (1 - largest reflectance)): its transfers gain energy, "
-         "and the result is at least that much too bright; try --algorithm hrc, or --leaf-correction with it");
+         "and the result is at least that much too bright; try " +
+         std::string(args.options.algorithm == Algorithm::kShoot ? "--algorithm hrc --leaf-correction"
+                                                                 : "--leaf-correction"));
   }
   if (!stats.diverged && !stats.converged) {
     char residual[64];
@@ -399,7 +435,8 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
       ->check(CLI::Range(0.0, 0.9));
   sub->add_option("--stats", args->stats_path, "write the statistics as JSON");
   sub->add_option("--iteration-log", args->iteration_log,
-                  "write one JSON line per iteration (links, rays, residual, elapsed time, resident bytes)");
+                  "write one JSON line per iteration (links, rays, residual, elapsed time, resident bytes); - for "
+                  "standard output");
   sub->add_option("-o,--output", args->output_path,
                   "write the lit scene (.glb or .gltf; per-vertex _RADIOSITY and COLOR_0, doc/gltf.md)");
   sub->add_option("--image", args->image_path, "render the solution (.png tone-mapped, .pfm linear)");

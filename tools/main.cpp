@@ -31,6 +31,10 @@ int main(int argc, char** argv) {
                "MGF: read two-sided surfaces (MGF's default) as one polygon each, not two back to back");
   app.add_flag("--clip-reflectance", global.clip_reflectance,
                "MGF: clip a reflectance outside [0, 1) with a warning instead of refusing the file");
+  // Global options are accepted after the subcommand too (`hrad solve
+  // c.glb --quiet`): the subcommands, made after this, pass what they do
+  // not know to their parent.
+  app.fallthrough();
   hrad::cli::RegisterCommands(app, global);
   try {
     app.parse(argc, argv);

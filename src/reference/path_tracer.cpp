@@ -151,6 +151,16 @@ RadiosityEstimate ReferenceTracer::Estimate(uint32_t polygon, glm::vec3 point, u
       Hit hit;
       visibility_.IntersectSerial(std::span<const Ray>(&ray, 1), std::span<Hit>(&hit, 1));
       if (!hit.hit()) break;
+      if (!(glm::dot(normals_[hit.polygon], dir) < 0.f)) {
+        // A back face. Of two back-to-back coincident polygons (a two-sided
+        // surface) the closest hit is either: with a visibility built
+        // VisibilityOptions::hits_by_side, look for a front face at that
+        // same distance, and take it.
+        const Ray front{ray.origin, ray.direction, hit.t * (1.f + 1e-5f) + ray_offset_, Ray::Side::kFront};
+        Hit twin;
+        visibility_.IntersectSerial(std::span<const Ray>(&front, 1), std::span<Hit>(&twin, 1));
+        if (twin.hit() && glm::dot(normals_[twin.polygon], dir) < 0.f) hit = twin;
+      }
       const glm::vec3 ny = normals_[hit.polygon];
       if (!(glm::dot(ny, dir) < 0.f)) break;  // back face (or degenerate): one-sided, no light
 

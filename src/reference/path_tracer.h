@@ -69,7 +69,10 @@ struct ReferencePoint {
 // Holds the per-polygon data the estimator needs (normals, emitter power
 // table); build once and query many points.
 // REQUIRES: `scene` is validated, `visibility` was built over it, and both
-// outlive the tracer unchanged.
+// outlive the tracer unchanged. Built with VisibilityOptions::hits_by_side,
+// a path that meets two back-to-back coincident polygons (a two-sided
+// surface) goes on from the one facing it; without, from either (the
+// other, a back face, ends it).
 class ReferenceTracer {
  public:
   ReferenceTracer(const Scene& scene, const Visibility& visibility);

@@ -122,6 +122,7 @@ class EmbreeVisibility final : public Visibility {
   RTCScene scene_ = nullptr;
   ThreadPool* pool_ = nullptr;
   float offset_ = 0.f;
+  bool hits_by_side_ = false;  // VisibilityOptions::hits_by_side
   bool shares_positions_ = false;
   size_t tail_begin_ = 0;  // the first polygon of geometry 1 (see Init)
   mutable std::atomic<uint64_t> nonfinite_{0};
@@ -163,7 +164,10 @@ Status EmbreeVisibility::Init(const Scene& scene, const VisibilityOptions& optio
   // (tests), with it they cost ~5-10% more (benchmark).
   scene_ = rtcNewScene(device_);
   if (!scene_) return EmbreeError("cannot create scene");
-  rtcSetSceneFlags(scene_, options.compact ? RTC_SCENE_FLAG_COMPACT | RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_ROBUST);
+  hits_by_side_ = options.hits_by_side;
+  rtcSetSceneFlags(scene_, static_cast<RTCSceneFlags>(
+                               (options.compact ? RTC_SCENE_FLAG_COMPACT | RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_ROBUST) |
+                               (hits_by_side_ ? RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION : 0)));
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
   rtcSetSceneProgressMonitorFunction(scene_, OnBuildProgress, &state_);
 
@@ -266,9 +270,31 @@ void EmbreeVisibility::TestSegmentsSerial(std::span<const Segment> segments, std
   if (nonfinite) nonfinite_.fetch_add(nonfinite, std::memory_order_relaxed);
 }
 
+namespace {
+
+// VisibilityOptions::hits_by_side: rejects a hit on the side the ray does
+// not ask for (Ray::side, carried in the ray's id). Embree's geometric
+// normal Ng points along hrad's (right-handed) polygon normal, so the
+// front is hit where the direction goes against Ng (test
+// VisibilityTest.HitsBySideSkipABackToBackTwin).
+void RejectOtherSide(const RTCFilterFunctionNArguments* args) {
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] == 0) continue;
+    const auto side = static_cast<Ray::Side>(RTCRayN_id(args->ray, args->N, i));
+    if (side == Ray::Side::kAny) continue;
+    const float d = RTCRayN_dir_x(args->ray, args->N, i) * RTCHitN_Ng_x(args->hit, args->N, i) +
+                    RTCRayN_dir_y(args->ray, args->N, i) * RTCHitN_Ng_y(args->hit, args->N, i) +
+                    RTCRayN_dir_z(args->ray, args->N, i) * RTCHitN_Ng_z(args->hit, args->N, i);
+    if (side == Ray::Side::kFront ? !(d < 0.f) : !(d > 0.f)) args->valid[i] = 0;
+  }
+}
+
+}  // namespace
+
 void EmbreeVisibility::IntersectSerial(std::span<const Ray> rays, std::span<Hit> hits) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
+  if (hits_by_side_) context.filter = RejectOtherSide;
   uint64_t nonfinite = 0;
   for (size_t i = 0; i < rays.size(); ++i) {
     const Ray& r = rays[i];
@@ -288,7 +314,7 @@ void EmbreeVisibility::IntersectSerial(std::span<const Ray> rays, std::span<Hit>
     rh.ray.tfar = r.tmax;
     rh.ray.time = 0.f;
     rh.ray.mask = UINT32_MAX;
-    rh.ray.id = 0;
+    rh.ray.id = static_cast<unsigned>(r.side);
     rh.ray.flags = 0;
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;

@@ -60,6 +60,10 @@ struct Ray {
   glm::vec3 origin;
   glm::vec3 direction;  // need not be normalised
   float tmax = INFINITY;
+  // With VisibilityOptions::hits_by_side: which side of a polygon counts as
+  // a hit (ignored otherwise).
+  enum class Side : uint8_t { kAny, kFront, kBack };
+  Side side = Side::kAny;
 };
 
 struct Hit {
@@ -76,6 +80,13 @@ struct VisibilityOptions {
   // polygon on the CH hall) instead of holding vertex copies (~84), at about
   // half the incoherent occlusion rays/s (doc/visibility.md).
   bool compact = true;
+  // Intersect honours Ray::side: a ray of Side::kFront hits only a
+  // polygon's front, the side its normal points to (the ray travelling
+  // against the normal), kBack only its back. Of two back-to-back
+  // coincident polygons (a two-sided surface) that is one, where a plain
+  // closest hit picks either. For locating points on surfaces (hrad
+  // compare); occlusion tests are unchanged.
+  bool hits_by_side = false;
   ThreadPool* pool = nullptr;    // null: ThreadPool::Default()
   // BVH build progress (may be null): Update(done) with done in
   // [0, kBuildProgressSteps], from Embree's build threads.

@@ -482,3 +482,43 @@ TEST_F(CliTest, DamagedStoreIsNeverReadAsData) {
 }
 
 }  // namespace
+
+namespace {
+
+// Command-line habits (issue 17): global options after the subcommand too,
+// and the iteration log on standard output (JSON lines only: the table and
+// warnings go to stderr).
+TEST_F(CliTest, GlobalOptionsAfterTheSubcommandAndTheIterationLogOnStdout) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb") + " --quiet").exit_code, 0);
+  RunResult r = Run("solve " + Path("c.glb") + " --quiet --iteration-log -");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string line;
+  int iterations = 0;
+  while (std::getline(lines, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);  // throws (fails) on anything else
+    EXPECT_EQ(j["iteration"].get<int>(), ++iterations);
+  }
+  EXPECT_GT(iterations, 2);
+  EXPECT_NE(r.err.find("iterations " + std::to_string(iterations)), std::string::npos) << r.err;
+  EXPECT_EQ(Run("solve " + Path("c.glb") + " --no-such-option").exit_code, 1);
+}
+
+// A two-sided scene (back-to-back coincident polygons) can be scored: each
+// reference point lands on the twin that faces its way, in the reference
+// (paths go on from it) and in hrad compare. Before, a quarter of the
+// points "did not lie on" the lit scene and compare refused it; and the
+// reference, ending paths on the twins' backs, was 37% too dark.
+TEST_F(CliTest, TwoSidedScenesAreScored) {
+  ASSERT_EQ(Run("-q generate hardcase two-sided -o " + Path("t.glb")).exit_code, 0);
+  ASSERT_EQ(Run("-q solve " + Path("t.glb") + " -o " + Path("lit.glb")).exit_code, 0);
+  ASSERT_EQ(Run("-q reference " + Path("t.glb") + " -o " + Path("ref.json") + " --points 400 --paths 256").exit_code,
+            0);
+  RunResult r = Run("compare " + Path("lit.glb") + " " + Path("ref.json") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["missed_points"].get<int>(), 0) << r.out;
+  EXPECT_LT(std::abs(j["mean_error"].get<double>()), 0.05) << r.out;  // measured +0.3% at 2,000 x 1,024
+}
+
+}  // namespace

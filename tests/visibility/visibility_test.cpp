@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "geometry/polygon.h"
+
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -483,6 +485,59 @@ TEST_F(VisibilityTest, RejectsBadInput) {
   v = Visibility::Build(out_of_range);
   ASSERT_FALSE(v.ok());
   EXPECT_EQ(v.status().code(), StatusCode::kInvalidInput);
+}
+
+}  // namespace
+}  // namespace hrad
+
+namespace hrad {
+namespace {
+
+// VisibilityOptions::hits_by_side: of a quad and its back-to-back twin
+// (a two-sided surface), a front ray meets the one whose front faces it
+// and a back ray the one whose back does, from either side and whichever
+// of the two comes first in the scene; a lone quad is hit only on the side
+// asked for. Without it the closest hit of the coincident pair is either.
+TEST_F(VisibilityTest, HitsBySideSkipABackToBackTwin) {
+  using Side = Ray::Side;
+  for (bool twin_first : {false, true}) {
+    Scene s = WithMaterial();
+    AddRect(s, 2, 0.f, {-1, -1}, {1, 1});  // faces +z (x, y counter-clockwise seen from +z)
+    const PolygonIndices q = s.polygons[0];
+    s.AddQuad(q[3], q[2], q[1], q[0], 0);  // the twin, facing -z
+    if (twin_first) std::swap(s.polygons[0], s.polygons[1]);
+    const uint32_t up = twin_first ? 1u : 0u, down = 1u - up;
+    const std::array<glm::vec3, 4> c = s.Corners(up);
+    ASSERT_GT(geometry::Normal(std::span<const glm::vec3>(c.data(), 4)).z, 0.f);
+    VisibilityOptions options;
+    options.hits_by_side = true;
+    auto v = Build(s, options);
+    ASSERT_TRUE(v);
+    const glm::vec3 above{0.2f, 0.3f, 1}, below{0.2f, 0.3f, -1}, downward{0, 0, -1}, upward{0, 0, 1};
+    std::vector<Ray> rays = {{above, downward, INFINITY, Side::kFront}, {below, upward, INFINITY, Side::kFront},
+                             {above, downward, INFINITY, Side::kBack}, {below, upward, INFINITY, Side::kBack}};
+    std::vector<Hit> hits(rays.size());
+    v->Intersect(rays, hits);
+    EXPECT_EQ(hits[0].polygon, up) << twin_first;
+    EXPECT_FLOAT_EQ(hits[0].t, 1.f);
+    EXPECT_EQ(hits[1].polygon, down) << twin_first;
+    EXPECT_EQ(hits[2].polygon, down) << twin_first;
+    EXPECT_EQ(hits[3].polygon, up) << twin_first;
+  }
+  Scene lone = WithMaterial();
+  AddRect(lone, 2, 0.f, {-1, -1}, {1, 1});
+  VisibilityOptions options;
+  options.hits_by_side = true;
+  auto v = Build(lone, options);
+  ASSERT_TRUE(v);
+  std::vector<Hit> hits(3);
+  v->Intersect(std::vector<Ray>{{{0, 0, 1}, {0, 0, -1}, INFINITY, Side::kFront},
+                                {{0, 0, -1}, {0, 0, 1}, INFINITY, Side::kFront},
+                                {{0, 0, -1}, {0, 0, 1}, INFINITY, Side::kAny}},
+               hits);
+  EXPECT_TRUE(hits[0].hit());
+  EXPECT_FALSE(hits[1].hit());  // its back
+  EXPECT_TRUE(hits[2].hit());
 }
 
 }  // namespace
