@@ -24,4 +24,4 @@ target_link_libraries(texture_paging PRIVATE hrad_warnings hrad_solver hrad_visi
 
 # Stopping and energy at the defaults in closed bright scenes, both solvers (issue 15; not Google Benchmark).
 add_executable(convergence ${CMAKE_CURRENT_SOURCE_DIR}/convergence.cpp)
-target_link_libraries(convergence PRIVATE hrad_warnings hrad_solver hrad_scene hrad_geometry)
+target_link_libraries(convergence PRIVATE hrad_warnings hrad_solver hrad_scene)

@@ -6,16 +6,15 @@
 // area-weighted mean radiosity of each is printed with its error, the worst
 // leaf against the analytic value (furnace), iterations and time.
 //   convergence [scene ...]   scenes: furnace0.9 furnace0.99 room0.95 room0.99 (default: all)
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
-#include "geometry/polygon.h"
 #include "hrad/solver.h"
 #include "scene/procedural.h"
+#include "solver/solver_common.h"
 
 namespace {
 
@@ -65,14 +64,7 @@ int main(int argc, char** argv) {
     const bool furnace = name.rfind("furnace", 0) == 0;
     const float rho = std::stof(name.substr(furnace ? 7 : 4));
     const Scene scene = furnace ? MakeFurnace(rho, 1.f) : MakeBrightRoom(rho);
-    double emitted = 0.0, area = 0.0;
-    for (size_t p = 0; p < scene.polygon_count(); ++p) {
-      const std::array<glm::vec3, 4> c = scene.Corners(p);
-      const double a = geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
-      emitted += a * static_cast<double>(scene.MaterialOf(p).emission.x);
-      area += a;
-    }
-    const double analytic = emitted / ((1.0 - static_cast<double>(rho)) * area);
+    const double analytic = BoundMeanRadiosity(scene).x;  // exact: closed, one reflectance
     const double uniform = furnace ? analytic : 0.0;
     for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
       SolverOptions defaults;

@@ -20,6 +20,23 @@ double RemainingChange(RunProgress& run, double change) {
   return change * r / (1.0 - r);
 }
 
+glm::dvec3 BoundMeanRadiosity(const Scene& scene) {
+  glm::dvec3 emitted(0.0), rho_max(0.0);
+  double area = 0.0;
+  for (size_t p = 0; p < scene.polygon_count(); ++p) {
+    const std::array<glm::vec3, 4> c = scene.Corners(p);
+    const double a = geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
+    const Material& m = scene.MaterialOf(p);
+    emitted += a * glm::dvec3(m.emission);
+    rho_max = glm::max(rho_max, glm::dvec3(m.reflectance));
+    area += a;
+  }
+  glm::dvec3 mean(0.0);
+  for (int c = 0; c < 3; ++c)
+    if (rho_max[c] < 1.0 && area > 0.0) mean[c] = emitted[c] / ((1.0 - rho_max[c]) * area);
+  return mean;
+}
+
 double EnergyBoundExcess(const Scene& scene, const Solution& solution) {
   glm::dvec3 emitted(0.0), rho_max(0.0), held(0.0);
   for (size_t p = 0; p < scene.polygon_count(); ++p) {

@@ -54,6 +54,11 @@ inline bool Diverging(const RunProgress& run) { return run.rising >= kDivergingA
 // or nothing is emitted): a proven energy gain, whatever the scene.
 double EnergyBoundExcess(const Scene& scene, const Solution& solution);
 
+// The area-weighted mean radiosity at that bound, per channel: (emitted
+// power) / ((1 - rho_max) x area). Exact for a closed scene of one
+// reflectance (the furnace, the bright room); 0 where rho_max is 1.
+glm::dvec3 BoundMeanRadiosity(const Scene& scene);
+
 // The transfer settings a solve's options ask for.
 TransferOptions MakeTransferOptions(const SolverOptions& options);
 

@@ -5,15 +5,14 @@
 // area) (bench/convergence prints the same figures).
 #pragma once
 
-#include <array>
 #include <cmath>
 #include <string>
 
 #include <gtest/gtest.h>
 
-#include "geometry/polygon.h"
 #include "hrad/solver.h"
 #include "scene/procedural.h"
+#include "solver/solver_common.h"
 
 namespace hrad::testing {
 
@@ -23,17 +22,8 @@ inline Scene MakeBrightScene(const std::string& name) {
   return furnace ? MakeFurnace(rho, 1.f) : MakeBrightRoom(rho);
 }
 
-// (emitted power) / ((1 - rho) x area) for a closed scene of one reflectance.
-inline double ExactMeanRadiosity(const Scene& scene) {
-  double emitted = 0.0, area = 0.0;
-  for (size_t p = 0; p < scene.polygon_count(); ++p) {
-    const std::array<glm::vec3, 4> c = scene.Corners(p);
-    const double a = geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
-    emitted += a * static_cast<double>(scene.MaterialOf(p).emission.x);
-    area += a;
-  }
-  return emitted / ((1.0 - static_cast<double>(scene.MaterialOf(0).reflectance.x)) * area);
-}
+// (emitted power) / ((1 - rho) x area): exact for these closed scenes of one reflectance.
+inline double ExactMeanRadiosity(const Scene& scene) { return BoundMeanRadiosity(scene).x; }
 
 struct MeanRadiosity {
   double mean = 0.0;
