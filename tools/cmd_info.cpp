@@ -68,8 +68,13 @@ int RunInfo(const InfoArgs& args, const GlobalOptions& global) {
     j["materials"] = s.materials;
     j["cameras"] = s.cameras;
     j["area_m2"] = s.area;
-    j["bounds_min"] = {s.lo.x, s.lo.y, s.lo.z};
-    j["bounds_max"] = {s.hi.x, s.hi.y, s.hi.z};
+    if (s.lo.x <= s.hi.x) {
+      j["bounds_min"] = {s.lo.x, s.lo.y, s.lo.z};
+      j["bounds_max"] = {s.hi.x, s.hi.y, s.hi.z};
+    } else {  // no vertices: no bounds (JSON has no infinity)
+      j["bounds_min"] = nullptr;
+      j["bounds_max"] = nullptr;
+    }
     j["emitter_polygons"] = s.emitter_polygons;
     j["emitted_power_w"] = {s.emitted_power.x, s.emitted_power.y, s.emitted_power.z};
     j["input_geometry_bytes"] = s.geometry_bytes;
@@ -85,9 +90,13 @@ int RunInfo(const InfoArgs& args, const GlobalOptions& global) {
   std::printf("materials          %zu\n", s.materials);
   std::printf("cameras            %zu\n", s.cameras);
   std::printf("area               %.6g m^2\n", s.area);
-  std::printf("bounds             (%g, %g, %g) .. (%g, %g, %g)\n", static_cast<double>(s.lo.x),
-              static_cast<double>(s.lo.y), static_cast<double>(s.lo.z), static_cast<double>(s.hi.x),
-              static_cast<double>(s.hi.y), static_cast<double>(s.hi.z));
+  if (s.lo.x <= s.hi.x) {
+    std::printf("bounds             (%g, %g, %g) .. (%g, %g, %g)\n", static_cast<double>(s.lo.x),
+                static_cast<double>(s.lo.y), static_cast<double>(s.lo.z), static_cast<double>(s.hi.x),
+                static_cast<double>(s.hi.y), static_cast<double>(s.hi.z));
+  } else {
+    std::printf("bounds             none (no vertices)\n");
+  }
   std::printf("emitters           %zu polygons, power (%.6g, %.6g, %.6g) W\n", s.emitter_polygons,
               s.emitted_power.x, s.emitted_power.y, s.emitted_power.z);
   std::printf("input geometry     %zu bytes (%.1f bytes per polygon)\n", s.geometry_bytes, per_poly);

@@ -71,7 +71,7 @@ Status ReferenceImage(const Scene& scene, const Visibility& visibility, const Re
 }
 
 int RunReference(ReferenceArgs args, const GlobalOptions& global) {
-  Expected<Scene> scene = LoadSceneForCommand(args.scene, global);
+  Expected<Scene> scene = LoadSceneWithPolygons(args.scene, global);
   if (!scene.ok()) return ReportError(scene.status());
   VisibilityOptions by_side;
   by_side.hits_by_side = true;  // two-sided surfaces: paths go on from the twin facing them (ReferenceTracer)

@@ -21,7 +21,7 @@ struct RenderArgs {
 };
 
 int RunRender(const RenderArgs& args, const GlobalOptions& global) {
-  Expected<Scene> scene = LoadSceneForCommand(args.scene, global);
+  Expected<Scene> scene = LoadSceneWithPolygons(args.scene, global);
   if (!scene.ok()) return ReportError(scene.status());
   Expected<Camera> camera = ChooseCamera(*scene, args.scene, args.camera);
   if (!camera.ok()) return ReportError(camera.status());

@@ -205,7 +205,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (args.store && args.resume)
     return ReportError(Status::InvalidInput("--store and --resume name the store twice: give one"));
   if (Status st = CheckOutputs(args); !st.ok()) return ReportError(st);
-  Expected<Scene> scene = LoadSceneForCommand(args.scene, global);
+  Expected<Scene> scene = LoadSceneWithPolygons(args.scene, global);
   if (!scene.ok()) return ReportError(scene.status());
   args.options.gather = args.gather == "gauss-seidel" ? GatherMethod::kGaussSeidel : GatherMethod::kJacobi;
   args.options.algorithm = args.algorithm == "shoot" ? Algorithm::kShoot : Algorithm::kHrc;

@@ -55,4 +55,11 @@ Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions
   return scene;
 }
 
+Expected<Scene> LoadSceneWithPolygons(const std::string& path, const GlobalOptions& global) {
+  Expected<Scene> scene = LoadSceneForCommand(path, global);
+  if (scene.ok() && scene->polygon_count() == 0)
+    return Status::InvalidInput(path + ": the scene has no polygons (no mesh that a node of the scene uses holds any)");
+  return scene;
+}
+
 }  // namespace hrad::cli

@@ -60,4 +60,8 @@ namespace hrad::cli {
 // Loads a scene for a command: progress per the global options, warnings
 // printed on stderr. Errors carry the file name.
 Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions& global);
+// The same for a command that needs polygons (solve, reference, render):
+// a scene without any (an empty file, or meshes that no node uses) is
+// refused, naming the file, instead of giving an empty result.
+Expected<Scene> LoadSceneWithPolygons(const std::string& path, const GlobalOptions& global);
 }  // namespace hrad::cli

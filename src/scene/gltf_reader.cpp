@@ -238,6 +238,10 @@ class Extractor {
   Expected<std::vector<int>> RootNodes() const;
   Expected<glm::dmat4> LocalTransform(int node_index) const;
   Status VisitNodes(const std::vector<int>& roots);
+  // Every mesh, accessor and buffer view's references in range, used by
+  // the scene or not (a validator's view: a file that names accessor 7
+  // of one is broken even where no node uses that mesh).
+  Status CheckReferences() const;
   Status AddMesh(int mesh_index, const glm::dmat4& world);
   Status AddPrimitive(int mesh_index, int prim_index, const glm::dmat4& world,
                       std::map<int, uint32_t>& vertex_base);
@@ -701,7 +705,40 @@ Status Extractor::VisitNodes(const std::vector<int>& roots) {
   return Status::Ok();
 }
 
+Status Extractor::CheckReferences() const {
+  auto in_range = [](int index, size_t count) { return index >= 0 && static_cast<size_t>(index) < count; };
+  const size_t accessors = model_.accessors.size(), views = model_.bufferViews.size();
+  for (size_t m = 0; m < model_.meshes.size(); ++m) {
+    const auto& prims = model_.meshes[m].primitives;
+    for (size_t p = 0; p < prims.size(); ++p) {
+      const std::string where = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
+      for (const auto& [name, index] : prims[p].attributes)
+        if (!in_range(index, accessors))
+          return Fail(where + ": attribute " + name + ": accessor " + std::to_string(index) +
+                      " does not exist (there are " + std::to_string(accessors) + ")");
+      if (prims[p].indices != -1 && !in_range(prims[p].indices, accessors))
+        return Fail(where + ": indices: accessor " + std::to_string(prims[p].indices) + " does not exist (there are " +
+                    std::to_string(accessors) + ")");
+      if (prims[p].material != -1 && !in_range(prims[p].material, model_.materials.size()))
+        return Fail(where + ": material " + std::to_string(prims[p].material) + " does not exist (there are " +
+                    std::to_string(model_.materials.size()) + ")");
+    }
+  }
+  for (size_t a = 0; a < accessors; ++a) {
+    const int view = model_.accessors[a].bufferView;
+    if (view != -1 && !in_range(view, views))
+      return Fail("accessor " + std::to_string(a) + ": buffer view " + std::to_string(view) +
+                  " does not exist (there are " + std::to_string(views) + ")");
+  }
+  for (size_t v = 0; v < views; ++v)
+    if (!in_range(model_.bufferViews[v].buffer, model_.buffers.size()))
+      return Fail("buffer view " + std::to_string(v) + ": buffer " + std::to_string(model_.bufferViews[v].buffer) +
+                  " does not exist (there are " + std::to_string(model_.buffers.size()) + ")");
+  return Status::Ok();
+}
+
 Expected<Scene> Extractor::Run() {
+  HRAD_RETURN_IF_ERROR(CheckReferences());
   auto roots = RootNodes();
   if (!roots.ok()) return roots.status();
   HRAD_RETURN_IF_ERROR(VisitNodes(*roots));

@@ -522,3 +522,24 @@ TEST_F(CliTest, TwoSidedScenesAreScored) {
 }
 
 }  // namespace
+
+namespace {
+
+// A scene with no polygons is refused, naming the file, by every command
+// that needs polygons; hrad info describes it, without infinite bounds.
+TEST_F(CliTest, AnEmptySceneIsRefusedWhereAResultNeedsPolygons) {
+  std::ofstream(Path("empty.gltf")) << R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[]}],"scene":0})";
+  for (const std::string& command : {"solve " + Path("empty.gltf"), "reference " + Path("empty.gltf") + " -o " + Path("r.json"),
+                                     "render " + Path("empty.gltf") + " -o " + Path("e.png") + " --camera 0,0,5,0,0,0,0,1,0,0.8"}) {
+    RunResult r = Run(command);
+    EXPECT_EQ(r.exit_code, 1) << command;
+    EXPECT_NE(r.err.find(Path("empty.gltf") + ": the scene has no polygons"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(Path("r.json")));
+  const nlohmann::json info = Info(Path("empty.gltf"));
+  EXPECT_EQ(info["input_polygons"].get<int>(), 0);
+  EXPECT_TRUE(info["bounds_min"].is_null());
+}
+
+}  // namespace

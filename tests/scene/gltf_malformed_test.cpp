@@ -339,3 +339,28 @@ TEST_F(GltfMalformedTest, ByteFlipsNeverCrash) {
 
 }  // namespace
 }  // namespace hrad::gltf_test
+
+namespace hrad::gltf_test {
+namespace {
+
+// References are checked whether the scene uses them or not (issue 17):
+// a mesh that no node uses, naming accessor 7 of one, made the file read
+// as an empty scene; now the file is refused, naming the mesh.
+TEST_F(GltfMalformedTest, UnusedMeshWithMissingAccessorIsRefused) {
+  MiniModel m = MakeMiniModel("case");
+  nlohmann::json unused = m.j["meshes"][0];
+  unused["primitives"][0]["attributes"]["POSITION"] = 7;
+  m.j["meshes"].push_back(unused);  // mesh 1: no node names it
+  EXPECT_TRUE(LoadFailsWith(Case(m), "mesh 1 primitive 0: attribute POSITION: accessor 7 does not exist"));
+}
+
+TEST_F(GltfMalformedTest, UnusedBufferViewWithMissingBufferIsRefused) {
+  MiniModel m = MakeMiniModel("case");
+  nlohmann::json view = m.j["bufferViews"][0];
+  view["buffer"] = 5;
+  m.j["bufferViews"].push_back(view);  // no accessor names it
+  EXPECT_TRUE(LoadFailsWith(Case(m), "buffer 5 does not exist"));
+}
+
+}  // namespace
+}  // namespace hrad::gltf_test
