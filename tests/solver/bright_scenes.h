@@ -48,8 +48,14 @@ inline MeanRadiosity SolveMean(const Scene& scene, const SolverOptions& options)
 }
 
 // The default options' mean against the same options' at tolerance 1e-7:
-// the stopping rule's error, which must stay within `bound` (relative).
-inline void ExpectStopsNearConverged(const std::string& scene_name, Algorithm algorithm, double bound) {
+// the stopping rule's error (relative), and whether the default solve
+// said it had converged.
+struct StopError {
+  double error = 0.0;
+  bool converged = false;
+};
+
+inline StopError StopsNearConverged(const std::string& scene_name, Algorithm algorithm) {
   const Scene scene = MakeBrightScene(scene_name);
   SolverOptions defaults;
   defaults.algorithm = algorithm;
@@ -57,13 +63,10 @@ inline void ExpectStopsNearConverged(const std::string& scene_name, Algorithm al
   tight.tolerance = 1e-7;
   tight.max_iterations = 20000;
   const MeanRadiosity d = SolveMean(scene, defaults), c = SolveMean(scene, tight);
-  EXPECT_TRUE(d.stats.converged) << scene_name << ": residual " << d.stats.residual;
-  EXPECT_NEAR(d.mean / c.mean, 1.0, bound) << scene_name << ": " << d.mean << " against " << c.mean << " ("
-                                           << d.stats.iterations << " against " << c.stats.iterations
-                                           << " iterations)";
   std::printf("%s %s: mean %.4f, converged %.4f (%+.3f%%), exact %.4f; %d iterations, converged after %d\n",
               scene_name.c_str(), algorithm == Algorithm::kHrc ? "hrc" : "shoot", d.mean, c.mean,
               100.0 * (d.mean / c.mean - 1.0), ExactMeanRadiosity(scene), d.stats.iterations, c.stats.iterations);
+  return {d.mean / c.mean - 1.0, d.stats.converged};
 }
 
 }  // namespace hrad::testing

@@ -16,10 +16,26 @@
 namespace hrad {
 namespace {
 
-TEST(StoppingTest, BrightRoomStandardSolver) { testing::ExpectStopsNearConverged("room0.95", Algorithm::kHrc, 0.005); }
-TEST(StoppingTest, BrightRoomShootingSolver) { testing::ExpectStopsNearConverged("room0.95", Algorithm::kShoot, 0.005); }
-TEST(StoppingTest, FurnaceStandardSolver) { testing::ExpectStopsNearConverged("furnace0.9", Algorithm::kHrc, 0.005); }
-TEST(StoppingTest, FurnaceShootingSolver) { testing::ExpectStopsNearConverged("furnace0.9", Algorithm::kShoot, 0.005); }
+TEST(StoppingTest, BrightRoomStandardSolver) {
+  const testing::StopError r = testing::StopsNearConverged("room0.95", Algorithm::kHrc);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(std::abs(r.error), 0.005);
+}
+TEST(StoppingTest, BrightRoomShootingSolver) {
+  const testing::StopError r = testing::StopsNearConverged("room0.95", Algorithm::kShoot);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(std::abs(r.error), 0.005);
+}
+TEST(StoppingTest, FurnaceStandardSolver) {
+  const testing::StopError r = testing::StopsNearConverged("furnace0.9", Algorithm::kHrc);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(std::abs(r.error), 0.005);
+}
+TEST(StoppingTest, FurnaceShootingSolver) {
+  const testing::StopError r = testing::StopsNearConverged("furnace0.9", Algorithm::kShoot);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(std::abs(r.error), 0.005);
+}
 
 // The power bound (EnergyBoundExcess): in the furnace, closed and of one
 // reflectance, the sum of area x B meets it exactly, so the excess is the

@@ -3,6 +3,8 @@
 // are labelled slow. The shooting solver in the furnace at 0.99 is not
 // here: its transfers gain energy there and it diverges (issue 15, item 2;
 // EnergyGainIsMeasuredAgainstThePowerBound in tests/solver/stopping_test.cpp).
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "tests/solver/bright_scenes.h"
@@ -10,10 +12,20 @@
 namespace hrad {
 namespace {
 
-TEST(StoppingSlowTest, BrightRoomStandardSolver) { testing::ExpectStopsNearConverged("room0.99", Algorithm::kHrc, 0.005); }
-TEST(StoppingSlowTest, BrightRoomShootingSolver) { testing::ExpectStopsNearConverged("room0.99", Algorithm::kShoot, 0.005); }
+TEST(StoppingSlowTest, BrightRoomStandardSolver) {
+  const testing::StopError r = testing::StopsNearConverged("room0.99", Algorithm::kHrc);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(std::abs(r.error), 0.005);
+}
+TEST(StoppingSlowTest, BrightRoomShootingSolver) {
+  const testing::StopError r = testing::StopsNearConverged("room0.99", Algorithm::kShoot);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(std::abs(r.error), 0.005);
+}
 TEST(StoppingSlowTest, FurnaceStandardSolver) {
-  testing::ExpectStopsNearConverged("furnace0.99", Algorithm::kHrc, 0.005);
+  const testing::StopError r = testing::StopsNearConverged("furnace0.99", Algorithm::kHrc);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(std::abs(r.error), 0.005);
 }
 
 }  // namespace
