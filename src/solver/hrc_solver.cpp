@@ -345,17 +345,8 @@ Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkp
           checkpointer->AfterIteration(run_, expected, [this](ByteSink& sink) { return SaveState(sink); }));
     }
     if (callbacks.on_iteration) {
-      IterationReport r;
-      r.iteration = it;
-      r.links = links_.size();
+      IterationReport r = MakeIterationReport(run_, links_.size(), rays_, checkpointer);
       r.links_refined = refined;
-      r.rays = rays_;
-      r.residual = residual;
-      r.elapsed_s = run_.elapsed_s;
-      if (checkpointer) {
-        r.store_bytes = checkpointer->store_bytes();
-        checkpointer->ReportIo(r);
-      }
       callbacks.on_iteration(r);
     }
   }

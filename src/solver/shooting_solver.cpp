@@ -756,17 +756,8 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
                                                           [this](ByteSink& sink) { return SaveState(sink); }));
       }
       if (callbacks.on_iteration) {
-        IterationReport r;
-        r.iteration = it;
-        r.links = links_.live();
-        r.rays = rays_;
+        IterationReport r = MakeIterationReport(run_, links_.live(), rays_, checkpointer);
         r.resident_bytes = ResidentBytes();
-        r.residual = residual;
-        r.elapsed_s = run_.elapsed_s;
-        if (checkpointer) {
-          r.store_bytes = checkpointer->store_bytes();
-          checkpointer->ReportIo(r);
-        }
         callbacks.on_iteration(r);
       }
     }

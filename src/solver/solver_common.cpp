@@ -54,6 +54,21 @@ double EnergyBoundExcess(const Scene& scene, const Solution& solution) {
   return excess;
 }
 
+IterationReport MakeIterationReport(const RunProgress& run, uint64_t links, uint64_t rays,
+                                    const Checkpointer* checkpointer) {
+  IterationReport r;
+  r.iteration = run.iterations;
+  r.links = links;
+  r.rays = rays;
+  r.residual = run.residual;
+  r.elapsed_s = run.elapsed_s;
+  if (checkpointer) {
+    r.store_bytes = checkpointer->store_bytes();
+    checkpointer->ReportIo(r);
+  }
+  return r;
+}
+
 TransferOptions MakeTransferOptions(const SolverOptions& o) {
   TransferOptions t;
   t.visibility_samples = o.visibility_samples;

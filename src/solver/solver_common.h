@@ -59,6 +59,12 @@ double EnergyBoundExcess(const Scene& scene, const Solution& solution);
 // reflectance (the furnace, the bright room); 0 where rho_max is 1.
 glm::dvec3 BoundMeanRadiosity(const Scene& scene);
 
+// The report of the iteration `run` has just completed: its figures, the
+// links and rays so far, and the store's (with a checkpointer). The solver
+// adds what only it knows (links refined, resident bytes).
+IterationReport MakeIterationReport(const RunProgress& run, uint64_t links, uint64_t rays,
+                                    const Checkpointer* checkpointer);
+
 // The transfer settings a solve's options ask for.
 TransferOptions MakeTransferOptions(const SolverOptions& options);
 
