@@ -252,7 +252,9 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
       j["residual"] = r.residual;
       j["elapsed_s"] = r.elapsed_s;
       j["resident_bytes"] = r.resident_bytes;
-      if (args.store || args.resume) {
+      // A store's figures: the checkpoints' (--store), or the radiosity
+      // textures' when they page (--memory).
+      if (args.store || args.resume || r.store_pages_written + r.store_pages_read > 0) {
         j["store_bytes"] = r.store_bytes;
         j["store_pages_written"] = r.store_pages_written;
         j["store_pages_read"] = r.store_pages_read;

@@ -231,7 +231,8 @@ struct IterationReport {
   uint64_t resident_bytes = 0;  // shooting: allocated links, elements and textures now
   uint64_t store_bytes = 0;     // with a store: its size after the last checkpoint
   // With a store, so far: pages written and read, bytes written raw and
-  // as stored (compressed), and the time in the store and its codec.
+  // as stored (compressed), and the time in the store and its codec; the
+  // checkpoints' store and the radiosity textures' together, as in SolveStats.
   uint64_t store_pages_written = 0, store_pages_read = 0;
   uint64_t store_raw_bytes_written = 0, store_stored_bytes_written = 0;
   double store_io_s = 0.0;

@@ -758,6 +758,16 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
       if (callbacks.on_iteration) {
         IterationReport r = MakeIterationReport(run_, links_.live(), rays_, checkpointer);
         r.resident_bytes = ResidentBytes();
+        // The radiosity textures' store counts with the checkpoints' (as in
+        // SolveStats): every page that went out or came back.
+        if (texture_pager_) {
+          const storage::StorageStats& t = texture_pager_->store_stats();
+          r.store_pages_written += t.pages_written;
+          r.store_pages_read += t.pages_read;
+          r.store_raw_bytes_written += t.raw_bytes_written;
+          r.store_stored_bytes_written += t.stored_bytes_written;
+          r.store_io_s += t.io_seconds;
+        }
         callbacks.on_iteration(r);
       }
     }

@@ -71,6 +71,8 @@ class TexturePager final : public TextureBacking {
   const std::string& failure() const { return failure_; }
   uint64_t chunks_written() const { return chunks_written_; }
   uint64_t resident_peak_bytes() const { return resident_peak_; }
+  // The store's traffic so far (chunks written and read back, bytes, time).
+  const storage::StorageStats& store_stats() const { return store_.stats(); }
 
  private:
   void EvictBatch(uint32_t keep);

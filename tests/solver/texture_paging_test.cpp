@@ -209,13 +209,22 @@ TEST_F(TexturePagingTest, ADamagedChunkEndsTheSolveWithAnError) {
 
 // Under a budget Solve() pages where it saves memory: the textures' share
 // of the budget is less than all of them, so a budget that the in-core
-// solve refuses (the roots alone do not fit) solves, with chunks read back.
+// solve refuses (the roots alone do not fit) solves, with chunks read back,
+// and reports the store's traffic as it goes.
 TEST_F(TexturePagingTest, SolveUnderABudgetPagesWhereInCoreCannot) {
   SolverOptions options = HallOptions();
   SolveStats paged_stats, in_core_stats;
-  auto paged = Solve(Hall(), options, &paged_stats);
+  IterationReport last;
+  SolveCallbacks callbacks;
+  callbacks.on_iteration = [&](const IterationReport& r) { last = r; };
+  auto paged = Solve(Hall(), options, &paged_stats, callbacks);
   ASSERT_TRUE(paged.ok()) << paged.status().message();
   EXPECT_TRUE(paged_stats.paged_textures);
+  // The iteration reports (--iteration-log) count the textures' store as
+  // the statistics do: by the last iteration, every chunk written and read.
+  EXPECT_EQ(last.store_pages_written, paged_stats.store_pages_written);
+  EXPECT_EQ(last.store_pages_read, paged_stats.store_pages_read);
+  EXPECT_GT(last.store_raw_bytes_written, last.store_stored_bytes_written);
   EXPECT_GT(paged_stats.texture_chunks_written, 0u);
   EXPECT_GT(paged_stats.texture_chunks_read, 0u);
   EXPECT_GT(paged_stats.links, 0u);
