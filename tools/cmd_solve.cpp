@@ -421,7 +421,9 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
   sub->add_option("--gather", args->gather, "jacobi or gauss-seidel")
       ->check(CLI::IsMember({"jacobi", "gauss-seidel"}))
       ->capture_default_str();
-  sub->add_option("--tolerance", args->options.tolerance, "stop when the estimated remaining change is below this")
+  sub->add_option("--tolerance", args->options.tolerance,
+                  "stop when the light still to come (estimated from the fall of each iteration's change) is "
+                  "below this fraction of the radiosity's power (doc/solver.md, Stopping)")
       ->capture_default_str();
   sub->add_option("--max-iterations", args->options.max_iterations, "iteration limit")->capture_default_str();
   sub->add_option("--seed", args->options.seed, "seed of the visibility samples")->capture_default_str();
