@@ -297,12 +297,13 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   PrintTable(stats);
   // A farm reads exit codes and logs: a result that did not converge says so
   // (the lit scene is still written, as far as it got).
+  const std::string remedy =
+      args.options.algorithm == Algorithm::kShoot ? "--algorithm hrc --leaf-correction" : "--leaf-correction";
   if (stats.diverged) {
     Warn(args.scene + ": the solve diverged after " + std::to_string(stats.iterations) +
          " iterations (its change kept growing: transfers that gain energy in a closed scene of reflectance near "
          "1); the result is too bright, try " +
-         std::string(args.options.algorithm == Algorithm::kShoot ? "--algorithm hrc --leaf-correction"
-                                                                 : "--leaf-correction"));
+         remedy);
   }
   if (stats.energy_gain > 0.02) {
     char gain[32];
@@ -310,8 +311,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     Warn(args.scene + ": the solution holds " + gain +
          " more light than the scene can (emitted power / (1 - largest reflectance)): its transfers gain energy, "
          "and the result is at least that much too bright; try " +
-         std::string(args.options.algorithm == Algorithm::kShoot ? "--algorithm hrc --leaf-correction"
-                                                                 : "--leaf-correction"));
+         remedy);
   }
   if (!stats.diverged && !stats.converged) {
     char residual[64];
