@@ -69,4 +69,17 @@ inline StopError StopsNearConverged(const std::string& scene_name, Algorithm alg
   return {d.mean / c.mean - 1.0, d.stats.converged};
 }
 
+// One case of the stopping tests (TEST_P), named for the test list as
+// e.g. room0_95_shoot.
+struct BrightCase {
+  const char* scene;
+  Algorithm algorithm;
+};
+inline std::string BrightCaseName(const ::testing::TestParamInfo<BrightCase>& info) {
+  std::string name = std::string(info.param.scene) + (info.param.algorithm == Algorithm::kHrc ? "_hrc" : "_shoot");
+  for (char& c : name)
+    if (c == '.') c = '_';
+  return name;
+}
+
 }  // namespace hrad::testing

@@ -16,26 +16,20 @@
 namespace hrad {
 namespace {
 
-TEST(StoppingTest, BrightRoomStandardSolver) {
-  const testing::StopError r = testing::StopsNearConverged("room0.95", Algorithm::kHrc);
+class StopsNearConvergedTest : public ::testing::TestWithParam<testing::BrightCase> {};
+
+TEST_P(StopsNearConvergedTest, WithinHalfAPercentAtTheDefaults) {
+  const testing::StopError r = testing::StopsNearConverged(GetParam().scene, GetParam().algorithm);
   EXPECT_TRUE(r.converged);
   EXPECT_LT(std::abs(r.error), 0.005);
 }
-TEST(StoppingTest, BrightRoomShootingSolver) {
-  const testing::StopError r = testing::StopsNearConverged("room0.95", Algorithm::kShoot);
-  EXPECT_TRUE(r.converged);
-  EXPECT_LT(std::abs(r.error), 0.005);
-}
-TEST(StoppingTest, FurnaceStandardSolver) {
-  const testing::StopError r = testing::StopsNearConverged("furnace0.9", Algorithm::kHrc);
-  EXPECT_TRUE(r.converged);
-  EXPECT_LT(std::abs(r.error), 0.005);
-}
-TEST(StoppingTest, FurnaceShootingSolver) {
-  const testing::StopError r = testing::StopsNearConverged("furnace0.9", Algorithm::kShoot);
-  EXPECT_TRUE(r.converged);
-  EXPECT_LT(std::abs(r.error), 0.005);
-}
+
+INSTANTIATE_TEST_SUITE_P(BrightScenes, StopsNearConvergedTest,
+                         ::testing::Values(testing::BrightCase{"room0.95", Algorithm::kHrc},
+                                           testing::BrightCase{"room0.95", Algorithm::kShoot},
+                                           testing::BrightCase{"furnace0.9", Algorithm::kHrc},
+                                           testing::BrightCase{"furnace0.9", Algorithm::kShoot}),
+                         testing::BrightCaseName);
 
 // The power bound (EnergyBoundExcess): in the furnace, closed and of one
 // reflectance, the sum of area x B meets it exactly, so the excess is the

@@ -12,21 +12,19 @@
 namespace hrad {
 namespace {
 
-TEST(StoppingSlowTest, BrightRoomStandardSolver) {
-  const testing::StopError r = testing::StopsNearConverged("room0.99", Algorithm::kHrc);
+class StopsNearConvergedSlowTest : public ::testing::TestWithParam<testing::BrightCase> {};
+
+TEST_P(StopsNearConvergedSlowTest, WithinHalfAPercentAtTheDefaults) {
+  const testing::StopError r = testing::StopsNearConverged(GetParam().scene, GetParam().algorithm);
   EXPECT_TRUE(r.converged);
   EXPECT_LT(std::abs(r.error), 0.005);
 }
-TEST(StoppingSlowTest, BrightRoomShootingSolver) {
-  const testing::StopError r = testing::StopsNearConverged("room0.99", Algorithm::kShoot);
-  EXPECT_TRUE(r.converged);
-  EXPECT_LT(std::abs(r.error), 0.005);
-}
-TEST(StoppingSlowTest, FurnaceStandardSolver) {
-  const testing::StopError r = testing::StopsNearConverged("furnace0.99", Algorithm::kHrc);
-  EXPECT_TRUE(r.converged);
-  EXPECT_LT(std::abs(r.error), 0.005);
-}
+
+INSTANTIATE_TEST_SUITE_P(BrightScenes, StopsNearConvergedSlowTest,
+                         ::testing::Values(testing::BrightCase{"room0.99", Algorithm::kHrc},
+                                           testing::BrightCase{"room0.99", Algorithm::kShoot},
+                                           testing::BrightCase{"furnace0.99", Algorithm::kHrc}),
+                         testing::BrightCaseName);
 
 }  // namespace
 }  // namespace hrad
