@@ -25,3 +25,7 @@ target_link_libraries(texture_paging PRIVATE hrad_warnings hrad_solver hrad_visi
 # Stopping and energy at the defaults in closed bright scenes, both solvers (issue 15; not Google Benchmark).
 add_executable(convergence ${CMAKE_CURRENT_SOURCE_DIR}/convergence.cpp)
 target_link_libraries(convergence PRIVATE hrad_warnings hrad_solver hrad_scene)
+
+# Coefficient sums against hemisphere coverage per leaf, any scene (issue 15 diagnostic; not Google Benchmark).
+add_executable(coefficient_sums ${CMAKE_CURRENT_SOURCE_DIR}/coefficient_sums.cpp)
+target_link_libraries(coefficient_sums PRIVATE hrad_warnings hrad_solver hrad_transport hrad_visibility hrad_scene)

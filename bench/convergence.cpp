@@ -5,7 +5,7 @@
 // of 1e-7 (the converged result the stopping rule must be close to), and the
 // area-weighted mean radiosity of each is printed with its error, the worst
 // leaf against the analytic value (furnace), iterations and time.
-//   convergence [scene ...]   scenes: furnace0.9 furnace0.99 room0.95 room0.99 (default: all)
+//   convergence [--level-sums] [scene ...]   scenes: furnace0.9 furnace0.99 room0.95 room0.99 (default: all)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -57,7 +57,10 @@ Result Run(const Scene& scene, SolverOptions options, double uniform) {
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   std::vector<std::string> names = {"furnace0.9", "furnace0.99", "room0.95", "room0.99"};
-  if (argc > 1) names.assign(argv + 1, argv + argc);
+  bool level_sums = false;  // --level-sums: SolverOptions::level_sums (the standard solver; shooting ignores it)
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (!args.empty() && args.front() == "--level-sums") level_sums = true, args.erase(args.begin());
+  if (!args.empty()) names = args;
   std::printf("%-12s %-6s %10s %10s %9s %9s %11s %6s %8s %6s %8s\n", "scene", "solver", "mean B", "converged",
               "error", "analytic", "worst leaf", "iters", "time s", "iters*", "time* s");
   for (const std::string& name : names) {
@@ -69,6 +72,8 @@ int main(int argc, char** argv) {
     for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
       SolverOptions defaults;
       defaults.algorithm = algorithm;
+      defaults.level_sums = level_sums && algorithm == Algorithm::kHrc;
+      if (level_sums && algorithm != Algorithm::kHrc) continue;
       SolverOptions tight = defaults;
       tight.tolerance = 1e-7;
       tight.max_iterations = 20000;

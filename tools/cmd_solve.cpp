@@ -421,6 +421,10 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
   sub->add_flag("--leaf-correction", args->options.leaf_correction,
                "correct inherited irradiance by each leaf's own kernel: energy-conserving in bright closed "
                "scenes, 3-5x slower (doc/solver.md)");
+  sub->add_flag("--level-sums", args->options.level_sums,
+               "standard solver: level the coefficient sums of each polygon's closed leaves to the polygon's mean "
+               "(exact in a closed furnace at about the plain solve's time; darker than plain in bright rooms with "
+               "objects, doc/solver.md)");
   sub->add_option("--min-area", args->options.min_element_area,
                   "smallest element area in m^2 (0: 1e-4 x bounding diagonal^2)")
       ->capture_default_str()

@@ -62,6 +62,17 @@ struct SolverOptions {
   // (furnace R = 0.9: 3.9% high at epsilon 1e-4; with it, 0.003%). Costs
   // 3-5x the solve time of the Cornell box (see doc/solver.md).
   bool leaf_correction = false;
+  // Standard solver only: within each input polygon, the coefficient sums
+  // of its closed leaves (those whose hemisphere sees only polygon fronts,
+  // by 16 rays each) are levelled to the polygon's mean, by a symmetric
+  // factor per leaf that scales what it gathers and what it emits alike
+  // (reciprocity kept). It removes the spread that pushing a parent's
+  // average coefficients down to its leaves gives them, whose energy gain
+  // grows as rho / (1 - rho), without moving any polygon's coupling to the
+  // rest of the scene. Closed furnace at rho 0.9 and 0.99: exact to 0.1%
+  // (plain: +5.6%, +17.5%) at the plain solve's time; but bright closed
+  // rooms come out darker than plain (doc/solver.md, "Levelled sums").
+  bool level_sums = false;
   GatherMethod gather = GatherMethod::kJacobi;
   // Shooting only: the budget (bytes) for links, elements and radiosity
   // textures; 0: none. Links are stored down to a cut-off depth of the link

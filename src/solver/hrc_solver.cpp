@@ -16,6 +16,7 @@ namespace hrad {
 
 HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options)
     : scene_(scene),
+      visibility_(visibility),
       options_(options),
       hierarchy_(scene, HierarchyOptions{.seed = options.seed}),
       transfer_(hierarchy_, &visibility, MakeTransferOptions(options)) {
@@ -30,6 +31,10 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
   for (size_t e = 0; e < hierarchy_.element_count(); ++e)
     state_.element_radiosity[e] = scene.MaterialOf(hierarchy_.element(static_cast<uint32_t>(e)).polygon).emission;
   state_.cluster_radiosity.assign(hierarchy_.cluster_count(), glm::vec3(0.f));
+  if (options.level_sums) {
+    coverage_.assign(hierarchy_.element_count(), -1.f);
+    leaf_scale_.assign(hierarchy_.element_count(), 1.f);
+  }
   Pull();
   // Everything starts as the root's self-link.
   links_.push_back({hierarchy_.root(), hierarchy_.root(), 0.f, 1.f, 0.f});  // refined before use
@@ -94,6 +99,13 @@ void HrcSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
   state_.element_radiosity.resize(hierarchy_.element_count(), parent_b);
   state_.element_irradiance.resize(hierarchy_.element_count(), glm::vec3(0.f));
   state_.element_correction.resize(hierarchy_.element_count(), 1.f);
+  if (!leaf_scale_.empty()) {  // the children start from their parent's factor
+    const float parent_scale = leaf_scale_[node.index()];
+    leaf_scale_[node.index()] = 1.f;
+    leaf_scale_.resize(hierarchy_.element_count(), parent_scale);
+    for (NodeId k : kids) leaf_scale_[k.index()] = parent_scale;
+    coverage_.resize(hierarchy_.element_count(), -1.f);
+  }
 }
 
 uint64_t HrcSolver::Refine() {
@@ -190,8 +202,8 @@ uint64_t HrcSolver::Refine() {
 
 glm::vec3 HrcSolver::Contribution(const Link& l, bool to_b) const {
   const float k = l.unoccluded * l.visibility;
-  if (!to_b) return k * NodeRadiosity(l.b);
-  return k * (EffectiveArea(hierarchy_, l.a) / EffectiveArea(hierarchy_, l.b)) * NodeRadiosity(l.a);
+  if (!to_b) return k * SourceRadiosity(l.b);
+  return k * (EffectiveArea(hierarchy_, l.a) / EffectiveArea(hierarchy_, l.b)) * SourceRadiosity(l.a);
 }
 
 void HrcSolver::Gather() {
@@ -248,7 +260,9 @@ glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 from_clusters, glm::v
   }
   const ElementNode& el = hierarchy_.element(e);
   if (el.first_child == kNoChild) {
-    const glm::vec3 h = from_clusters + state_.element_irradiance[e] + state_.element_correction[e] * from_elements;
+    glm::vec3 h = from_clusters + state_.element_irradiance[e] + state_.element_correction[e] * from_elements;
+    const float scale = leaf_scale_.empty() ? 1.f : leaf_scale_[e];
+    if (!unit_pass_) h *= scale;
     const Material& m = scene_.MaterialOf(el.polygon);
     const glm::vec3 b = m.emission + m.reflectance * h;
     const double delta = static_cast<double>(MaxChannel(glm::abs(b - state_.element_radiosity[e])));
@@ -258,7 +272,7 @@ glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 from_clusters, glm::v
     change.total_power += area * static_cast<double>(MaxChannel(b));
     state_.element_radiosity[e] = b;
     state_.element_irradiance[e] = h;  // a leaf keeps its total (see RadiosityState)
-    return b;
+    return scale * b;  // what its ancestors emit for it
   }
   const uint32_t first = el.first_child;
   glm::vec3 sum(0.f);
@@ -302,18 +316,9 @@ LeafChange HrcSolver::PushPull() {
 }
 
 std::vector<float> HrcSolver::CoefficientSums() {
-  const RadiosityState saved = state_;
-  std::fill(state_.element_radiosity.begin(), state_.element_radiosity.end(), glm::vec3(1.f));
-  std::fill(state_.cluster_radiosity.begin(), state_.cluster_radiosity.end(), glm::vec3(1.f));
-  const GatherMethod gather = options_.gather;
-  options_.gather = GatherMethod::kJacobi;  // every link reads the radiosity 1
-  Gather();
-  PushPull();
-  options_.gather = gather;
-  std::vector<float> sums(hierarchy_.element_count(), 0.f);
-  for (uint32_t e = 0; e < sums.size(); ++e)
-    if (hierarchy_.IsLeaf(e)) sums[e] = state_.element_irradiance[e].x;
-  state_ = saved;
+  std::vector<float> sums = UnitSums();
+  if (!leaf_scale_.empty())
+    for (uint32_t e = 0; e < sums.size(); ++e) sums[e] *= leaf_scale_[e];
   return sums;
 }
 
@@ -332,6 +337,7 @@ Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkp
     const int it = run_.iterations + 1;
     const size_t links_before = links_.size();
     const uint64_t refined = Refine();
+    if (options_.level_sums && (it == 1 || refined > 0)) LevelSums();
     Gather();
     if (options_.leaf_correction && (it == 1 || refined > 0))
       ComputeLeafCorrections(hierarchy_, transfer_, links_, {element_link_first_, element_link_arrivals_}, *pool_,

@@ -56,10 +56,14 @@ class HrcSolver {
 
   // Per element (0 for inner ones): the total coefficient a leaf gathers
   // over its own and its ancestors' links, i.e. its irradiance if every
-  // node had radiosity 1. In a closed enclosure seen whole it is 1 (form
-  // factors sum to one); its spread is the solver's form-factor error.
-  // Leaves the solver's state as it was.
+  // leaf had radiosity 1 (with SolverOptions::level_sums, with the leaves'
+  // factors at both ends, as the solve uses them). In a closed enclosure
+  // seen whole it is 1 (form factors sum to one); its spread is the
+  // solver's form-factor error. Leaves the solver's state as it was.
   std::vector<float> CoefficientSums();
+  // SolverOptions::level_sums: per element, whether its hemisphere sees
+  // only polygon fronts (1), not (0), or was not looked at (-1).
+  const std::vector<float>& coverage() const { return coverage_; }
 
  private:
   enum class Step;
@@ -75,8 +79,25 @@ class HrcSolver {
   // polygon's orientation); from_elements: from the element's ancestors.
   glm::vec3 PushPullElement(uint32_t element, glm::vec3 from_clusters, glm::vec3 from_elements, LeafChange& change);
   void Pull();
+  // The radiosity a node emits through a link: a leaf's B times its
+  // levelling factor (the pulled values of inner nodes already hold it).
+  glm::vec3 SourceRadiosity(NodeId node) const {
+    if (node.is_cluster()) return state_.cluster_radiosity[node.index()];
+    const uint32_t e = node.index();
+    return (leaf_scale_.empty() || !hierarchy_.IsLeaf(e) ? 1.f : leaf_scale_[e]) * state_.element_radiosity[e];
+  }
+  // Sum levelling (hrc_level_sums.cpp). UnitSums: every leaf's gathered
+  // coefficient sum S_k[d] when every leaf emits its factor d (the factors
+  // of the receiving leaf not applied); leaves the state as it was.
+  std::vector<float> UnitSums();
+  glm::vec3 PullUnit(NodeId node);
+  // After a refinement: the coverage of new leaves, then the factors d
+  // (symmetric Sinkhorn rounds) so that d_k S_k[d] is the polygon's mean
+  // raw sum at every closed leaf k.
+  void LevelSums();
 
   const Scene& scene_;
+  const Visibility& visibility_;
   SolverOptions options_;
   std::unique_ptr<ThreadPool> own_pool_;  // when options.threads asks for a size of its own
   ThreadPool* pool_;
@@ -93,6 +114,11 @@ class HrcSolver {
   // The BFA threshold of a link between a and b (SolverOptions::local_epsilon).
   double EpsilonWatts(NodeId a, NodeId b) const;
   double min_area_ = 0.0;
+  // SolverOptions::level_sums: per element its coverage (see coverage())
+  // and its factor d (1 for inner elements); empty when off.
+  std::vector<float> coverage_;
+  std::vector<float> leaf_scale_;
+  bool unit_pass_ = false;  // UnitSums() running: the receivers' factors are not applied
   uint64_t rays_ = 0;
   size_t refine_peak_bytes_ = 0;  // largest transient memory of one Refine()
   RunProgress run_;

@@ -147,12 +147,18 @@ void HrcSolver::Archive(Ar& ar) {
   ar.Vector(element_link_arrivals_);
   ar(rays_);
   ar(refine_peak_bytes_);
+  if (options_.level_sums) {  // only then: the options' fingerprint tells a reader which layout it has
+    ar.Tag(0x4C45564Cu);  // "LEVL"
+    ar.Vector(coverage_);
+    ar.Vector(leaf_scale_);
+  }
   ar.Tag(0x454E4453u);  // "ENDS"
   if constexpr (Ar::kLoading) {
     if (!ar.status().ok()) return;
     const size_t ne = hierarchy_.element_count(), nc = hierarchy_.cluster_count();
     bool ok = state_.element_radiosity.size() == ne && state_.element_irradiance.size() == ne &&
               state_.element_correction.size() == ne && state_.cluster_radiosity.size() == nc;
+    if (options_.level_sums) ok = ok && coverage_.size() == ne && leaf_scale_.size() == ne;
     for (const Link& l : links_) {
       auto valid = [&](NodeId n) { return n.is_cluster() ? n.index() < nc : n.index() < ne; };
       ok = ok && valid(l.a) && valid(l.b);

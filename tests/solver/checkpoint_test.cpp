@@ -127,6 +127,9 @@ TEST(CheckpointTest, StandardResumesExactly) {
   o.leaf_correction = true;
   o.epsilon = 1e-3;
   ExpectResumeIsExact<HrcSolver>(scene, o);
+  SolverOptions levelled;
+  levelled.level_sums = true;  // its coverage and factors are in the checkpoint
+  ExpectResumeIsExact<HrcSolver>(scene, levelled);
 }
 
 // The fingerprint leaves the thread count out: both solvers must give the

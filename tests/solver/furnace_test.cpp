@@ -101,5 +101,49 @@ TEST(FurnaceSums, LeafKernelCorrectionMakesEveryLeafSumToOne) {
   }
 }
 
+// Levelled sums (SolverOptions::level_sums) at the default epsilon: the
+// furnace's leaves are all closed and its six faces alike, so every leaf's
+// sum goes to its face's mean (1 within the links' errors), and the
+// radiosity to E / (1 - R) everywhere: plain HRC is 5.6% high at 0.9.
+TEST(FurnaceSums, LevelledSumsMakeTheFurnaceExact) {
+  Scene scene = MakeFurnace(0.9f, 1.f);
+  auto visibility = Visibility::Build(scene);
+  ASSERT_TRUE(visibility.ok());
+  double plain_worst = 0.0;
+  for (bool level : {false, true}) {
+    SolverOptions options;
+    options.level_sums = level;
+    HrcSolver solver(scene, **visibility, options);
+    SolveStats stats;
+    ASSERT_TRUE(solver.Run(stats, {}).ok());
+    const Hierarchy& h = solver.hierarchy();
+    const std::vector<float> sums = solver.CoefficientSums();
+    double worst_sum = 0.0, mean_off = 0.0, worst_b = 0.0, mean_b = 0.0, area = 0.0;
+    for (uint32_t e = 0; e < h.element_count(); ++e) {
+      if (!h.IsLeaf(e)) continue;
+      worst_sum = std::max(worst_sum, std::abs(static_cast<double>(sums[e]) - 1.0));
+      mean_off += static_cast<double>(h.Area(e)) * std::abs(static_cast<double>(sums[e]) - 1.0);
+      const double b = static_cast<double>(solver.state().element_radiosity[e].x) / 10.0 - 1.0;
+      worst_b = std::max(worst_b, std::abs(b));
+      mean_b += static_cast<double>(h.Area(e)) * b, area += static_cast<double>(h.Area(e));
+      if (level) {
+        EXPECT_EQ(solver.coverage()[e], 1.f) << "leaf " << e << " of a closed cube";
+      }
+    }
+    if (!level) {
+      plain_worst = worst_b;
+      EXPECT_GT(mean_b / area, 0.03);  // the gain levelling removes
+      continue;
+    }
+    // The rounds stop at a mean distance of 1e-4 from the targets (each a
+    // face's mean, itself 1 within the links' errors); the worst leaf is
+    // some 30x that.
+    EXPECT_LT(mean_off / area, 5e-4);
+    EXPECT_LT(worst_sum, 5e-3);
+    EXPECT_LT(std::abs(mean_b / area), 2e-3);
+    EXPECT_LT(worst_b, 5e-3) << "plain: " << plain_worst;  // issue 15: within 0.5% per leaf
+  }
+}
+
 }  // namespace
 }  // namespace hrad

@@ -1,0 +1,72 @@
+// Coefficient sums against hemisphere coverage, for any scene: the
+// standard solver at the defaults (or a given epsilon), then per leaf its
+// coefficient sum S (the irradiance it would gather if every node had
+// radiosity 1) against T, the fraction of cosine-weighted rays from the leaf
+// that land on the front of a polygon (a ray on a back face or escaping
+// sees nothing). Exact transport has S = T at every leaf; the area-weighted
+// mean of S - T is the light the links lose (or gain), its spread what
+// compounds into an energy gain in bright closed scenes. Diagnostic of
+// issue 15 (energy and hall darkness). T comes from EstimateCoverage
+// (transport/hemisphere_coverage.h) with all its rays cast.
+//   coefficient_sums SCENE [epsilon] [rays per leaf] [level: SolverOptions::level_sums]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "hrad/scene_io.h"
+#include "hrad/solver.h"
+#include "solver/hrc_solver.h"
+#include "transport/hemisphere_coverage.h"
+#include "util/parallel.h"
+#include "visibility/visibility.h"
+
+int main(int argc, char** argv) {
+  using namespace hrad;
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: coefficient_sums SCENE [epsilon] [rays per leaf]\n");
+    return 2;
+  }
+  auto scene = LoadScene(argv[1]);
+  if (!scene.ok()) {
+    std::fprintf(stderr, "%s\n", scene.status().message().c_str());
+    return 1;
+  }
+  auto visibility = Visibility::Build(*scene);
+  if (!visibility.ok()) return 1;
+  SolverOptions options;
+  if (argc > 2) options.epsilon = std::strtod(argv[2], nullptr);
+  const int rays_per_leaf = argc > 3 ? std::max(1, std::atoi(argv[3])) : 64;
+  options.level_sums = argc > 4 && std::string(argv[4]) == "level";
+  HrcSolver solver(*scene, **visibility, options);
+  SolveStats stats;
+  if (!solver.Run(stats, {}).ok()) return 1;
+  const std::vector<float> sums = solver.CoefficientSums();
+  const Hierarchy& h = solver.hierarchy();
+
+  std::vector<uint32_t> leaves;
+  for (uint32_t e = 0; e < h.element_count(); ++e)
+    if (h.IsLeaf(e)) leaves.push_back(e);
+  std::vector<float> coverage(leaves.size());
+  EstimateCoverage(h, **visibility, leaves, coverage, ThreadPool::Default(),
+                   {.first_rays = static_cast<uint32_t>(rays_per_leaf), .more_rays = 0});
+  double area = 0, s_mean = 0, t_mean = 0, d_mean = 0, d_sq = 0;
+  double closed_area = 0, closed_s = 0, closed_sq = 0;
+  for (size_t k = 0; k < leaves.size(); ++k) {
+    const uint32_t e = leaves[k];
+    const double tk = static_cast<double>(coverage[k]);
+    const double a = static_cast<double>(h.Area(e)), s = static_cast<double>(sums[e]);
+    area += a, s_mean += a * s, t_mean += a * tk, d_mean += a * (s - tk), d_sq += a * (s - tk) * (s - tk);
+    if (coverage[k] == 1.f) closed_area += a, closed_s += a * (s - 1.0), closed_sq += a * (s - 1.0) * (s - 1.0);
+  }
+  std::printf("%s: epsilon %g%s, %zu leaves, %zu links, %d rays a leaf\n", argv[1], options.epsilon,
+              options.level_sums ? " (levelled sums)" : "", leaves.size(), stats.links, rays_per_leaf);
+  std::printf("area-weighted: mean S %.4f, mean T %.4f, mean S-T %+.4f, rms S-T %.4f\n", s_mean / area,
+              t_mean / area, d_mean / area, std::sqrt(d_sq / area));
+  if (closed_area > 0)
+    std::printf("leaves whose rays all hit a front (%.1f%% of the area): mean S-1 %+.4f, rms S-1 %.4f\n",
+                100.0 * closed_area / area, closed_s / closed_area, std::sqrt(closed_sq / closed_area));
+  return 0;
+}
