@@ -64,6 +64,8 @@ class HrcSolver {
   // SolverOptions::level_sums: per element, whether its hemisphere sees
   // only polygon fronts (1), not (0), or was not looked at (-1).
   const std::vector<float>& coverage() const { return coverage_; }
+  // Bytes of the levelling's per-element arrays (coverage and factor; 0 when off).
+  size_t level_sums_bytes() const { return (coverage_.capacity() + leaf_scale_.capacity()) * sizeof(float); }
 
  private:
   enum class Step;

@@ -247,7 +247,8 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     StoreStats(store->get(), stats);
     if (!run.ok()) return run;
     stats.mem_clusters_bytes = solver.hierarchy().cluster_bytes() + solver.state().cluster_bytes();
-    stats.mem_hierarchy_bytes = solver.hierarchy().element_bytes() + solver.state().element_bytes();
+    stats.mem_hierarchy_bytes =
+        solver.hierarchy().element_bytes() + solver.state().element_bytes() + solver.level_sums_bytes();
     stats.mem_polygons_bytes =
         solver.hierarchy().polygon_element_bytes() + scene.polygon_count() * RadiosityState::kBytesPerElement;
     stats.mem_links_bytes = solver.links_bytes();
