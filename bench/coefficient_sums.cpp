@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   if (argc > 2) options.epsilon = std::strtod(argv[2], nullptr);
   const int rays_per_leaf = argc > 3 ? std::max(1, std::atoi(argv[3])) : 64;
   options.level_sums = argc > 4 && std::string(argv[4]) == "level";
+  if (const char* v = std::getenv("HRAD_VISIBILITY_SAMPLES")) options.visibility_samples = std::atoi(v);
   HrcSolver solver(*scene, **visibility, options);
   SolveStats stats;
   if (!solver.Run(stats, {}).ok()) return 1;
@@ -60,6 +61,43 @@ int main(int argc, char** argv) {
     const double a = static_cast<double>(h.Area(e)), s = static_cast<double>(sums[e]);
     area += a, s_mean += a * s, t_mean += a * tk, d_mean += a * (s - tk), d_sq += a * (s - tk) * (s - tk);
     if (coverage[k] == 1.f) closed_area += a, closed_s += a * (s - 1.0), closed_sq += a * (s - 1.0) * (s - 1.0);
+  }
+  // By the way the leaf's polygon faces: up, down, sideways.
+  {
+    const char* names[3] = {"facing up", "facing down", "sideways"};
+    double ga[3] = {0, 0, 0}, gs[3] = {0, 0, 0}, gt[3] = {0, 0, 0};
+    for (size_t k = 0; k < leaves.size(); ++k) {
+      const uint32_t e = leaves[k];
+      const float ny = h.Normal(e).y;
+      const int g = ny > 0.7f ? 0 : (ny < -0.7f ? 1 : 2);
+      const double a = static_cast<double>(h.Area(e));
+      ga[g] += a, gs[g] += a * static_cast<double>(sums[e]), gt[g] += a * static_cast<double>(coverage[k]);
+    }
+    for (int g = 0; g < 3; ++g)
+      if (ga[g] > 0)
+        std::printf("  %-12s %5.1f%% of the area: mean S %.4f, mean T %.4f, S-T %+.4f\n", names[g], 100.0 * ga[g] / area,
+                    gs[g] / ga[g], gt[g] / ga[g], (gs[g] - gt[g]) / ga[g]);
+  }
+  // By cell of a grid over the floor plan (HRAD_GRID=N: N x N cells), sideways leaves only.
+  if (const char* grid = std::getenv("HRAD_GRID")) {
+    const int n = std::max(1, std::atoi(grid));
+    const ClusterNode& root = h.cluster(0);
+    std::vector<double> ca(static_cast<size_t>(n * n), 0.0), cd(static_cast<size_t>(n * n), 0.0);
+    for (size_t k = 0; k < leaves.size(); ++k) {
+      const uint32_t e = leaves[k];
+      if (std::abs(h.Normal(e).y) > 0.7f) continue;
+      const glm::vec3 c = h.Center(NodeId::Element(e));
+      const int i = std::clamp(static_cast<int>((c.x - root.lo.x) / (root.hi.x - root.lo.x) * static_cast<float>(n)), 0, n - 1);
+      const int j = std::clamp(static_cast<int>((c.z - root.lo.z) / (root.hi.z - root.lo.z) * static_cast<float>(n)), 0, n - 1);
+      const double a = static_cast<double>(h.Area(e));
+      ca[static_cast<size_t>(j * n + i)] += a;
+      cd[static_cast<size_t>(j * n + i)] += a * (static_cast<double>(sums[e]) - static_cast<double>(coverage[k]));
+    }
+    for (int j = 0; j < n; ++j) {
+      std::printf("  sideways S-T by cell, row %d:", j);
+      for (int i = 0; i < n; ++i) std::printf(" %+.4f", cd[static_cast<size_t>(j * n + i)] / std::max(1e-9, ca[static_cast<size_t>(j * n + i)]));
+      std::printf("\n");
+    }
   }
   std::printf("%s: epsilon %g%s, %zu leaves, %zu links, %d rays a leaf\n", argv[1], options.epsilon,
               options.level_sums ? " (levelled sums)" : "", leaves.size(), stats.links, rays_per_leaf);
