@@ -16,6 +16,7 @@
 #include "reference/error_measures.h"
 #include "reference/reference_file.h"
 #include "render/image.h"
+#include "render/lit_shader.h"
 #include "visibility/visibility.h"
 
 namespace hrad::cli {
@@ -43,19 +44,6 @@ Expected<ImageErrorReport> CompareImages(const std::string& image, const std::st
                                 std::to_string(ref->height) + " (and its variance " + std::to_string(var->width) +
                                 "x" + std::to_string(var->height) + ")");
   return MeasureImageError(sol->pixels, ref->pixels, var->pixels, ref->width, ref->height);
-}
-
-// Barycentric interpolation of the vertex radiosity of triangle `poly` at x.
-glm::vec3 Interpolate(const Scene& s, const std::vector<glm::vec3>& radiosity, uint32_t poly, glm::vec3 x) {
-  const auto& idx = s.polygons[poly];
-  const glm::dvec3 a(s.positions[idx[0]]), b(s.positions[idx[1]]), c(s.positions[idx[2]]), p(x);
-  const glm::dvec3 n = glm::cross(b - a, c - a);
-  const double n2 = glm::dot(n, n);
-  if (!(n2 > 0.0)) return radiosity[idx[0]];
-  const double la = glm::dot(glm::cross(c - b, p - b), n) / n2, lb = glm::dot(glm::cross(a - c, p - c), n) / n2;
-  const double l1 = std::clamp(la, 0.0, 1.0), l2 = std::clamp(lb, 0.0, 1.0 - l1), l3 = 1.0 - l1 - l2;
-  return glm::vec3(l1 * glm::dvec3(radiosity[idx[0]]) + l2 * glm::dvec3(radiosity[idx[1]]) +
-                   l3 * glm::dvec3(radiosity[idx[2]]));
 }
 
 glm::vec3 PolygonNormal(const Scene& s, uint32_t poly) {
@@ -107,7 +95,7 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
       ++missed;
       continue;
     }
-    points.push_back({Interpolate(*lit, radiosity, h.polygon, s.at.point), ref->estimates[i].mean,
+    points.push_back({InterpolateVertexRadiosity(*lit, radiosity, h.polygon, s.at.point), ref->estimates[i].mean,
                       ref->estimates[i].standard_error, s.area});
   }
   if (missed > ref->samples.size() / 100)

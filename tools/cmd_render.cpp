@@ -1,9 +1,10 @@
-// hrad render: a ray-cast view of a scene (reflectance and emission until a
-// solution exists).
+// hrad render: a ray-cast view of a scene: a lit scene's interpolated
+// radiosity, or reflectance and emission until a solution exists.
 #include <memory>
 #include <optional>
 
 #include "commands.h"
+#include "render/lit_shader.h"
 #include "render/raycast.h"
 #include "util/progress.h"
 #include "visibility/visibility.h"
@@ -21,7 +22,11 @@ struct RenderArgs {
 };
 
 int RunRender(const RenderArgs& args, const GlobalOptions& global) {
-  Expected<Scene> scene = LoadSceneWithPolygons(args.scene, global);
+  // A lit scene (hrad solve -o) is shown by its radiosity, interpolated
+  // across each polygon; any other by its reflectance and emission. Its
+  // triangles are read as written, for the interpolation.
+  std::vector<glm::vec3> radiosity;
+  Expected<Scene> scene = LoadSceneWithPolygons(args.scene, global, &radiosity);
   if (!scene.ok()) return ReportError(scene.status());
   Expected<Camera> camera = ChooseCamera(*scene, args.scene, args.camera);
   if (!camera.ok()) return ReportError(camera.status());
@@ -33,7 +38,9 @@ int RunRender(const RenderArgs& args, const GlobalOptions& global) {
   build_progress.Finish();
   if (!visibility.ok()) return ReportError(visibility.status());
 
-  Image image = RenderView(**visibility, *camera, args.options, PreviewShader(*scene));
+  const Shader shader =
+      radiosity.empty() ? PreviewShader(*scene) : LitShader(*scene, radiosity, camera->eye);
+  Image image = RenderView(**visibility, *camera, args.options, shader);
   if (Status st = WriteImage(image, args.output, args.exposure); !st.ok()) return ReportError(st);
   return kExitOk;
 }

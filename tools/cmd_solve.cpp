@@ -16,6 +16,7 @@
 #include "util/path.h"
 #include "hrad/solver.h"
 #include "output/lit_scene_writer.h"
+#include "render/lit_shader.h"
 #include "render/raycast.h"
 #include "util/progress.h"
 #include "visibility/visibility.h"
@@ -363,13 +364,23 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (args.image_path) {
     Expected<Camera> camera = ChooseCamera(*scene, args.scene, args.camera);
     if (!camera.ok()) return ReportError(camera.status());
-    auto visibility = Visibility::Build(*scene);
+    // The picture is of the lit scene as written, its vertex radiosity
+    // interpolated across each polygon: what hrad render shows and hrad
+    // compare scores, not one flat block an element. Without -o the lit
+    // scene goes to a temporary file beside the image.
+    const std::string lit_path = args.output_path ? *args.output_path : *args.image_path + ".lit.tmp.glb";
+    if (!args.output_path) {
+      if (Status st = WriteLitScene(*scene, **solution, lit_path); !st.ok()) return ReportError(st);
+    }
+    solution->reset();  // its memory, before the lit scene is read
+    std::vector<glm::vec3> radiosity;
+    Expected<Scene> lit = LoadSceneForCommand(lit_path, global, &radiosity);
+    std::error_code ignored;
+    if (!args.output_path) std::filesystem::remove(lit_path, ignored);
+    if (!lit.ok()) return ReportError(lit.status());
+    auto visibility = Visibility::Build(*lit);
     if (!visibility.ok()) return ReportError(visibility.status());
-    const Solution& sol = **solution;
-    // Lambertian: the radiance seen is B / pi.
-    Image image = RenderView(**visibility, *camera, args.render, [&](const Hit& hit, glm::vec3 dir) {
-      return sol.RadiosityAtPoint(hit.polygon, camera->eye + hit.t * dir) / static_cast<float>(M_PI);
-    });
+    Image image = RenderView(**visibility, *camera, args.render, LitShader(*lit, radiosity, camera->eye));
     if (Status st = WriteImage(image, *args.image_path, args.exposure); !st.ok()) return ReportError(st);
   }
   return kExitOk;

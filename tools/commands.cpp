@@ -55,7 +55,8 @@ CLI::Validator FiniteIn(double min, double max, const std::string& what) {
 
 void Warn(const std::string& message) { std::fprintf(stderr, "hrad: warning: %s\n", message.c_str()); }
 
-Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions& global) {
+Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions& global,
+                                    std::vector<glm::vec3>* radiosity) {
   Progress progress("loading " + path, 0, global.ProgressEnabled());
   LoadOptions options;
   options.progress = &progress;
@@ -63,6 +64,11 @@ Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions
   options.mgf_segments = global.mgf_segments;
   options.clip_reflectance = global.clip_reflectance;
   options.mgf_one_sided = global.mgf_one_sided;
+  if (radiosity) {
+    options.vertex_radiosity = radiosity;
+    options.vertex_radiosity_optional = true;
+    options.merge_quads = false;  // the triangles the radiosity was written on
+  }
   LoadReport report;
   Expected<Scene> scene = LoadScene(path, options, &report);
   progress.Finish();
@@ -70,8 +76,9 @@ Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions
   return scene;
 }
 
-Expected<Scene> LoadSceneWithPolygons(const std::string& path, const GlobalOptions& global) {
-  Expected<Scene> scene = LoadSceneForCommand(path, global);
+Expected<Scene> LoadSceneWithPolygons(const std::string& path, const GlobalOptions& global,
+                                      std::vector<glm::vec3>* radiosity) {
+  Expected<Scene> scene = LoadSceneForCommand(path, global, radiosity);
   if (scene.ok() && scene->polygon_count() == 0)
     return Status::InvalidInput(path + ": the scene has no polygons (no mesh that a node of the scene uses holds any)");
   return scene;

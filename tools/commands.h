@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <glm/vec3.hpp>
 
 #include "hrad/status.h"
 
@@ -67,9 +68,13 @@ struct Scene;
 namespace hrad::cli {
 // Loads a scene for a command: progress per the global options, warnings
 // printed on stderr. Errors carry the file name.
-Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions& global);
+// With `radiosity`: a lit scene's vertex radiosity into it (its triangles
+// as written, not merged into quads), left empty for any other scene.
+Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions& global,
+                                    std::vector<glm::vec3>* radiosity = nullptr);
 // The same for a command that needs polygons (solve, reference, render):
 // a scene without any (an empty file, or meshes that no node uses) is
 // refused, naming the file, instead of giving an empty result.
-Expected<Scene> LoadSceneWithPolygons(const std::string& path, const GlobalOptions& global);
+Expected<Scene> LoadSceneWithPolygons(const std::string& path, const GlobalOptions& global,
+                                      std::vector<glm::vec3>* radiosity = nullptr);
 }  // namespace hrad::cli

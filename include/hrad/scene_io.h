@@ -35,6 +35,11 @@ struct LoadOptions {
   // scene written by hrad (indexed like Scene::positions); every primitive
   // must carry it (FLOAT VEC3, one per POSITION).
   std::vector<glm::vec3>* vertex_radiosity = nullptr;
+  // With vertex_radiosity: a scene none of whose primitives carries
+  // _RADIOSITY (or an MGF scene) is read with the vector left empty, not
+  // refused (a viewer that shows a lit scene lit and any other one plain).
+  // One where some primitives carry it and others do not is still refused.
+  bool vertex_radiosity_optional = false;
   // .glb: the BIN chunk is not loaded whole but read from the file through a
   // window of this many bytes (raised to 64 if smaller; tests use small ones).
   size_t glb_window_bytes = size_t{4} << 20;

@@ -272,6 +272,7 @@ class Extractor {
   BlockArray<PolygonIndices> polygons_;
   BlockArray<uint32_t> polygon_material_;
   BlockArray<glm::vec3> radiosity_;  // for options_.vertex_radiosity
+  size_t lit_primitives_ = 0, unlit_primitives_ = 0;  // with and without _RADIOSITY
   std::map<int, uint32_t> material_of_gltf_;  // glTF material (-1: none) -> scene material
   size_t skipped_primitives_ = 0;
   size_t primitives_done_ = 0;
@@ -569,21 +570,27 @@ Status Extractor::AddPrimitive(int mesh_index, int prim_index, const glm::dmat4&
     HRAD_RETURN_IF_ERROR(ReadStatus());
     if (options_.vertex_radiosity) {
       auto rad_it = prim.attributes.find("_RADIOSITY");
-      if (rad_it == prim.attributes.end()) return Fail(where + ": has no _RADIOSITY attribute (not a lit scene)");
-      auto radiosity = Accessor(rad_it->second, AccessorRole::kVec3, "_RADIOSITY of " + where);
-      if (!radiosity.ok()) return radiosity.status();
-      if (radiosity->count != positions->count)
-        return Fail(where + ": _RADIOSITY has " + std::to_string(radiosity->count) + " entries, POSITION " +
-                    std::to_string(positions->count));
-      for (size_t i = 0; i < radiosity->count; ++i) {
-        const glm::vec3 b = radiosity->Vec3(i);
-        if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.z)) {
-          HRAD_RETURN_IF_ERROR(ReadStatus());
-          return Fail(where + ": _RADIOSITY entry " + std::to_string(i) + " is not finite");
+      if (rad_it == prim.attributes.end() && !options_.vertex_radiosity_optional)
+        return Fail(where + ": has no _RADIOSITY attribute (not a lit scene)");
+      (rad_it == prim.attributes.end() ? unlit_primitives_ : lit_primitives_)++;
+      if (lit_primitives_ > 0 && unlit_primitives_ > 0)
+        return Fail(where + ": some primitives carry _RADIOSITY and others do not (a lit scene has it on all)");
+      if (rad_it != prim.attributes.end()) {
+        auto radiosity = Accessor(rad_it->second, AccessorRole::kVec3, "_RADIOSITY of " + where);
+        if (!radiosity.ok()) return radiosity.status();
+        if (radiosity->count != positions->count)
+          return Fail(where + ": _RADIOSITY has " + std::to_string(radiosity->count) + " entries, POSITION " +
+                      std::to_string(positions->count));
+        for (size_t i = 0; i < radiosity->count; ++i) {
+          const glm::vec3 b = radiosity->Vec3(i);
+          if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.z)) {
+            HRAD_RETURN_IF_ERROR(ReadStatus());
+            return Fail(where + ": _RADIOSITY entry " + std::to_string(i) + " is not finite");
+          }
+          radiosity_.push_back(b);
         }
-        radiosity_.push_back(b);
+        HRAD_RETURN_IF_ERROR(ReadStatus());
       }
-      HRAD_RETURN_IF_ERROR(ReadStatus());
     }
   }
   // A mirroring transform turns front faces into back faces: flip the winding.
@@ -797,7 +804,7 @@ Expected<Scene> LoadScene(const std::string& path, const LoadOptions& options, L
   LoadReport local;
   LoadReport& rep = report ? *report : local;
   if (options.vertex_radiosity) options.vertex_radiosity->clear();
-  if (HasExtension(path, ".mgf") && options.vertex_radiosity)
+  if (HasExtension(path, ".mgf") && options.vertex_radiosity && !options.vertex_radiosity_optional)
     return Status::InvalidInput(path + ": an MGF scene carries no radiosity (expected a lit .glb or .gltf)");
   if (HasExtension(path, ".mgf")) {
     auto scene = ReadMgf(path, options, rep);

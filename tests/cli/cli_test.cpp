@@ -88,6 +88,24 @@ TEST_F(CliTest, SolveRefusesBadOutputsBeforeSolving) {
   EXPECT_EQ(r.exit_code, 1);
 }
 
+// The picture of a solution interpolates the lit scene's vertex radiosity:
+// hrad render of the lit scene gives the same pixels as solve --image, a
+// scene that is not lit renders with its reflectance, and solve --image
+// without -o leaves no temporary lit scene behind.
+TEST_F(CliTest, RenderShowsALitSceneByItsRadiosity) {
+  ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
+  const std::string size = " --width 48 --height 48";
+  ASSERT_EQ(Run("-q solve " + Path("c.glb") + " -o " + Path("lit.glb") + " --image " + Path("solve.pfm") + size).exit_code, 0);
+  ASSERT_EQ(Run("render " + Path("lit.glb") + " -o " + Path("lit.pfm") + size).exit_code, 0);
+  ASSERT_EQ(Run("render " + Path("c.glb") + " -o " + Path("plain.pfm") + size).exit_code, 0);
+  EXPECT_EQ(ReadFile(Path("solve.pfm")), ReadFile(Path("lit.pfm")));
+  EXPECT_NE(ReadFile(Path("plain.pfm")), ReadFile(Path("lit.pfm")));
+  ASSERT_EQ(Run("-q solve " + Path("c.glb") + " --image " + Path("alone.pfm") + size).exit_code, 0);
+  EXPECT_EQ(ReadFile(Path("alone.pfm")), ReadFile(Path("lit.pfm")));
+  for (const auto& entry : std::filesystem::directory_iterator(dir_))
+    EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
+}
+
 TEST_F(CliTest, SolveWritesLitSceneImageAndStats) {
   ASSERT_EQ(Run("generate cornell -o " + Path("c.glb")).exit_code, 0);
   RunResult r = Run("solve " + Path("c.glb") + " -o " + Path("lit.glb") + " --stats " + Path("s.json") +

@@ -193,6 +193,40 @@ TEST_F(GlbWindowTest, VertexRadiosityOfALitGlbIsReadThroughTheWindow) {
   EXPECT_EQ(radiosity.capacity(), radiosity.size());
 }
 
+// LoadOptions::vertex_radiosity_optional: a scene with no _RADIOSITY reads
+// with the vector empty (refused without the option); one with it on some
+// primitives and not on others is refused either way.
+TEST_F(GlbWindowTest, VertexRadiosityCanBeOptionalButNotPartial) {
+  Scene s;
+  const uint32_t m = s.AddMaterial({"grey", glm::vec3(0.5f), glm::vec3(0.f)});
+  s.AddQuad(s.AddVertex({0, 0, 0}), s.AddVertex({1, 0, 0}), s.AddVertex({1, 1, 0}), s.AddVertex({0, 1, 0}), m);
+  auto plain = GltfStreamWriter::Create(Path("plain.glb"));
+  ASSERT_TRUE(plain.ok());
+  ASSERT_TRUE((*plain)->AddChunk("a", s, {}).ok());
+  ASSERT_TRUE((*plain)->Finish().ok());
+  ChunkAttributes lit;
+  lit.radiosity.assign(4, glm::vec3(1.f));
+  auto mixed = GltfStreamWriter::Create(Path("mixed.glb"));
+  ASSERT_TRUE(mixed.ok());
+  ASSERT_TRUE((*mixed)->AddChunk("lit", s, lit).ok());
+  ASSERT_TRUE((*mixed)->AddChunk("plain", s, {}).ok());
+  ASSERT_TRUE((*mixed)->Finish().ok());
+
+  std::vector<glm::vec3> radiosity{glm::vec3(7.f)};
+  LoadOptions options;
+  options.vertex_radiosity = &radiosity;
+  EXPECT_FALSE(LoadScene(Path("plain.glb"), options).ok());
+  options.vertex_radiosity_optional = true;
+  auto read = LoadScene(Path("plain.glb"), options);
+  ASSERT_TRUE(read.ok()) << read.status().message();
+  EXPECT_EQ(read->polygon_count(), 1u);
+  EXPECT_TRUE(radiosity.empty());
+  auto partial = LoadScene(Path("mixed.glb"), options);
+  ASSERT_FALSE(partial.ok());
+  EXPECT_NE(partial.status().message().find("some primitives carry _RADIOSITY"), std::string::npos)
+      << partial.status().message();
+}
+
 // GlbFile itself: the BIN chunk read element by element through a small
 // window is the file's bytes, refilled once per window's worth.
 TEST_F(GlbWindowTest, BinReadsAcrossBlockBoundariesAreTheFilesBytes) {
