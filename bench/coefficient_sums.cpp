@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   const int rays_per_leaf = argc > 3 ? std::max(1, std::atoi(argv[3])) : 64;
   options.level_sums = argc > 4 && std::string(argv[4]) == "level";
   if (const char* v = std::getenv("HRAD_VISIBILITY_SAMPLES")) options.visibility_samples = std::atoi(v);
+  if (const char* v = std::getenv("HRAD_VARIATION_TOLERANCE")) options.variation_tolerance = std::atof(v);
   HrcSolver solver(*scene, **visibility, options);
   SolveStats stats;
   if (!solver.Run(stats, {}).ok()) return 1;
