@@ -50,7 +50,10 @@ int RunRender(const RenderArgs& args, const GlobalOptions& global) {
 void AddRenderCommand(CLI::App& app, const GlobalOptions& global, CommandList& commands) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* sub = app.add_subcommand("render", "ray-cast a view of a scene to .png or .pfm");
-  sub->add_option("scene", args->scene, "scene file (.glb, .gltf or .mgf)")->required();
+  sub->add_option("scene", args->scene,
+                  "scene file (.glb, .gltf or .mgf); a lit scene (hrad solve -o) is shown by its radiosity, any "
+                  "other by its reflectance and emission")
+      ->required();
   sub->add_option("-o,--output", args->output, "image file (.png tone-mapped sRGB, .pfm linear)")->required();
   sub->add_option("--camera", args->camera,
                   "eye_x,eye_y,eye_z,target_x,target_y,target_z,up_x,up_y,up_z,fov_degrees "

@@ -471,7 +471,9 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
                   "standard output");
   sub->add_option("-o,--output", args->output_path,
                   "write the lit scene (.glb or .gltf; per-vertex _RADIOSITY and COLOR_0, doc/gltf.md)");
-  sub->add_option("--image", args->image_path, "render the solution (.png tone-mapped, .pfm linear)");
+  sub->add_option("--image", args->image_path,
+                  "render the solution (.png tone-mapped, .pfm linear): the lit scene as -o writes it, its vertex "
+                  "radiosity interpolated across each polygon");
   sub->add_option("--camera", args->camera, "camera for --image (see hrad render --help)");
   sub->add_option("--width", args->render.width, "image width")->capture_default_str()->check(CLI::Range(1, 16384));
   sub->add_option("--height", args->render.height, "image height")->capture_default_str()->check(CLI::Range(1, 16384));
