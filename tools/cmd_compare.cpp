@@ -1,6 +1,7 @@
 // hrad compare: a lit scene (written by hrad solve -o) against a reference
 // (hrad reference): the solution's per-vertex radiosity interpolated at each
 // reference point, and the error measures of src/reference/error_measures.h.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -27,7 +28,34 @@ struct CompareArgs {
   std::string lit, reference;
   std::optional<std::string> image, reference_image;
   bool json = false;
+  size_t worst = 0;  // list this many points, largest share of the squared error first
 };
+
+// A point of the --worst list.
+struct WorstPoint {
+  size_t sample;      // in the reference
+  double error;       // B / R - 1
+  double share;       // of the area-weighted squared error
+  glm::vec3 solution, reference;
+};
+
+// The `count` compared points that carry most of the squared error.
+std::vector<WorstPoint> WorstPoints(std::span<const ComparedPoint> points, std::span<const size_t> sample_of,
+                                    std::span<const PointError> errors, size_t count) {
+  double total = 0.0;
+  for (const PointError& e : errors) total += static_cast<double>(points[e.index].area) * e.error * e.error;
+  std::vector<WorstPoint> out;
+  for (const PointError& e : errors) {
+    const ComparedPoint& p = points[e.index];
+    const double share = total > 0.0 ? static_cast<double>(p.area) * e.error * e.error / total : 0.0;
+    out.push_back({sample_of[e.index], e.error, share, p.solution, p.reference});
+  }
+  const size_t n = std::min(count, out.size());
+  std::partial_sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n), out.end(),
+                    [](const WorstPoint& a, const WorstPoint& b) { return a.share > b.share; });
+  out.resize(n);
+  return out;
+}
 
 // The image comparison, or why it cannot be made.
 Expected<ImageErrorReport> CompareImages(const std::string& image, const std::string& reference) {
@@ -81,6 +109,7 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
   std::vector<Hit> hits(rays.size());
   (*visibility)->Intersect(rays, hits);
   std::vector<ComparedPoint> points;
+  std::vector<size_t> sample_of;  // the reference sample of each compared point
   size_t missed = 0;
   for (size_t i = 0; i < ref->samples.size(); ++i) {
     const ReferenceSample& s = ref->samples[i];
@@ -97,12 +126,15 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
     }
     points.push_back({InterpolateVertexRadiosity(*lit, radiosity, h.polygon, s.at.point), ref->estimates[i].mean,
                       ref->estimates[i].standard_error, s.area});
+    sample_of.push_back(i);
   }
   if (missed > ref->samples.size() / 100)
     return ReportError(Status::InvalidInput(args.lit + ": " + std::to_string(missed) + " of the " +
                                             std::to_string(ref->samples.size()) + " points of " + args.reference +
                                             " do not lie on it (a different scene?)"));
-  const ErrorReport e = MeasureError(points);
+  std::vector<PointError> errors;
+  const ErrorReport e = MeasureError(points, 1e-3, 0.25, args.worst > 0 ? &errors : nullptr);
+  const std::vector<WorstPoint> worst = WorstPoints(points, sample_of, errors, args.worst);
   std::optional<ImageErrorReport> img;
   if (args.image) {
     auto measured = CompareImages(*args.image, *args.reference_image);
@@ -124,6 +156,20 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
     j["dark_points"] = e.dark_points;
     j["unresolved_points"] = e.unresolved_points;
     j["missed_points"] = missed;
+    if (args.worst > 0) {
+      nlohmann::ordered_json list = nlohmann::ordered_json::array();
+      for (const WorstPoint& w : worst) {
+        const ReferenceSample& rs = ref->samples[w.sample];
+        list.push_back({{"point", {rs.at.point.x, rs.at.point.y, rs.at.point.z}},
+                        {"normal", {rs.normal.x, rs.normal.y, rs.normal.z}},
+                        {"polygon", rs.at.polygon},
+                        {"error", w.error},
+                        {"share", w.share},
+                        {"solution", {w.solution.x, w.solution.y, w.solution.z}},
+                        {"reference", {w.reference.x, w.reference.y, w.reference.z}}});
+      }
+      j["worst"] = list;
+    }
     if (img) {
       j["image_relative_rmse"] = img->relative_rmse;
       j["image_rmse"] = img->rmse;
@@ -145,6 +191,15 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
       std::printf("image            relative RMSE %.4f (RMSE %.4g W/m^2/sr), reference noise %.4f, mean ratio %.4f, "
                   "%zu pixels\n",
                   img->relative_rmse, img->rmse, img->noise, img->mean_ratio, img->pixels);
+    if (!worst.empty())
+      std::printf("worst points (share of the squared error; reference polygon, point, normal; solution / reference "
+                  "luminance):\n");
+    for (const WorstPoint& w : worst) {
+      const ReferenceSample& rs = ref->samples[w.sample];
+      const glm::dvec3 at(rs.at.point), n(rs.normal);
+      std::printf("  %5.1f%%  error %+9.3f  polygon %u  at (%.3f, %.3f, %.3f)  normal (%.2f, %.2f, %.2f)  %.4g / %.4g\n",
+                  100.0 * w.share, w.error, rs.at.polygon, at.x, at.y, at.z, n.x, n.y, n.z, Luminance(glm::dvec3(w.solution)), Luminance(glm::dvec3(w.reference)));
+    }
   }
   (void)global;
   return kExitOk;
@@ -158,6 +213,8 @@ void AddCompareCommand(CLI::App& app, const GlobalOptions& global, CommandList& 
   sub->add_option("lit", args->lit, "lit scene written by hrad solve -o (.glb or .gltf)")->required();
   sub->add_option("reference", args->reference, "reference written by hrad reference (.json)")->required();
   sub->add_flag("--json", args->json, "print JSON");
+  sub->add_option("--worst", args->worst,
+                  "list the N compared points that carry most of the squared error (where the solution is wrong)");
   auto* image = sub->add_option("--image", args->image, "the solution's linear render (.pfm, hrad solve --image)");
   auto* ref_image = sub->add_option("--reference-image", args->reference_image,
                                     "the reference's image (.pfm, hrad reference --image; its .var.pfm beside it)");

@@ -11,7 +11,8 @@ namespace hrad {
 
 double Luminance(glm::dvec3 rgb) { return 0.2126 * rgb.x + 0.7152 * rgb.y + 0.0722 * rgb.z; }
 
-ErrorReport MeasureError(std::span<const ComparedPoint> points, double dark_fraction, double max_relative_noise) {
+ErrorReport MeasureError(std::span<const ComparedPoint> points, double dark_fraction, double max_relative_noise,
+                         std::vector<PointError>* per_point) {
   ErrorReport r;
   double area = 0.0, mean_y = 0.0;
   for (const ComparedPoint& p : points) {
@@ -24,7 +25,9 @@ ErrorReport MeasureError(std::span<const ComparedPoint> points, double dark_frac
   double w_sum = 0.0, sq = 0.0, noise = 0.0, mean = 0.0;
   glm::dvec3 sq_rgb(0.0), w_rgb(0.0);
   std::vector<std::pair<double, double>> by_error;  // |e|, area
-  for (const ComparedPoint& p : points) {
+  if (per_point) per_point->clear();
+  for (size_t i = 0; i < points.size(); ++i) {
+    const ComparedPoint& p = points[i];
     const double ref = Luminance(glm::dvec3(p.reference));
     if (!(ref > dark)) {
       ++r.dark_points;
@@ -46,6 +49,7 @@ ErrorReport MeasureError(std::span<const ComparedPoint> points, double dark_frac
       sq_rgb[c] += w * ec * ec, w_rgb[c] += w;
     }
     by_error.emplace_back(std::abs(e), w);
+    if (per_point) per_point->push_back({i, e});
     r.max_error = std::max(r.max_error, std::abs(e));
     ++r.points;
   }

@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <span>
+#include <vector>
 
 #include <glm/vec3.hpp>
 
@@ -57,7 +58,16 @@ struct ImageErrorReport {
 ImageErrorReport MeasureImageError(std::span<const glm::vec3> solution, std::span<const glm::vec3> reference,
                                    std::span<const glm::vec3> variance, int width, int height);
 
+// One compared point's relative error (luminance), by its index in the
+// points given to MeasureError.
+struct PointError {
+  size_t index;
+  double error;  // B / R - 1
+};
+
+// `per_point`, when given, receives the error of every compared point (not
+// the dark or unresolved ones), in the order of `points`.
 ErrorReport MeasureError(std::span<const ComparedPoint> points, double dark_fraction = 1e-3,
-                         double max_relative_noise = 0.25);
+                         double max_relative_noise = 0.25, std::vector<PointError>* per_point = nullptr);
 
 }  // namespace hrad

@@ -2,6 +2,8 @@
 // the files it writes, through the real binary.
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -223,6 +225,25 @@ TEST_F(CliTest, ReferenceAndCompare) {
     EXPECT_LT(j["rms_error"].get<double>(), previous) << epsilon;
     previous = j["rms_error"].get<double>();
   }
+  // --worst: every compared point when asked for more, their shares of the
+  // squared error summing to 1, largest first, the largest error among them.
+  r = Run("compare " + Path("lit.glb") + " " + Path("ref.json") + " --json --worst 100000");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json jw = nlohmann::json::parse(r.out);
+  ASSERT_EQ(jw["worst"].size(), jw["points"].get<size_t>());
+  double shares = 0.0, largest = 0.0, last_share = 2.0;
+  for (const auto& w : jw["worst"]) {
+    shares += w["share"].get<double>();
+    EXPECT_LE(w["share"].get<double>(), last_share);
+    last_share = w["share"].get<double>();
+    largest = std::max(largest, std::abs(w["error"].get<double>()));
+    EXPECT_EQ(w["point"].size(), 3u);
+  }
+  EXPECT_NEAR(shares, 1.0, 1e-9);
+  EXPECT_DOUBLE_EQ(largest, jw["max_error"].get<double>());
+  r = Run("compare " + Path("lit.glb") + " " + Path("ref.json") + " --worst 3");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("worst points"), std::string::npos) << r.out;
   // With the images: the solution's render against the reference's.
   ASSERT_EQ(Run("-q solve " + Path("c.glb") + " --epsilon 1e-4 --image " + Path("sol.pfm") +
                 " --width 32 --height 32").exit_code, 0);
