@@ -437,9 +437,13 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
                "(exact in a closed furnace at about the plain solve's time; darker than plain in bright rooms with "
                "objects, doc/solver.md)");
   sub->add_option("--min-area", args->options.min_element_area,
-                  "smallest element area in m^2 (0: 1e-4 x bounding diagonal^2)")
+                  "smallest element area in m^2 (0: the visibility offset squared, what an occlusion ray resolves)")
       ->capture_default_str()
       ->check(FiniteNonNegative());
+  sub->add_option("--max-depth", args->options.max_subdivision_depth,
+                  "no element below its polygon's area x 4^-depth (0: no limit)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 30));
   sub->add_option("--visibility-samples", args->options.visibility_samples, "occlusion rays per link")
       ->capture_default_str()
       ->check(CLI::Range(0, 64));

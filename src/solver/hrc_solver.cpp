@@ -23,7 +23,7 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
   if (options.threads > 0) own_pool_ = std::make_unique<ThreadPool>(options.threads);
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
   epsilon_watts_ = options.epsilon * EmittedPower(scene);
-  min_area_ = MinElementArea(hierarchy_, options);
+  floor_ = ElementFloor(options, visibility.offset());
   // Initial radiosity: the emission, pulled up the (unsubdivided) hierarchy.
   state_.element_radiosity.resize(hierarchy_.element_count());
   state_.element_irradiance.assign(hierarchy_.element_count(), glm::vec3(0.f));
@@ -49,7 +49,7 @@ double HrcSolver::EpsilonWatts(NodeId a, NodeId b) const {
 
 bool HrcSolver::Splittable(NodeId node) const {
   if (node.is_cluster()) return hierarchy_.cluster(node.index()).child_count > 0;
-  return static_cast<double>(hierarchy_.Area(node.index())) >= 4.0 * min_area_;
+  return floor_.AllowsSplit(hierarchy_, node.index());
 }
 
 glm::vec3 HrcSolver::NodeRadiosity(NodeId node) const {

@@ -115,7 +115,7 @@ class HrcSolver {
   double root_power_ = 0.0;     // the root's area x B at the start of Refine(): the scale of EpsilonWatts
   // The BFA threshold of a link between a and b (SolverOptions::local_epsilon).
   double EpsilonWatts(NodeId a, NodeId b) const;
-  double min_area_ = 0.0;
+  ElementFloor floor_;  // the smallest element
   // SolverOptions::level_sums: per element its coverage (see coverage())
   // and its factor d (1 for inner elements); empty when off.
   std::vector<float> coverage_;

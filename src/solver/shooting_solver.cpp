@@ -49,7 +49,7 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   emitted_power_ = EmittedPower(scene);
   epsilon_watts_ = options.epsilon * emitted_power_;
   shot_last_ = emitted_power_;
-  min_area_ = MinElementArea(hierarchy_, options);
+  floor_ = ElementFloor(options, visibility.offset());
   const size_t n = hierarchy_.element_count();
   polygons_ = static_cast<uint32_t>(n);
   // Unshot = radiosity = emission at the polygons, pulled up the clusters.
@@ -94,7 +94,7 @@ bool ShootingSolver::Splittable(NodeId node) const {
   if (node.is_cluster()) return hierarchy_.cluster(node.index()).child_count > 0 && !IsSimplified(node.index());
   const uint32_t e = node.index();
   if (!hierarchy_.IsLeaf(e)) return true;
-  if (static_cast<double>(hierarchy_.Area(e)) < 4.0 * min_area_) return false;
+  if (!floor_.AllowsSplit(hierarchy_, e)) return false;
   // The budget holds the hierarchy too: no new elements or texture nodes
   // past it. Measured on the live links, as the creation criterion: the
   // link pool's capacity keeps the high-water mark of the links used on

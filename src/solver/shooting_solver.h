@@ -32,6 +32,7 @@
 #include "hrad/solver.h"
 #include "solver/checkpointer.h"
 #include "solver/radiosity_state.h"
+#include "solver/solver_common.h"
 #include "solver/texture_pager.h"
 #include "solver/transfer_pages.h"
 #include "transport/link_hierarchy.h"
@@ -260,7 +261,7 @@ class ShootingSolver {
   double epsilon_watts_ = 0.0;
   double root_unshot_power_ = 0.0;  // the root's area x unshot this shot: the scale of EpsilonWatts
   double EpsilonWatts(NodeId receiver, NodeId emitter) const;
-  double min_area_ = 0.0;
+  ElementFloor floor_;  // the smallest element
   double max_delta_ = 0.0;
   double reflected_power_ = 0.0;  // this iteration's shot (W, largest channel)
   // The two last shots' powers (the sources' emission for the first), and

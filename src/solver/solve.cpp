@@ -137,6 +137,8 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     return Status::InvalidInput("variation tolerance and epsilon floor must be finite numbers (the floor >= 0)");
   if (!std::isfinite(options.min_element_area))
     return Status::InvalidInput("the smallest element area must be a finite number");
+  if (options.max_subdivision_depth > 30)
+    return Status::InvalidInput("the subdivision depth must be at most 30 (4^-30 of a polygon)");
   if (options.visibility_samples < 0 || options.visibility_samples > 64)
     return Status::InvalidInput("visibility samples must be in [0, 64]");
   if (options.max_iterations < 1) return Status::InvalidInput("max iterations must be at least 1");

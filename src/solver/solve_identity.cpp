@@ -36,6 +36,7 @@ uint64_t OptionsFingerprint(const SolverOptions& o) {
   h.AddDouble(o.variation_tolerance);
   h.AddDouble(o.epsilon_floor);
   h.AddDouble(o.min_element_area);
+  h.AddValue(static_cast<int32_t>(o.max_subdivision_depth));
   h.AddValue(static_cast<int32_t>(o.visibility_samples));
   h.AddValue(static_cast<uint8_t>(o.leaf_correction));
   if (o.level_sums) h.AddValue(uint8_t{0x4C});  // only when on: stores of earlier runs keep their fingerprint

@@ -89,11 +89,10 @@ double EmittedPower(const Scene& scene) {
   return std::max(power.x, std::max(power.y, power.z));
 }
 
-double MinElementArea(const Hierarchy& hierarchy, const SolverOptions& options) {
-  if (options.min_element_area > 0.0) return options.min_element_area;
-  const ClusterNode& root = hierarchy.cluster(0);
-  const double diag = glm::length(glm::dvec3(root.hi) - glm::dvec3(root.lo));
-  return 1e-4 * diag * diag;
+ElementFloor::ElementFloor(const SolverOptions& options, float visibility_offset) {
+  const double offset = static_cast<double>(visibility_offset);
+  min_area_ = options.min_element_area > 0.0 ? options.min_element_area : offset * offset;
+  if (options.max_subdivision_depth > 0) depth_factor_ = std::pow(0.25, options.max_subdivision_depth);
 }
 
 }  // namespace hrad

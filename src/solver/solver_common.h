@@ -71,8 +71,33 @@ TransferOptions MakeTransferOptions(const SolverOptions& options);
 // Largest channel of the power the scene emits (W): the scale of epsilon.
 double EmittedPower(const Scene& scene);
 
-// SolverOptions::min_element_area, or its default for this hierarchy
-// (1e-4 x the bounding diagonal squared).
-double MinElementArea(const Hierarchy& hierarchy, const SolverOptions& options);
+// The smallest element a solver may make. The refinement oracle decides how
+// far to subdivide; this floor only bounds it where the oracle never stops
+// (a kernel that is singular at a contact). It follows each polygon, not the
+// scene's bounds, so that a room is subdivided as it would be alone however
+// large the hall around it (doc/solver.md, "The smallest element"):
+//  - depth: no element below its polygon's area x 4^-max_depth
+//    (SolverOptions::max_subdivision_depth; <= 0: no depth limit);
+//  - area: no element below SolverOptions::min_element_area, or where that is
+//    <= 0, below the visibility offset squared: an occlusion ray's ends move
+//    by the offset, so a finer element's rays start beside it. (The offset
+//    follows the scene's bounds, 1e-5 x the diagonal: this floor is 1e-10 x
+//    the diagonal squared, far below what the depth limit lets through in a
+//    room, 1e-3 of the old 1e-4 x diagonal^2 in a 60 m hall.)
+class ElementFloor {
+ public:
+  ElementFloor() = default;
+  ElementFloor(const SolverOptions& options, float visibility_offset);
+  // Whether splitting element `e` keeps its four children on or above the floor.
+  bool AllowsSplit(const Hierarchy& hierarchy, uint32_t e) const {
+    const double child = 0.25 * static_cast<double>(hierarchy.Area(e));
+    return child >= min_area_ && child >= depth_factor_ * static_cast<double>(hierarchy.Area(hierarchy.polygon_of(e)));
+  }
+  double min_area() const { return min_area_; }
+
+ private:
+  double min_area_ = 0.0;      // m^2
+  double depth_factor_ = 0.0;  // 4^-max_depth, 0 for no depth limit
+};
 
 }  // namespace hrad

@@ -46,31 +46,33 @@ Scene Boxes(int lit) {
 
 struct BoxSolve {
   uint64_t links = 0;
-  std::vector<double> mean;  // area-weighted mean radiosity (largest channel) of each box
+  std::vector<double> mean;    // area-weighted mean radiosity (largest channel) of each box
+  std::vector<size_t> leaves;  // leaf elements of each box
 };
 
-BoxSolve SolveBoxes(int lit, Algorithm algorithm, bool local) {
-  const Scene scene = Boxes(lit);
-  SolverOptions options;
+// `boxes` is 1 (a lone box, its own scene) or 4 (Boxes(lit)).
+BoxSolve SolveBoxes(int lit, Algorithm algorithm, bool local, int boxes = 4,
+                    const SolverOptions& base = SolverOptions{}) {
+  const Scene scene = boxes == 1 ? MakeCornellBox() : Boxes(lit);
+  SolverOptions options = base;
   options.algorithm = algorithm;
   options.local_epsilon = local;
-  // A lone box's smallest element (the default, 1e-4 x the bounding
-  // diagonal squared, would follow the four boxes' span: issue 16).
-  options.min_element_area = 1e-4 * (0.556 * 0.556 + 0.5488 * 0.5488 + 0.5592 * 0.5592);
   SolveStats stats;
   auto solution = Solve(scene, options, &stats);
   EXPECT_TRUE(solution.ok()) << solution.status().message();
   BoxSolve r;
   if (!solution.ok()) return r;
   r.links = stats.links;
-  const size_t per_box = scene.polygon_count() / 4;
+  const size_t per_box = scene.polygon_count() / static_cast<size_t>(boxes);
   std::vector<double> power(4), area(4);
+  r.leaves.assign(4, 0);
   (*solution)->ForEachLeaf([&](const LeafPatch& p) {
     const size_t k = p.polygon / per_box;
     power[k] += static_cast<double>(std::max({p.radiosity.x, p.radiosity.y, p.radiosity.z}) * p.area);
     area[k] += static_cast<double>(p.area);
+    ++r.leaves[k];
   });
-  for (int k = 0; k < 4; ++k) r.mean.push_back(power[static_cast<size_t>(k)] / area[static_cast<size_t>(k)]);
+  for (int k = 0; k < boxes; ++k) r.mean.push_back(power[static_cast<size_t>(k)] / area[static_cast<size_t>(k)]);
   return r;
 }
 
@@ -91,6 +93,23 @@ TEST_P(ScaleTest, ABoxAmongFourIsSolvedAsALoneBox) {
   // box at 4 x epsilon, about as many links for the four as for one.
   const BoxSolve one_global = SolveBoxes(1, GetParam(), false), four_global = SolveBoxes(4, GetParam(), false);
   EXPECT_LT(static_cast<double>(four_global.links), 2.0 * static_cast<double>(one_global.links));
+}
+
+// The smallest element follows each polygon, not the scene's bounds: a box
+// among four, 60 m across, is subdivided as the lone box (its own scene,
+// 0.96 m across). The bounding box set it before (1e-4 x diagonal^2: 0.36
+// m^2 for the four, above any of the box's walls, which stayed whole).
+TEST_P(ScaleTest, ABoxAmongFourIsSubdividedAsALoneBox) {
+  SolverOptions fine;
+  fine.epsilon = 2e-5;  // finer than the default, where the smallest element matters more
+  const BoxSolve lone = SolveBoxes(1, GetParam(), true, 1, fine), four = SolveBoxes(4, GetParam(), true, 4, fine);
+  ASSERT_EQ(four.leaves.size(), 4u);
+  EXPECT_GT(lone.leaves[0], 200u);  // subdivided at all
+  // Not to the element: the visibility offset (1e-5 x the diagonal) and the
+  // cluster samples differ between the two scenes.
+  EXPECT_NEAR(static_cast<double>(four.leaves[0]) / static_cast<double>(lone.leaves[0]), 1.0, 0.05)
+      << four.leaves[0] << " leaves among four, " << lone.leaves[0] << " alone";
+  EXPECT_NEAR(four.mean[0] / lone.mean[0], 1.0, 0.01);
 }
 
 INSTANTIATE_TEST_SUITE_P(BothSolvers, ScaleTest, ::testing::Values(Algorithm::kHrc, Algorithm::kShoot),
