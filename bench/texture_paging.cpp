@@ -6,16 +6,22 @@
 // and written, the store's traffic and the textures' resident peak, and
 // checks that every paged run gives the in-core radiosity bit for bit.
 // Not Google Benchmark (doc/storage.md, "Radiosity textures").
-//   texture_paging SCENE [--iterations N] [--caps MiB,MiB,...]
+//   texture_paging SCENE [--iterations N] [--caps MiB,MiB,...] [--shuffle SEED] [--spatial-order 0|1]
+// --shuffle: the polygons in a random order first (a scene whose polygon
+// ids say nothing of where the polygons lie); --spatial-order 1: then in
+// spatial order (scene/spatial_order.h), as hrad solve loads a scene.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "hrad/scene_io.h"
+#include "scene/spatial_order.h"
 #include "solver/shooting_solver.h"
 #include "storage/lmdb_page_store.h"
 #include "storage/paged_store.h"
@@ -44,10 +50,16 @@ int main(int argc, char** argv) {
   }
   const std::string path = argv[1];
   int iterations = 4;
+  long shuffle_seed = -1;
+  bool spatial_order = false;
   std::vector<double> caps_mib = {1, 4, 16};
   for (int i = 2; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--iterations") == 0) {
       iterations = std::atoi(argv[i + 1]);
+    } else if (std::strcmp(argv[i], "--spatial-order") == 0) {
+      spatial_order = std::atoi(argv[i + 1]) != 0;
+    } else if (std::strcmp(argv[i], "--shuffle") == 0) {
+      shuffle_seed = std::atol(argv[i + 1]);
     } else if (std::strcmp(argv[i], "--caps") == 0) {
       caps_mib.clear();
       for (char* p = argv[i + 1]; *p;) {
@@ -61,6 +73,21 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", scene.status().message().c_str());
     return 1;
   }
+  if (shuffle_seed >= 0) {
+    std::vector<uint32_t> order(scene->polygon_count());
+    for (uint32_t p = 0; p < order.size(); ++p) order[p] = p;
+    std::mt19937_64 rng(static_cast<uint64_t>(shuffle_seed));
+    std::shuffle(order.begin(), order.end(), rng);
+    std::vector<PolygonIndices> polygons(order.size());
+    std::vector<uint32_t> material(order.size());
+    for (size_t k = 0; k < order.size(); ++k) {
+      polygons[k] = scene->polygons[order[k]];
+      material[k] = scene->polygon_material[order[k]];
+    }
+    scene->polygons = std::move(polygons);
+    scene->polygon_material = std::move(material);
+  }
+  if (spatial_order) OrderPolygonsSpatially(*scene);
   auto visibility = Visibility::Build(*scene);
   if (!visibility.ok()) return 1;
   SolverOptions options;

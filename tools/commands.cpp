@@ -6,6 +6,7 @@
 
 #include "hrad/scene.h"
 #include "hrad/scene_io.h"
+#include "scene/spatial_order.h"
 #include "util/progress.h"
 
 namespace hrad::cli {
@@ -81,6 +82,10 @@ Expected<Scene> LoadSceneWithPolygons(const std::string& path, const GlobalOptio
   Expected<Scene> scene = LoadSceneForCommand(path, global, radiosity);
   if (scene.ok() && scene->polygon_count() == 0)
     return Status::InvalidInput(path + ": the scene has no polygons (no mesh that a node of the scene uses holds any)");
+  // Ids in spatial order, so that texture chunks hold neighbours whatever
+  // order the file gave (scene/spatial_order.h); the same order for solve,
+  // reference and render of one file.
+  if (scene.ok()) OrderPolygonsSpatially(*scene);
   return scene;
 }
 

@@ -74,7 +74,8 @@ Expected<Scene> LoadSceneForCommand(const std::string& path, const GlobalOptions
                                     std::vector<glm::vec3>* radiosity = nullptr);
 // The same for a command that needs polygons (solve, reference, render):
 // a scene without any (an empty file, or meshes that no node uses) is
-// refused, naming the file, instead of giving an empty result.
+// refused, naming the file, instead of giving an empty result. Its polygon
+// ids are in spatial order (scene/spatial_order.h), not the file's.
 Expected<Scene> LoadSceneWithPolygons(const std::string& path, const GlobalOptions& global,
                                       std::vector<glm::vec3>* radiosity = nullptr);
 }  // namespace hrad::cli

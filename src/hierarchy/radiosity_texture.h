@@ -18,7 +18,8 @@
 // (a temporary of the push).
 //
 // Chunks. The polygons are cut into chunks of kPolygonsPerChunk
-// consecutive ids, and each chunk holds its polygons' textures in flat
+// consecutive ids (neighbours when the scene's ids are in spatial order,
+// scene/spatial_order.h, as hrad's commands load it), and each chunk holds its polygons' textures in flat
 // arrays of its own (node ids are local to the chunk; node p % S is the
 // root of polygon p). A chunk is the unit that leaves memory: a
 // TextureBacking (solver/texture_pager.h) may write it out (EncodeChunk,
