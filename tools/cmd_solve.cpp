@@ -349,6 +349,20 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
                           1.0),
                  size(stats.mem_polygons_bytes).c_str());
   }
+  if (stats.mem_budget_bytes > 0) {
+    // What --memory does not cover: said, so that a run sized by its budget
+    // is not surprised by its peak (doc/storage.md, "What the budget covers").
+    const uint64_t outside = stats.mem_init_bytes + stats.mem_clusters_bytes + stats.mem_visibility_bytes;
+    if (4 * outside > stats.mem_budget_bytes) {
+      auto mib = [](uint64_t bytes) { return static_cast<double>(bytes) / 1048576.0; };
+      std::fprintf(stderr,
+                   "hrad: note: --memory %.2f MiB caps the links, elements and textures; the input geometry "
+                   "(%.2f MiB), the clusters (%.2f MiB) and the visibility structure (%.2f MiB) are outside it and "
+                   "stay in memory, %.2f MiB more; peak RSS %.2f MiB\n",
+                   mib(stats.mem_budget_bytes), mib(stats.mem_init_bytes), mib(stats.mem_clusters_bytes),
+                   mib(stats.mem_visibility_bytes), mib(outside), mib(stats.peak_rss_bytes));
+    }
+  }
 
   if (args.stats_path) {
     std::ofstream out(*args.stats_path);
