@@ -200,6 +200,18 @@ int ResumeRecorded(const std::string& folder) {
   return ReportError(Status::Internal("cannot run hrad again to resume (execv failed)"));
 }
 
+// "1.25 MiB" or "3.9 KiB", for messages.
+std::string MemorySize(uint64_t bytes) {
+  char text[32];
+  const double b = static_cast<double>(bytes);
+  if (b >= 1048576.0) {
+    std::snprintf(text, sizeof text, "%.2f MiB", b / 1048576.0);
+  } else {
+    std::snprintf(text, sizeof text, "%.1f KiB", b / 1024.0);
+  }
+  return std::string(text);
+}
+
 int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (args.resume && args.scene.empty()) return ResumeRecorded(*args.resume);
   if (args.scene.empty()) return ReportError(Status::InvalidInput("solve: a scene is required (or --resume DIR)"));
@@ -330,37 +342,27 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     // links used on the fly need room: a budget this close to the floor
     // cannot be held, and the textures it starves cost accuracy (SH at
     // 6 MiB: 1.18x the budget, RMS 0.542 against 0.443 at 8 MiB).
-    auto size = [](uint64_t bytes) {
-      char text[32];
-      const double b = static_cast<double>(bytes);
-      if (b >= 1048576.0) {
-        std::snprintf(text, sizeof text, "%.2f MiB", b / 1048576.0);
-      } else {
-        std::snprintf(text, sizeof text, "%.1f KiB", b / 1024.0);
-      }
-      return std::string(text);
-    };
     std::fprintf(stderr,
                  "hrad: warning: --memory %s was exceeded: links + hierarchy reached %s (%.0f%% over), "
                  "and the subdivision it starved may cost accuracy; the input polygons' records alone are %s\n",
-                 size(stats.mem_budget_bytes).c_str(), size(stats.mem_resident_peak_bytes).c_str(),
+                 MemorySize(stats.mem_budget_bytes).c_str(), MemorySize(stats.mem_resident_peak_bytes).c_str(),
                  100.0 * (static_cast<double>(stats.mem_resident_peak_bytes) /
                               static_cast<double>(stats.mem_budget_bytes) -
                           1.0),
-                 size(stats.mem_polygons_bytes).c_str());
+                 MemorySize(stats.mem_polygons_bytes).c_str());
   }
   if (stats.mem_budget_bytes > 0) {
     // What --memory does not cover: said, so that a run sized by its budget
     // is not surprised by its peak (doc/storage.md, "What the budget covers").
     const uint64_t outside = stats.mem_init_bytes + stats.mem_clusters_bytes + stats.mem_visibility_bytes;
     if (4 * outside > stats.mem_budget_bytes) {
-      auto mib = [](uint64_t bytes) { return static_cast<double>(bytes) / 1048576.0; };
       std::fprintf(stderr,
-                   "hrad: note: --memory %.2f MiB caps the links, elements and textures; the input geometry "
-                   "(%.2f MiB), the clusters (%.2f MiB) and the visibility structure (%.2f MiB) are outside it and "
-                   "stay in memory, %.2f MiB more; peak RSS %.2f MiB\n",
-                   mib(stats.mem_budget_bytes), mib(stats.mem_init_bytes), mib(stats.mem_clusters_bytes),
-                   mib(stats.mem_visibility_bytes), mib(outside), mib(stats.peak_rss_bytes));
+                   "hrad: note: --memory %s caps the links, elements and textures; the input geometry (%s), the "
+                   "clusters (%s) and the visibility structure (%s) are outside it and stay in memory, %s more; peak "
+                   "RSS %s\n",
+                   MemorySize(stats.mem_budget_bytes).c_str(), MemorySize(stats.mem_init_bytes).c_str(),
+                   MemorySize(stats.mem_clusters_bytes).c_str(), MemorySize(stats.mem_visibility_bytes).c_str(),
+                   MemorySize(outside).c_str(), MemorySize(stats.peak_rss_bytes).c_str());
     }
   }
 

@@ -295,6 +295,13 @@ TEST_F(CliTest, ShootingSolverWithMemoryBudget) {
   EXPECT_GT(s["texture_nodes"].get<uint64_t>(), s["input_polygons"].get<uint64_t>());
   EXPECT_TRUE(s["converged"].get<bool>());
   EXPECT_GT(std::filesystem::file_size(Path("lit.glb")), 1000u);
+  // The part outside the budget is named when it passes a quarter of it:
+  // not at 200 KiB (the box's few polygons), but at 4 KB below.
+  const uint64_t outside = s["mem_init_bytes"].get<uint64_t>() + s["mem_clusters_bytes"].get<uint64_t>() +
+                           s["mem_visibility_bytes"].get<uint64_t>();
+  ASSERT_LT(4 * outside, 204800u);
+  ASSERT_GT(4 * outside, 4000u);
+  EXPECT_EQ(r.err.find("note: --memory"), std::string::npos) << r.err;
   // Bad budgets are refused before solving, naming the problem.
   r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 12XB");
   EXPECT_EQ(r.exit_code, 1);
@@ -310,9 +317,13 @@ TEST_F(CliTest, ShootingSolverWithMemoryBudget) {
   r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 4KB");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("warning: --memory 3.9 KiB was exceeded"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("note: --memory 3.9 KiB caps the links, elements and textures; the input geometry"),
+            std::string::npos)
+      << r.err;
   r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 400KB");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("note"), std::string::npos) << r.err;
   r = Run("solve " + Path("c.glb") + " --memory 1GiB");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--memory needs --algorithm shoot"), std::string::npos) << r.err;
