@@ -314,8 +314,8 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
       args.options.algorithm == Algorithm::kShoot ? "--algorithm hrc --leaf-correction" : "--leaf-correction";
   if (stats.diverged) {
     Warn(args.scene + ": the solve diverged after " + std::to_string(stats.iterations) +
-         " iterations (its change kept growing: transfers that gain energy in a closed scene of reflectance near "
-         "1); the result is too bright, try " +
+         " iterations (its change kept growing, or it held half again the light any scene can: transfers that "
+         "gain energy in a closed scene of reflectance near 1); the result is too bright, try " +
          remedy);
   }
   if (stats.energy_gain > 0.02) {

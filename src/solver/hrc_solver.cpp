@@ -23,6 +23,7 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
   if (options.threads > 0) own_pool_ = std::make_unique<ThreadPool>(options.threads);
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
   epsilon_watts_ = options.epsilon * EmittedPower(scene);
+  bound_power_ = EnergyBoundPower(scene);
   floor_ = ElementFloor(options, visibility.offset());
   // Initial radiosity: the emission, pulled up the (unsubdivided) hierarchy.
   state_.element_radiosity.resize(hierarchy_.element_count());
@@ -346,6 +347,7 @@ Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkp
     // The power of the change still to come, relative to the leaves' (see
     // RemainingChange), once refinement has settled.
     const double remaining = RemainingChange(run_, change.power);
+    NoteRunaway(run_, change.total_power, bound_power_);
     const double residual = change.total_power > 0.0 ? std::max(change.power, remaining) / change.total_power : 0.0;
     const bool refinement_settled = refined <= links_before / 1000;
     run_.iterations = it;

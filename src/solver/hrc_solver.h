@@ -112,6 +112,7 @@ class HrcSolver {
   std::vector<uint32_t> element_link_first_;
   std::vector<uint32_t> element_link_arrivals_;
   double epsilon_watts_ = 0.0;  // absolute BFA threshold
+  double bound_power_ = 0.0;    // EnergyBoundPower: the runaway test
   double root_power_ = 0.0;     // the root's area x B at the start of Refine(): the scale of EpsilonWatts
   // The BFA threshold of a link between a and b (SolverOptions::local_epsilon).
   double EpsilonWatts(NodeId a, NodeId b) const;

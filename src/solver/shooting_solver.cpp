@@ -48,6 +48,7 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
   emitted_power_ = EmittedPower(scene);
   epsilon_watts_ = options.epsilon * emitted_power_;
+  bound_power_ = EnergyBoundPower(scene);
   shot_last_ = emitted_power_;
   floor_ = ElementFloor(options, visibility.offset());
   const size_t n = hierarchy_.element_count();
@@ -692,6 +693,7 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
       const double shot = reflected_power_;
       run_.total += shot;
       const double remaining = RemainingChange(run_, shot);
+      NoteRunaway(run_, run_.total, bound_power_);  // the total shot is the light held
       const double residual = run_.total > 0.0 ? std::max(shot, remaining) / run_.total : 0.0;
       run_.residual = residual;
       run_.converged = it > 1 && residual < options_.tolerance;

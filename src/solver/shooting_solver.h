@@ -269,6 +269,7 @@ class ShootingSolver {
   double shot_before_ = 0.0, shot_last_ = 0.0, to_come_ = 1.0;
   double shot_ratio_ = 1.0;  // shot_last_ / shot_before_ in [0, 0.9]; 1 until the second shot
   double emitted_power_ = 0.0;
+  double bound_power_ = 0.0;  // EnergyBoundPower: the runaway test
   uint32_t cutoff_ = UINT32_MAX;
   uint32_t min_cutoff_ = UINT32_MAX;  // the shallowest cut-off of the solve
   std::vector<uint64_t> demand_, last_demand_;  // links that want storing, per depth

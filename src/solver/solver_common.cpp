@@ -37,6 +37,24 @@ glm::dvec3 BoundMeanRadiosity(const Scene& scene) {
   return mean;
 }
 
+double EnergyBoundPower(const Scene& scene) {
+  glm::dvec3 emitted(0.0), rho_max(0.0);
+  for (size_t p = 0; p < scene.polygon_count(); ++p) {
+    const std::array<glm::vec3, 4> c = scene.Corners(p);
+    const double a = geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
+    const Material& m = scene.MaterialOf(p);
+    emitted += a * glm::dvec3(m.emission);
+    rho_max = glm::max(rho_max, glm::dvec3(m.reflectance));
+  }
+  double bound = 0.0;
+  for (int c = 0; c < 3; ++c) {
+    if (!(emitted[c] > 0.0)) continue;
+    if (!(rho_max[c] < 1.0)) return HUGE_VAL;
+    bound = std::max(bound, emitted[c] / (1.0 - rho_max[c]));
+  }
+  return bound;
+}
+
 double EnergyBoundExcess(const Scene& scene, const Solution& solution) {
   glm::dvec3 emitted(0.0), rho_max(0.0), held(0.0);
   for (size_t p = 0; p < scene.polygon_count(); ++p) {

@@ -46,6 +46,26 @@ double RemainingChange(RunProgress& run, double change);
 inline constexpr int32_t kDivergingAfter = 10;
 inline bool Diverging(const RunProgress& run) { return run.rising >= kDivergingAfter; }
 
+// The most light any solution of `scene` can hold, as power (sum of area x
+// B, largest channel): the bound of EnergyBoundExcess, (emitted power) /
+// (1 - rho_max). HUGE_VAL where a channel that emits has rho_max >= 1.
+double EnergyBoundPower(const Scene& scene);
+
+// A solve whose light (sum over leaves of area x the largest channel of B)
+// passes kRunawayFactor x EnergyBoundPower holds half again as much as any
+// scene can: its transfers gain energy past doubt, and at reflectance near
+// 1 the shooting solver would go on gaining for thousands of iterations
+// (furnace 0.99: each shot returning about 0.995 of the last, +489% after
+// 2,000). It is ended as diverging at once (run.rising set to
+// kDivergingAfter, so that a checkpoint keeps the verdict). The largest
+// channel leaf by leaf can only overstate a coloured scene's light against
+// the bound's largest channel, and by far less than half again unless every
+// surface is bright in every channel, that is, grey.
+inline constexpr double kRunawayFactor = 1.5;
+inline void NoteRunaway(RunProgress& run, double held_power, double bound_power) {
+  if (held_power > kRunawayFactor * bound_power) run.rising = std::max(run.rising, kDivergingAfter);
+}
+
 // How far a solution's power exceeds what any scene can hold, per channel:
 // B = E + rho H and what arrives is at most what leaves (H's power at most
 // B's), so the sum of area x B is at most (emitted power) / (1 - rho_max),

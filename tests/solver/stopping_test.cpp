@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
 #include "scene/procedural.h"
@@ -54,6 +55,42 @@ TEST(StoppingTest, EnergyGainIsMeasuredAgainstThePowerBound) {
   EXPECT_FALSE(r.stats.converged);
   EXPECT_FALSE(r.stats.diverged);  // its shots still fall, by too little
   std::printf("shooting, furnace at 0.99, 200 iterations: %.1f%% over the bound\n", 100.0 * r.stats.energy_gain);
+}
+
+// A solve that holds half again the light any scene can is ended as
+// diverging (NoteRunaway), not run on to the iteration limit: the shooting
+// solver in the furnace at 0.99 passes the bound by half after about 210
+// iterations (and would hold 4.9 times the furnace's light after 2,000).
+TEST(StoppingTest, ARunawayPastThePowerBoundEndsAsDiverging) {
+  SolverOptions options;
+  options.algorithm = Algorithm::kShoot;
+  const testing::MeanRadiosity r = testing::SolveMean(testing::MakeBrightScene("furnace0.99"), options);
+  EXPECT_TRUE(r.stats.diverged);
+  EXPECT_FALSE(r.stats.converged);
+  EXPECT_LT(r.stats.iterations, 400);
+  // Stopped just past the line: one shot adds about 0.4% of the bound.
+  EXPECT_GT(r.stats.energy_gain, kRunawayFactor - 1.0 - 0.02);
+  EXPECT_LT(r.stats.energy_gain, kRunawayFactor - 1.0 + 0.05);
+  // A scene far from the bound is not touched.
+  const SolveStats cornell = testing::SolveMean(MakeCornellBox(), options).stats;
+  EXPECT_TRUE(cornell.converged);
+  EXPECT_FALSE(cornell.diverged);
+}
+
+// The power bound itself: the furnace's is its emitted power / (1 - rho);
+// a channel that emits with reflectance 1 has none.
+TEST(StoppingTest, EnergyBoundPower) {
+  const Scene furnace = testing::MakeBrightScene("furnace0.9");
+  double emitted = 0.0;
+  for (size_t p = 0; p < furnace.polygon_count(); ++p) {
+    const auto c = furnace.Corners(p);
+    const glm::vec3 e1 = c[1] - c[0], e2 = c[3] - c[0];
+    emitted += static_cast<double>(glm::length(glm::cross(e1, e2)) * furnace.MaterialOf(p).emission.x);
+  }
+  EXPECT_NEAR(EnergyBoundPower(furnace) / (emitted / (1.0 - 0.9)), 1.0, 1e-5);
+  Scene white = furnace;
+  for (Material& m : white.materials) m.reflectance = glm::vec3(1.f);
+  EXPECT_EQ(EnergyBoundPower(white), HUGE_VAL);
 }
 
 // The estimate itself: changes falling by r each iteration leave
