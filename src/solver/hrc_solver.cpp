@@ -41,16 +41,15 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
   links_.push_back({hierarchy_.root(), hierarchy_.root(), 0.f, 1.f, 0.f});  // refined before use
 }
 
-double HrcSolver::EpsilonWatts(NodeId a, NodeId b) const {
+double HrcSolver::EpsilonWatts(uint32_t c) const {
   if (!options_.local_epsilon || !(root_power_ > 0.0)) return epsilon_watts_;
-  const uint32_t c = hierarchy_.CommonCluster(a, b);
   const double power = static_cast<double>(hierarchy_.cluster(c).area * MaxChannel(state_.cluster_radiosity[c]));
   return epsilon_watts_ * std::min(1.0, power / root_power_);
 }
 
-bool HrcSolver::Splittable(NodeId node) const {
+bool HrcSolver::Splittable(NodeId node, uint32_t common) const {
   if (node.is_cluster()) return hierarchy_.cluster(node.index()).child_count > 0;
-  return floor_.AllowsSplit(hierarchy_, node.index());
+  return floor_.AllowsSplit(hierarchy_, node.index(), common);
 }
 
 glm::vec3 HrcSolver::NodeRadiosity(NodeId node) const {
@@ -67,7 +66,8 @@ HrcSolver::Step HrcSolver::Decide(NodeId a, NodeId b, const Transfer& transfer) 
   const float rho_a = MaxChannel(hierarchy_.Reflectance(a)), rho_b = MaxChannel(hierarchy_.Reflectance(b));
   const float b_a = MaxChannel(NodeRadiosity(a)), b_b = MaxChannel(NodeRadiosity(b));
   const double bfa = static_cast<double>(transfer.coupling_area * std::max(rho_a * b_b, rho_b * b_a));
-  bool want = transfer.must_refine || bfa > EpsilonWatts(a, b);
+  const uint32_t common = hierarchy_.CommonCluster(a, b);
+  bool want = transfer.must_refine || bfa > EpsilonWatts(common);
   if (!want && options_.variation_tolerance > 0.0 && !a.is_cluster()) {
     // Receiver-relative test on the coefficient's spread over `a`.
     const float error = rho_a * b_b * transfer.variation;
@@ -77,7 +77,7 @@ HrcSolver::Step HrcSolver::Decide(NodeId a, NodeId b, const Transfer& transfer) 
     want = error_power > options_.epsilon_floor * epsilon_watts_ &&
            static_cast<double>(error) > options_.variation_tolerance * static_cast<double>(b_r);
   }
-  const bool split_a = Splittable(a), split_b = Splittable(b);
+  const bool split_a = Splittable(a, common), split_b = Splittable(b, common);
   if (!want || (!split_a && !split_b)) return Step::kKeep;
   // Split the larger side (a cluster before an element when the model fails).
   if (split_a != split_b) return split_a ? Step::kSplitA : Step::kSplitB;

@@ -74,7 +74,8 @@ class HrcSolver {
   void ChildrenOf(NodeId node, std::vector<NodeId>& kids);
   // Irradiance the link brings to its b end (to_b) or its a end.
   glm::vec3 Contribution(const Link& link, bool to_b) const;
-  bool Splittable(NodeId node) const;
+  // `common`: the smallest cluster holding both ends of the link (ElementFloor).
+  bool Splittable(NodeId node, uint32_t common) const;
   glm::vec3 NodeRadiosity(NodeId node) const;
   glm::vec3 PushPullNode(NodeId node, std::vector<DirectionalIrradiance>& dirs, LeafChange& change);
   // from_clusters: irradiance pushed down from clusters (already with this
@@ -115,7 +116,7 @@ class HrcSolver {
   double bound_power_ = 0.0;    // EnergyBoundPower: the runaway test
   double root_power_ = 0.0;     // the root's area x B at the start of Refine(): the scale of EpsilonWatts
   // The BFA threshold of a link between a and b (SolverOptions::local_epsilon).
-  double EpsilonWatts(NodeId a, NodeId b) const;
+  double EpsilonWatts(uint32_t common) const;  // for a link whose ends meet in cluster `common`
   ElementFloor floor_;  // the smallest element
   // SolverOptions::level_sums: per element its coverage (see coverage())
   // and its factor d (1 for inner elements); empty when off.

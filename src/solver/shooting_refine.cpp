@@ -18,9 +18,8 @@ constexpr double kUnknownShare = 0.1;
 // As the standard solver's (SolverOptions::local_epsilon), on the power
 // this shot sends: what leaves the smallest cluster holding both ends, as
 // a share of what leaves the root.
-double ShootingSolver::EpsilonWatts(NodeId receiver, NodeId emitter) const {
+double ShootingSolver::EpsilonWatts(uint32_t c) const {
   if (!options_.local_epsilon || !(root_unshot_power_ > 0.0)) return epsilon_watts_;
-  const uint32_t c = hierarchy_.CommonCluster(receiver, emitter);
   const double power = static_cast<double>(hierarchy_.cluster(c).area * MaxChannel(cluster_u_[c]));
   return epsilon_watts_ * std::min(1.0, power / root_unshot_power_);
 }
@@ -53,7 +52,7 @@ ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
     const double power =
         to_come_ * static_cast<double>(rho_r * MaxChannel(cluster_u_[r.index()]) * hierarchy_.NodeArea(r));
     const bool want = l.must_refine() || power * static_cast<double>(l.unoccluded) > EpsilonWatts(r, r);
-    return want && Splittable(r) ? Step::kSplitSelf : Step::kGather;
+    return want && Splittable(r, r.index()) ? Step::kSplitSelf : Step::kGather;  // a cluster: no floor
   }
   // BFA on the unshot power that this link would carry.
   const double power = CarriedPower(l);
@@ -61,11 +60,12 @@ ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
   // A simplified cluster is a point by choice: near it the point model does
   // not hold, and refining the other end could never make it hold (the
   // other end would be split down to its smallest elements).
-  const double epsilon_watts = EpsilonWatts(r, s);
+  const uint32_t common = hierarchy_.CommonCluster(r, s);
+  const double epsilon_watts = EpsilonWatts(common);
   const bool must_refine = l.must_refine() && power > kUnknownShare * epsilon_watts &&
                            !(r.is_cluster() && IsSimplified(r.index())) && !(s.is_cluster() && IsSimplified(s.index()));
   const bool want = must_refine || bfa > epsilon_watts;
-  const bool split_r = Splittable(r), split_s = Splittable(s);
+  const bool split_r = Splittable(r, common), split_s = Splittable(s, common);
   if (!want || (!split_r && !split_s)) return Step::kGather;
   if (split_r != split_s) return split_r ? Step::kSplitReceiver : Step::kSplitEmitter;
   if ((must_refine || l.overlap_measured()) && r.is_cluster() != s.is_cluster())

@@ -91,11 +91,11 @@ glm::vec3 ShootingSolver::Unshot(NodeId node) const {
   return node.is_cluster() ? cluster_u_[node.index()] : textures_.unshot(TextureOf(node.index()));
 }
 
-bool ShootingSolver::Splittable(NodeId node) const {
+bool ShootingSolver::Splittable(NodeId node, uint32_t common) const {
   if (node.is_cluster()) return hierarchy_.cluster(node.index()).child_count > 0 && !IsSimplified(node.index());
   const uint32_t e = node.index();
   if (!hierarchy_.IsLeaf(e)) return true;
-  if (!floor_.AllowsSplit(hierarchy_, e)) return false;
+  if (!floor_.AllowsSplit(hierarchy_, e, common)) return false;
   // The budget holds the hierarchy too: no new elements or texture nodes
   // past it. Measured on the live links, as the creation criterion: the
   // link pool's capacity keeps the high-water mark of the links used on

@@ -199,7 +199,8 @@ class ShootingSolver {
   void FreeLink(uint32_t id);           // and its stored subtree
   void FreeChildren(uint32_t id);
   void ChildrenOf(NodeId node, std::vector<NodeId>& kids);
-  bool Splittable(NodeId node) const;
+  // `common`: the smallest cluster holding both ends of the link (ElementFloor).
+  bool Splittable(NodeId node, uint32_t common) const;
   // What splitting leaf element `e` now would add to the hierarchy's bytes
   // by its pools' growth (elements, textures, this solver's arrays).
   size_t SubdivisionGrowthBytes(uint32_t e) const;
@@ -260,7 +261,10 @@ class ShootingSolver {
   int iteration_ = 0;
   double epsilon_watts_ = 0.0;
   double root_unshot_power_ = 0.0;  // the root's area x unshot this shot: the scale of EpsilonWatts
-  double EpsilonWatts(NodeId receiver, NodeId emitter) const;
+  double EpsilonWatts(NodeId receiver, NodeId emitter) const {
+    return EpsilonWatts(hierarchy_.CommonCluster(receiver, emitter));
+  }
+  double EpsilonWatts(uint32_t common) const;  // for a link whose ends meet in cluster `common`
   ElementFloor floor_;  // the smallest element
   double max_delta_ = 0.0;
   double reflected_power_ = 0.0;  // this iteration's shot (W, largest channel)

@@ -93,9 +93,20 @@ double EmittedPower(const Scene& scene);
 
 // The smallest element a solver may make. The refinement oracle decides how
 // far to subdivide; this floor only bounds it where the oracle never stops
-// (a kernel that is singular at a contact). It follows each polygon, not the
-// scene's bounds, so that a room is subdivided as it would be alone however
-// large the hall around it (doc/solver.md, "The smallest element"):
+// (a kernel that is singular at a contact). It follows each link's
+// neighbourhood and each polygon, not the scene's bounds, so that a room is
+// subdivided as it would be alone however large the hall around it
+// (doc/solver.md, "The smallest element"):
+//  - neighbourhood: no element below kNeighbourhoodShare x the squared
+//    diagonal of the smallest cluster holding both ends of the link it is
+//    split for (Hierarchy::CommonCluster, as SolverOptions::local_epsilon).
+//    This was the whole rule with the root for every link (1e-4 x the
+//    bounding diagonal squared), and it still is in a lone room, where most
+//    links' ends meet only at the root; in a hall a room's links meet in
+//    the room's clusters. Finer than that, elements beside a shared edge
+//    gain light (constant elements): with no such floor the furnace at 0.99
+//    held +49% instead of +17.5%, and the Cornell box at 1e-5 had 10% more
+//    RMS error;
 //  - depth: no element below its polygon's area x 4^-max_depth
 //    (SolverOptions::max_subdivision_depth; <= 0: no depth limit);
 //  - area: no element below SolverOptions::min_element_area, or where that is
@@ -104,14 +115,25 @@ double EmittedPower(const Scene& scene);
 //    follows the scene's bounds, 1e-5 x the diagonal: this floor is 1e-10 x
 //    the diagonal squared, far below what the depth limit lets through in a
 //    room, 1e-3 of the old 1e-4 x diagonal^2 in a 60 m hall.)
+// Squared distance of two points, in double.
+inline double Distance2(glm::vec3 a, glm::vec3 b) {
+  const double x = static_cast<double>(a.x - b.x), y = static_cast<double>(a.y - b.y), z = static_cast<double>(a.z - b.z);
+  return x * x + y * y + z * z;
+}
+
 class ElementFloor {
  public:
   ElementFloor() = default;
   ElementFloor(const SolverOptions& options, float visibility_offset);
-  // Whether splitting element `e` keeps its four children on or above the floor.
-  bool AllowsSplit(const Hierarchy& hierarchy, uint32_t e) const {
+  static constexpr double kNeighbourhoodShare = 1e-4;
+  // Whether splitting element `e`, for a link whose ends' smallest common
+  // cluster is `common`, keeps its four children on or above the floor.
+  bool AllowsSplit(const Hierarchy& hierarchy, uint32_t e, uint32_t common) const {
     const double child = 0.25 * static_cast<double>(hierarchy.Area(e));
-    return child >= min_area_ && child >= depth_factor_ * static_cast<double>(hierarchy.Area(hierarchy.polygon_of(e)));
+    const ClusterNode& c = hierarchy.cluster(common);
+    const double diagonal2 = Distance2(c.lo, c.hi);
+    return child >= min_area_ && child >= kNeighbourhoodShare * diagonal2 &&
+           child >= depth_factor_ * static_cast<double>(hierarchy.Area(hierarchy.polygon_of(e)));
   }
   double min_area() const { return min_area_; }
 

@@ -112,6 +112,23 @@ TEST_P(ScaleTest, ABoxAmongFourIsSubdividedAsALoneBox) {
   EXPECT_NEAR(four.mean[0] / lone.mean[0], 1.0, 0.01);
 }
 
+// In a lone box the floor is what it always was: the box's links meet at
+// the root (its clusters span the box), so the neighbourhood floor is 1e-4
+// x the bounding diagonal squared, the old rule, which kept the elements
+// beside the box's shared edges from gaining light (doc/solver.md, "The
+// smallest element").
+TEST_P(ScaleTest, ALoneBoxKeepsTheFloorOfItsBounds) {
+  SolverOptions fine;
+  fine.epsilon = 2e-5;
+  SolverOptions old = fine;
+  old.min_element_area = 1e-4 * (0.556 * 0.556 + 0.5488 * 0.5488 + 0.5592 * 0.5592);
+  old.max_subdivision_depth = 0;
+  const BoxSolve now = SolveBoxes(1, GetParam(), true, 1, fine), before = SolveBoxes(1, GetParam(), true, 1, old);
+  EXPECT_NEAR(static_cast<double>(now.leaves[0]) / static_cast<double>(before.leaves[0]), 1.0, 0.01)
+      << now.leaves[0] << " leaves, " << before.leaves[0] << " on the old rule";
+  EXPECT_NEAR(now.mean[0] / before.mean[0], 1.0, 1e-3);
+}
+
 INSTANTIATE_TEST_SUITE_P(BothSolvers, ScaleTest, ::testing::Values(Algorithm::kHrc, Algorithm::kShoot),
                          [](const auto& p) { return p.param == Algorithm::kHrc ? "Hrc" : "Shoot"; });
 
