@@ -453,7 +453,8 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
                "(exact in a closed furnace at about the plain solve's time; darker than plain in bright rooms with "
                "objects, doc/solver.md)");
   sub->add_option("--min-area", args->options.min_element_area,
-                  "smallest element area in m^2 (0: the visibility offset squared, what an occlusion ray resolves)")
+                  "smallest element area in m^2, beside 1e-4 x the squared size of the cluster holding a link's two ends "
+                  "(0: the visibility offset squared, what an occlusion ray resolves)")
       ->capture_default_str()
       ->check(FiniteNonNegative());
   sub->add_option("--max-depth", args->options.max_subdivision_depth,

@@ -48,11 +48,12 @@ struct SolverOptions {
   double variation_tolerance = 0.0;
   double epsilon_floor = 0.01;
   // The smallest element (doc/solver.md, "The smallest element"): no
-  // element below its polygon's area x 4^-max_subdivision_depth (<= 0: no
-  // limit), nor below min_element_area m^2 (<= 0: the visibility offset
-  // squared, what an occlusion ray resolves). The default follows each
-  // polygon, not the scene's bounds: a room is subdivided alike alone and in
-  // a hall.
+  // element split for a link below 1e-4 x the squared diagonal of the
+  // smallest cluster holding both its ends, nor below its polygon's area x
+  // 4^-max_subdivision_depth (<= 0: no depth limit), nor below
+  // min_element_area m^2 (<= 0: the visibility offset squared, what an
+  // occlusion ray resolves). None follows the scene's bounds: a room is
+  // subdivided alike alone and in a hall.
   double min_element_area = 0.0;
   int max_subdivision_depth = 8;
   int visibility_samples = 4;  // occlusion segments per link (0: no occlusion)
