@@ -20,37 +20,44 @@ double RemainingChange(RunProgress& run, double change) {
   return change * r / (1.0 - r);
 }
 
-glm::dvec3 BoundMeanRadiosity(const Scene& scene) {
-  glm::dvec3 emitted(0.0), rho_max(0.0);
+namespace {
+
+// A scene's emitted power and largest reflectance per channel, and its area.
+struct PowerBudget {
+  glm::dvec3 emitted{0.0}, rho_max{0.0};
   double area = 0.0;
+};
+
+PowerBudget MeasurePowerBudget(const Scene& scene) {
+  PowerBudget b;
   for (size_t p = 0; p < scene.polygon_count(); ++p) {
     const std::array<glm::vec3, 4> c = scene.Corners(p);
     const double a = geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
     const Material& m = scene.MaterialOf(p);
-    emitted += a * glm::dvec3(m.emission);
-    rho_max = glm::max(rho_max, glm::dvec3(m.reflectance));
-    area += a;
+    b.emitted += a * glm::dvec3(m.emission);
+    b.rho_max = glm::max(b.rho_max, glm::dvec3(m.reflectance));
+    b.area += a;
   }
+  return b;
+}
+
+}  // namespace
+
+glm::dvec3 BoundMeanRadiosity(const Scene& scene) {
+  const PowerBudget b = MeasurePowerBudget(scene);
   glm::dvec3 mean(0.0);
   for (int c = 0; c < 3; ++c)
-    if (rho_max[c] < 1.0 && area > 0.0) mean[c] = emitted[c] / ((1.0 - rho_max[c]) * area);
+    if (b.rho_max[c] < 1.0 && b.area > 0.0) mean[c] = b.emitted[c] / ((1.0 - b.rho_max[c]) * b.area);
   return mean;
 }
 
 double EnergyBoundPower(const Scene& scene) {
-  glm::dvec3 emitted(0.0), rho_max(0.0);
-  for (size_t p = 0; p < scene.polygon_count(); ++p) {
-    const std::array<glm::vec3, 4> c = scene.Corners(p);
-    const double a = geometry::Area(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene.VertexCount(p))));
-    const Material& m = scene.MaterialOf(p);
-    emitted += a * glm::dvec3(m.emission);
-    rho_max = glm::max(rho_max, glm::dvec3(m.reflectance));
-  }
+  const PowerBudget b = MeasurePowerBudget(scene);
   double bound = 0.0;
   for (int c = 0; c < 3; ++c) {
-    if (!(emitted[c] > 0.0)) continue;
-    if (!(rho_max[c] < 1.0)) return HUGE_VAL;
-    bound = std::max(bound, emitted[c] / (1.0 - rho_max[c]));
+    if (!(b.emitted[c] > 0.0)) continue;
+    if (!(b.rho_max[c] < 1.0)) return HUGE_VAL;
+    bound = std::max(bound, b.emitted[c] / (1.0 - b.rho_max[c]));
   }
   return bound;
 }
