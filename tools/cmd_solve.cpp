@@ -1,4 +1,5 @@
 // hrad solve: radiosity of a scene, with its statistics, image and lit scene.
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include "util/byte_size.h"
 #include "util/path.h"
 #include "hrad/solver.h"
+#include "output/direct_light.h"
 #include "output/lit_scene_writer.h"
 #include "render/lit_shader.h"
 #include "render/raycast.h"
@@ -37,6 +39,7 @@ struct SolveArgs {
   SolverOptions options;
   RenderOptions render;
   float exposure = 1.f;
+  int direct_rays = DirectLightOptions{}.rays;  // 0: vertices are their leaves' means
 };
 
 nlohmann::ordered_json StatsJson(const SolveStats& s) {
@@ -366,13 +369,31 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     }
   }
 
+  // The lit scene's vertices get their own direct light (output/direct_light.h),
+  // against a visibility structure of their own: the solve's is gone.
+  std::unique_ptr<Visibility> output_visibility;
+  std::unique_ptr<DirectLight> direct;
+  if (args.direct_rays > 0 && (args.output_path || args.image_path)) {
+    auto visibility = Visibility::Build(*scene);
+    if (!visibility.ok()) return ReportError(visibility.status());
+    output_visibility = std::move(*visibility);
+    DirectLightOptions o;
+    o.rays = args.direct_rays;
+    o.seed = args.options.seed;
+    direct = std::make_unique<DirectLight>(*scene, *output_visibility, o);
+  }
+  nlohmann::ordered_json stats_json = StatsJson(stats);
+  if (args.output_path) {
+    const auto start = std::chrono::steady_clock::now();
+    if (Status st = WriteLitScene(*scene, **solution, *args.output_path, 65536, direct.get()); !st.ok())
+      return ReportError(st);
+    stats_json["output_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats_json["output_direct_rays"] = direct ? direct->rays() : 0;
+  }
   if (args.stats_path) {
     std::ofstream out(*args.stats_path);
-    out << StatsJson(stats).dump(2) << "\n";
+    out << stats_json.dump(2) << "\n";
     if (!out) return ReportError(Status::IoError(*args.stats_path + ": cannot write statistics"));
-  }
-  if (args.output_path) {
-    if (Status st = WriteLitScene(*scene, **solution, *args.output_path); !st.ok()) return ReportError(st);
   }
   if (args.boxes_path) {
     if (Status st = WriteSimplifiedClusters(*scene, **solution, *args.boxes_path); !st.ok()) return ReportError(st);
@@ -386,8 +407,11 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     // scene goes to a temporary file beside the image.
     const std::string lit_path = args.output_path ? *args.output_path : *args.image_path + ".lit.tmp.glb";
     if (!args.output_path) {
-      if (Status st = WriteLitScene(*scene, **solution, lit_path); !st.ok()) return ReportError(st);
+      if (Status st = WriteLitScene(*scene, **solution, lit_path, 65536, direct.get()); !st.ok())
+        return ReportError(st);
     }
+    direct.reset();
+    output_visibility.reset();
     solution->reset();  // its memory, before the lit scene is read
     std::vector<glm::vec3> radiosity;
     Expected<Scene> lit = LoadSceneForCommand(lit_path, global, &radiosity);
@@ -486,6 +510,11 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
                   "the most of the solve's time that checkpoints may take (0: after every iteration)")
       ->capture_default_str()
       ->check(FiniteIn(0.0, 0.9, "a number in [0, 0.9]"));
+  sub->add_option("--direct-rays", args->direct_rays,
+                  "the lit scene's vertices (-o, --image) get their own direct light, gathered again there with "
+                  "this many shadow rays an emitter, in place of their leaves' mean of it; 0: the leaves' mean")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 4096));
   sub->add_option("--stats", args->stats_path, "write the statistics as JSON");
   sub->add_option("--iteration-log", args->iteration_log,
                   "write one JSON line per iteration (links, rays, residual, elapsed time, resident bytes); - for "

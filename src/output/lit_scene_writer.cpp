@@ -12,7 +12,9 @@
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
+#include "output/direct_light.h"
 #include "scene/gltf_stream_writer.h"
+#include "util/parallel.h"
 
 namespace hrad {
 
@@ -35,6 +37,8 @@ struct Leaf {
   std::array<Key, 4> keys;
   int n;
   glm::vec3 radiosity;
+  glm::vec3 irradiance;
+  glm::vec3 direct;  // DirectLight at its corners, their mean
   float area;
 };
 
@@ -65,9 +69,9 @@ void LinePlaces(const Key& k, std::array<std::pair<int64_t, int64_t>, 3>& out) {
 class LitSceneWriter {
  public:
   LitSceneWriter(const Scene& scene, const std::string& path, GltfStreamWriter& writer, uint32_t polygons_per_chunk,
-                 float white)
+                 float white, const DirectLight* direct = nullptr, float direct_floor = 0.f)
       : scene_(scene), path_(path), writer_(writer), polygons_per_chunk_(std::max<uint32_t>(polygons_per_chunk, 1)),
-        white_(white) {}
+        white_(white), direct_(direct), direct_floor_(direct_floor) {}
 
   void Visit(const LeafPatch& patch) {
     if (!error_.ok()) return;
@@ -82,8 +86,11 @@ class LitSceneWriter {
                                     " corners and " + std::to_string(patch.params.size()) + " parameters");
       return;
     }
-    if (!leaves_.empty() && patch.polygon != polygon_) FlushPolygon();
-    polygon_ = patch.polygon;
+    if (batch_.empty() || patch.polygon != batch_.back().polygon) {
+      if (batch_leaves_ >= kBatchLeaves) FlushBatch();
+      batch_.emplace_back();
+      batch_.back().polygon = patch.polygon;
+    }
     Leaf leaf{};
     leaf.n = static_cast<int>(n);
     for (size_t i = 0; i < n; ++i) {
@@ -91,8 +98,10 @@ class LitSceneWriter {
       leaf.keys[i] = ParamKey(patch.params[i]);
     }
     leaf.radiosity = patch.radiosity;
+    leaf.irradiance = patch.irradiance;
     leaf.area = patch.area;
-    leaves_.push_back(leaf);
+    batch_.back().leaves.push_back(leaf);
+    ++batch_leaves_;
   }
 
   // A simplified cluster as its bounding box (six outward-facing quads),
@@ -101,7 +110,7 @@ class LitSceneWriter {
   // diagonal, so that no face is degenerate.
   void VisitCluster(const SimplifiedCluster& cluster) {
     if (!error_.ok()) return;
-    if (!leaves_.empty()) FlushPolygon();
+    FlushBatch();
     glm::vec3 lo = cluster.lo, hi = cluster.hi;
     const float pad = 0.0005f * glm::length(hi - lo);
     for (int a = 0; a < 3; ++a) {
@@ -123,7 +132,7 @@ class LitSceneWriter {
   }
 
   Status Finish() {
-    if (!leaves_.empty()) FlushPolygon();
+    FlushBatch();
     if (!error_.ok()) return error_;
     FlushChunk();
     if (!error_.ok()) return error_;
@@ -132,60 +141,132 @@ class LitSceneWriter {
   }
 
  private:
-  // Adds the gathered leaves of polygon_ to the chunk, with shared vertices.
-  void FlushPolygon() {
-    if (!error_.ok()) return;
-    vertex_of_.clear();
-    vertex_keys_.clear();
-    const uint32_t base = static_cast<uint32_t>(chunk_.positions.size());
-    std::vector<std::array<uint32_t, 4>> corner_vertices(leaves_.size());
-    for (size_t l = 0; l < leaves_.size(); ++l) {
-      const Leaf& leaf = leaves_[l];
-      for (int i = 0; i < leaf.n; ++i) {
-        const size_t ci = static_cast<size_t>(i);
-        auto [it, fresh] = vertex_of_.emplace(leaf.keys[ci], static_cast<uint32_t>(vertex_keys_.size()));
+  // The leaves of one input polygon, gathered, and its vertices.
+  struct PolygonLeaves {
+    uint32_t polygon = 0;
+    std::vector<Leaf> leaves;
+    std::vector<Key> keys;                                // per vertex, in first-seen order
+    std::vector<glm::vec3> positions;                     // per vertex
+    std::vector<std::array<uint32_t, 4>> corner_vertices;  // per leaf
+    std::vector<glm::vec3> direct;                        // per vertex, with a DirectLight
+    bool correct = false;                                 // the direct light replaces the leaves' mean of it
+  };
+  // Leaves gathered before their polygons are written: the vertices and
+  // their direct light are found for a batch of polygons in parallel.
+  static constexpr size_t kBatchLeaves = 8192;
+
+  void FlushBatch() {
+    if (!error_.ok() || batch_.empty()) return;
+    ThreadPool::Default().ParallelFor(batch_.size(), 1, [&](size_t begin, size_t end) {
+      std::map<Key, uint32_t> vertex_of;
+      std::vector<uint32_t> emitters;
+      for (size_t i = begin; i < end; ++i) {
+        IndexVertices(batch_[i], vertex_of);
+        GatherDirect(batch_[i], emitters);
+      }
+    });
+    for (PolygonLeaves& p : batch_) WritePolygon(p);
+    batch_.clear();
+    batch_leaves_ = 0;
+  }
+
+  // Shares the corners of one polygon's leaves by their parameter keys.
+  static void IndexVertices(PolygonLeaves& p, std::map<Key, uint32_t>& vertex_of) {
+    vertex_of.clear();
+    p.corner_vertices.resize(p.leaves.size());
+    for (size_t l = 0; l < p.leaves.size(); ++l) {
+      const Leaf& leaf = p.leaves[l];
+      for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i) {
+        auto [it, fresh] = vertex_of.emplace(leaf.keys[i], static_cast<uint32_t>(p.keys.size()));
         if (fresh) {
-          vertex_keys_.push_back(leaf.keys[ci]);
-          chunk_.positions.push_back(leaf.corners[ci]);
+          p.keys.push_back(leaf.keys[i]);
+          p.positions.push_back(leaf.corners[i]);
         }
-        corner_vertices[l][ci] = it->second;
+        p.corner_vertices[l][i] = it->second;
       }
     }
+  }
+
+  // With a DirectLight: the direct light at each vertex, and each leaf's
+  // mean of its corners' (Leaf::direct, the leaf's share in a vertex's
+  // mean). Thread-safe.
+  void GatherDirect(PolygonLeaves& p, std::vector<uint32_t>& emitters) const {
+    if (!direct_ || MaxChannel(scene_.MaterialOf(p.polygon).reflectance) <= 0.f) return;
+    double ha = 0.0, a = 0.0;
+    for (const Leaf& leaf : p.leaves) {
+      ha += static_cast<double>(leaf.area) * static_cast<double>(MaxChannel(leaf.irradiance));
+      a += static_cast<double>(leaf.area);
+    }
+    const float scale = std::max(a > 0.0 ? static_cast<float>(ha / a) : 0.f, direct_floor_);
+    direct_->Select(p.polygon, scale, emitters);
+    if (emitters.empty()) return;
+    p.direct.assign(p.positions.size(), glm::vec3(0.f));
+    direct_->Gather(p.polygon, emitters, p.positions, p.direct);
+    // A leaf's share is its corners' mean: the mean over the leaf of the
+    // linear interpolation that viewers and hrad compare make between its
+    // corners (a rule exact for a quadratic's mean, which weighs the centre,
+    // measured worse: the Cornell box's p99 0.52 against 0.50, one SH
+    // room's RMS 1.73 against 1.34).
+    for (size_t l = 0; l < p.leaves.size(); ++l) {
+      Leaf& leaf = p.leaves[l];
+      glm::vec3 sum(0.f);
+      for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i) sum += p.direct[p.corner_vertices[l][i]];
+      leaf.direct = sum / static_cast<float>(leaf.n);
+    }
+    p.correct = true;
+  }
+
+  // Adds one polygon's leaves to the chunk, with shared vertices.
+  void WritePolygon(const PolygonLeaves& p) {
+    if (!error_.ok()) return;
+    const uint32_t base = static_cast<uint32_t>(chunk_.positions.size());
+    chunk_.positions.insert(chunk_.positions.end(), p.positions.begin(), p.positions.end());
+    const size_t nv = p.keys.size();
     // Area-weighted sums per vertex (and plain sums, for leaves of zero area).
-    const size_t nv = vertex_keys_.size();
     sum_b_.assign(nv, glm::dvec3(0.0));
     sum_a_.assign(nv, 0.0);
     sum_plain_.assign(nv, glm::dvec3(0.0));
+    sum_direct_.assign(nv, glm::dvec3(0.0));
+    sum_direct_plain_.assign(nv, glm::dvec3(0.0));
     count_.assign(nv, 0);
     auto add = [&](uint32_t v, const Leaf& leaf) {
       sum_b_[v] += static_cast<double>(leaf.area) * glm::dvec3(leaf.radiosity);
       sum_a_[v] += static_cast<double>(leaf.area);
       sum_plain_[v] += glm::dvec3(leaf.radiosity);
+      sum_direct_[v] += static_cast<double>(leaf.area) * glm::dvec3(leaf.direct);
+      sum_direct_plain_[v] += glm::dvec3(leaf.direct);
       ++count_[v];
     };
-    for (size_t l = 0; l < leaves_.size(); ++l)
-      for (int i = 0; i < leaves_[l].n; ++i) add(corner_vertices[l][static_cast<size_t>(i)], leaves_[l]);
-    if (leaves_.size() > 1) AddTJunctions(add);
+    for (size_t l = 0; l < p.leaves.size(); ++l)
+      for (size_t i = 0; i < static_cast<size_t>(p.leaves[l].n); ++i) add(p.corner_vertices[l][i], p.leaves[l]);
+    if (p.leaves.size() > 1) AddTJunctions(p, add);
+    const Material& mat = scene_.MaterialOf(p.polygon);
     for (size_t v = 0; v < nv; ++v) {
-      const glm::dvec3 b = sum_a_[v] > 0.0 ? sum_b_[v] / sum_a_[v] : sum_plain_[v] / static_cast<double>(count_[v]);
+      const bool by_area = sum_a_[v] > 0.0;
+      const double w = by_area ? 1.0 / sum_a_[v] : 1.0 / static_cast<double>(count_[v]);
+      glm::dvec3 b = (by_area ? sum_b_[v] : sum_plain_[v]) * w;
+      if (p.correct) {
+        // The leaves' mean of the direct light replaced by the vertex's own.
+        const glm::dvec3 averaged = (by_area ? sum_direct_[v] : sum_direct_plain_[v]) * w;
+        b = glm::max(b + glm::dvec3(mat.reflectance) * (glm::dvec3(p.direct[v]) - averaged), glm::dvec3(mat.emission));
+      }
       const glm::vec3 bf(b);
       attributes_.radiosity.push_back(bf);
       attributes_.color.push_back(glm::clamp(bf / white_, 0.f, 1.f));
     }
 
-    const uint32_t scene_material = scene_.polygon_material[polygon_];
+    const uint32_t scene_material = scene_.polygon_material[p.polygon];
     auto [mit, fresh] = chunk_material_.emplace(scene_material, static_cast<uint32_t>(chunk_.materials.size()));
     if (fresh) chunk_.materials.push_back(scene_.materials[scene_material]);
     const uint32_t material = mit->second;
-    for (size_t l = 0; l < leaves_.size(); ++l) {
-      const auto& c = corner_vertices[l];
-      if (leaves_[l].n == 4) {
+    for (size_t l = 0; l < p.leaves.size(); ++l) {
+      const auto& c = p.corner_vertices[l];
+      if (p.leaves[l].n == 4) {
         chunk_.AddQuad(base + c[0], base + c[1], base + c[2], base + c[3], material);
       } else {
         chunk_.AddTriangle(base + c[0], base + c[1], base + c[2], material);
       }
     }
-    leaves_.clear();
     if (chunk_.polygons.size() >= polygons_per_chunk_) FlushChunk();
   }
 
@@ -194,10 +275,10 @@ class LitSceneWriter {
   // grouped by line and side; the leaves on one side of a line have disjoint
   // edges along it, so one binary search finds the edge that contains a point.
   template <typename Add>
-  void AddTJunctions(const Add& add) {
+  void AddTJunctions(const PolygonLeaves& p, const Add& add) {
     lines_.clear();
-    for (size_t l = 0; l < leaves_.size(); ++l) {
-      const Leaf& leaf = leaves_[l];
+    for (size_t l = 0; l < p.leaves.size(); ++l) {
+      const Leaf& leaf = p.leaves[l];
       for (int i = 0; i < leaf.n; ++i) {
         const Key& a = leaf.keys[static_cast<size_t>(i)];
         const Key& b = leaf.keys[static_cast<size_t>((i + 1) % leaf.n)];
@@ -224,9 +305,9 @@ class LitSceneWriter {
     }
     for (auto& [line, edges] : lines_)
       std::sort(edges.begin(), edges.end(), [](const Interval& x, const Interval& y) { return x.lo < y.lo; });
-    for (size_t v = 0; v < vertex_keys_.size(); ++v) {
+    for (size_t v = 0; v < p.keys.size(); ++v) {
       std::array<std::pair<int64_t, int64_t>, 3> pv;
-      LinePlaces(vertex_keys_[v], pv);
+      LinePlaces(p.keys[v], pv);
       for (int f = 0; f < 3; ++f) {
         for (int side : {-1, 1}) {
           auto it = lines_.find(LineKey{f, pv[static_cast<size_t>(f)].first, side});
@@ -237,7 +318,7 @@ class LitSceneWriter {
           auto e = std::partition_point(edges.begin(), edges.end(), [x](const Interval& i) { return i.lo < x; });
           if (e == edges.begin()) continue;
           --e;
-          if (e->hi > x) add(static_cast<uint32_t>(v), leaves_[e->leaf]);
+          if (e->hi > x) add(static_cast<uint32_t>(v), p.leaves[e->leaf]);
         }
       }
     }
@@ -257,6 +338,8 @@ class LitSceneWriter {
   GltfStreamWriter& writer_;
   const uint32_t polygons_per_chunk_;
   const float white_;
+  const DirectLight* direct_;  // null: the vertices are the leaves' averages
+  const float direct_floor_;   // the least irradiance scale an emitter is selected against
   Status error_;
 
   // The chunk being filled.
@@ -266,13 +349,12 @@ class LitSceneWriter {
   std::map<std::array<float, 3>, uint32_t> cluster_material_;  // a simplified cluster's reflectance -> chunk material
   uint32_t chunk_index_ = 0;
 
-  // The input polygon being gathered, and scratch space for it.
-  uint32_t polygon_ = 0;
-  std::vector<Leaf> leaves_;
-  std::map<Key, uint32_t> vertex_of_;
-  std::vector<Key> vertex_keys_;
+  // The polygons gathered and not yet written, and scratch space for them.
+  std::vector<PolygonLeaves> batch_;
+  size_t batch_leaves_ = 0;
   std::vector<glm::dvec3> sum_b_, sum_plain_;
   std::vector<double> sum_a_;
+  std::vector<glm::dvec3> sum_direct_, sum_direct_plain_;
   std::vector<uint32_t> count_;
   std::map<LineKey, std::vector<Interval>> lines_;
 };
@@ -296,11 +378,22 @@ float WhitePoint(const Scene& scene, const Solution& solution) {
 }  // namespace
 
 Status WriteLitScene(const Scene& scene, const Solution& solution, const std::string& path,
-                     uint32_t polygons_per_chunk) {
+                     uint32_t polygons_per_chunk, const DirectLight* direct) {
   const float white = WhitePoint(scene, solution);
+  float direct_floor = 0.f;
+  if (direct) {  // a hundredth of the mean irradiance of the scene's surfaces
+    double ha = 0.0, a = 0.0;
+    solution.ForEachLeaf([&](const LeafPatch& patch) {
+      const float h = MaxChannel(patch.irradiance);
+      if (!std::isfinite(h) || !std::isfinite(patch.area)) return;
+      ha += static_cast<double>(patch.area) * static_cast<double>(h);
+      a += static_cast<double>(patch.area);
+    });
+    direct_floor = a > 0.0 ? static_cast<float>(1e-2 * ha / a) : 0.f;
+  }
   auto writer = GltfStreamWriter::Create(path);
   if (!writer.ok()) return writer.status();
-  LitSceneWriter lit(scene, path, **writer, polygons_per_chunk, white);
+  LitSceneWriter lit(scene, path, **writer, polygons_per_chunk, white, direct, direct_floor);
   solution.ForEachLeaf([&](const LeafPatch& patch) { lit.Visit(patch); });
   return lit.Finish();
 }

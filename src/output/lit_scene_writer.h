@@ -28,11 +28,15 @@
 
 namespace hrad {
 
+class DirectLight;
+
 // REQUIRES: `solution` was solved for `scene`. Errors: a path that cannot be
 // written (IoError, naming the path; no temporary file is left), a leaf that
 // does not fit the scene (InvalidInput).
+// With `direct`, each vertex's direct light is gathered again there (see
+// output/direct_light.h).
 Status WriteLitScene(const Scene& scene, const Solution& solution, const std::string& path,
-                     uint32_t polygons_per_chunk = 65536);
+                     uint32_t polygons_per_chunk = 65536, const DirectLight* direct = nullptr);
 
 // The simplified clusters of `solution` as the paper displays them: each
 // its bounding box, six outward-facing quads with its radiosity
