@@ -17,7 +17,7 @@ hrad_module_tests(solver_tests solver hrad_solver hrad_scene hrad_reference)
 # Solver cases that take minutes (reflectance 0.99): not in the default suite.
 hrad_gtest(solver_slow_tests SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/solver/slow/bright_scenes_slow_test.cpp
            LIBS hrad_solver hrad_scene LABELS slow)
-hrad_module_tests(output_tests output hrad_output hrad_solver)
+hrad_module_tests(output_tests output hrad_output hrad_solver hrad_render)
 hrad_module_tests(render_tests render hrad_render)
 hrad_module_tests(cli_tests cli nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests hrad)

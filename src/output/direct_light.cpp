@@ -6,6 +6,7 @@
 #include <functional>
 #include <numbers>
 #include <queue>
+#include <tuple>
 #include <utility>
 
 #include <glm/common.hpp>
@@ -161,26 +162,37 @@ void DirectLight::Gather(uint32_t polygon, std::span<const uint32_t> emitters, s
                          std::span<glm::vec3> out) const {
   const std::array<glm::vec3, 4> corners = scene_.Corners(polygon);
   const glm::dvec3 n(geometry::Normal({corners.data(), static_cast<size_t>(scene_.VertexCount(polygon))}));
+  // A penumbra (some of the first rays blocked, some not) is sampled again
+  // with kPenumbraFactor times the rays, a fresh stratified set: 4 rays
+  // alone give a partly hidden light in steps of a quarter.
+  constexpr size_t kPenumbraFactor = 4;
   const size_t rays = static_cast<size_t>(std::max(options_.rays, 1));
-  std::vector<glm::vec3> targets(rays);
-  std::vector<Segment> segments(rays);
-  std::vector<uint8_t> visible(rays);
+  std::vector<glm::vec3> targets(rays * kPenumbraFactor);
+  std::vector<Segment> segments(rays * kPenumbraFactor);
+  std::vector<uint8_t> visible(rays * kPenumbraFactor);
   uint64_t tested = 0;
+  auto visible_fraction = [&](glm::vec3 x, const Emitter& e, size_t count, uint64_t seed) {
+    const std::span<const glm::vec3> ec(e.corners.data(), static_cast<size_t>(e.n));
+    const std::span<glm::vec3> t(targets.data(), count);
+    transport::StratifiedPoints(ec, seed, t);
+    for (size_t r = 0; r < count; ++r) segments[r] = {x, t[r]};
+    visibility_.TestSegmentsSerial({segments.data(), count}, {visible.data(), count});
+    tested += count;
+    size_t seen = 0;
+    for (size_t r = 0; r < count; ++r) seen += visible[r];
+    return std::pair{seen, count};
+  };
   for (size_t k = 0; k < points.size(); ++k) {
     glm::vec3 h(0.f);
     const glm::dvec3 x(points[k]);
     for (uint32_t i : emitters) {
       const Emitter& e = emitters_[i];
-      const std::span<const glm::vec3> ec(e.corners.data(), static_cast<size_t>(e.n));
-      const double f = transport::PointToPolygonFormFactor(x, n, ec);
+      const double f = transport::PointToPolygonFormFactor(x, n, {e.corners.data(), static_cast<size_t>(e.n)});
       if (!(f > 0.0)) continue;
-      transport::StratifiedPoints(ec, PointSeed(options_.seed, points[k], e.polygon), targets);
-      for (size_t r = 0; r < rays; ++r) segments[r] = {points[k], targets[r]};
-      visibility_.TestSegmentsSerial(segments, visible);
-      tested += rays;
-      size_t seen = 0;
-      for (uint8_t v : visible) seen += v;
-      h += static_cast<float>(f * static_cast<double>(seen) / static_cast<double>(rays)) * e.emission;
+      const uint64_t seed = PointSeed(options_.seed, points[k], e.polygon);
+      auto [seen, count] = visible_fraction(points[k], e, rays, seed);
+      if (seen > 0 && seen < count) std::tie(seen, count) = visible_fraction(points[k], e, rays * kPenumbraFactor, seed + 1);
+      h += static_cast<float>(f * static_cast<double>(seen) / static_cast<double>(count)) * e.emission;
     }
     out[k] = h;
   }

@@ -8,7 +8,8 @@
 // it can be computed exactly but for visibility: the emitter's point form
 // factor (Lambert's contour formula, transport/form_factor.h) times the
 // fraction of `rays` segments to stratified points on the emitter that
-// nothing blocks. The lit scene writer (lit_scene_writer.h) uses it to give
+// nothing blocks (where some of them are blocked and some not, a penumbra,
+// of four times as many, drawn afresh). The lit scene writer (lit_scene_writer.h) uses it to give
 // each vertex its own direct light in place of the part of it that the
 // leaves averaged; the leaves keep their means.
 //
@@ -16,7 +17,9 @@
 // front of the other's plane), ranked by a bound on the irradiance they
 // can bring, E x min(1, A / (pi d^2)) with d the gap between the two
 // bounding spheres; at most `max_emitters` of them whose bound is at least
-// `cutoff` x the receiver's scale (its mean irradiance). The rest, far or
+// `cutoff` x the receiver's scale (its mean irradiance). Four: eight cost
+// SH's output 1.75x the time (6.5 s against 3.7 s) for p95 0.442 against
+// 0.443; two made one SH room's RMS 1.22 against 0.84 (its four panels). The rest, far or
 // dim, stay in the leaves' means, where they vary slowly. A k-d tree over
 // the emitters finds them without looking at every one (a hall has
 // thousands of ceiling panels).
@@ -37,7 +40,7 @@ namespace hrad {
 
 struct DirectLightOptions {
   int rays = 4;              // visibility segments per (point, emitter)
-  int max_emitters = 8;      // per receiving polygon, the strongest bounds
+  int max_emitters = 4;      // per receiving polygon, the strongest bounds
   double cutoff = 1e-2;      // an emitter's bound against the receiver's scale
   uint64_t seed = 1;
 };

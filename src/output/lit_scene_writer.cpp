@@ -160,9 +160,15 @@ class LitSceneWriter {
     ThreadPool::Default().ParallelFor(batch_.size(), 1, [&](size_t begin, size_t end) {
       std::map<Key, uint32_t> vertex_of;
       std::vector<uint32_t> emitters;
+      DirectAt at;
       for (size_t i = begin; i < end; ++i) {
-        IndexVertices(batch_[i], vertex_of);
-        GatherDirect(batch_[i], emitters);
+        PolygonLeaves& p = batch_[i];
+        GatherDirect(p, emitters, at);
+        IndexVertices(p, vertex_of);
+        if (p.correct) {
+          p.direct.resize(p.keys.size());
+          for (size_t v = 0; v < p.keys.size(); ++v) p.direct[v] = at.at(p.keys[v]);
+        }
       }
     });
     for (PolygonLeaves& p : batch_) WritePolygon(p);
@@ -187,10 +193,16 @@ class LitSceneWriter {
     }
   }
 
-  // With a DirectLight: the direct light at each vertex, and each leaf's
-  // mean of its corners' (Leaf::direct, the leaf's share in a vertex's
-  // mean). Thread-safe.
-  void GatherDirect(PolygonLeaves& p, std::vector<uint32_t>& emitters) const {
+  // The direct light by corner key, gathered once a point.
+  using DirectAt = std::map<Key, glm::vec3>;
+
+  // With a DirectLight: the polygon's leaves split for the output where
+  // the direct light is not linear across them (see SplitForDirectLight),
+  // the direct light at every corner into `at`, and each leaf's mean of its
+  // corners' (Leaf::direct, the leaf's share in a vertex's mean).
+  // Thread-safe.
+  void GatherDirect(PolygonLeaves& p, std::vector<uint32_t>& emitters, DirectAt& at) const {
+    at.clear();
     if (!direct_ || MaxChannel(scene_.MaterialOf(p.polygon).reflectance) <= 0.f) return;
     double ha = 0.0, a = 0.0;
     for (const Leaf& leaf : p.leaves) {
@@ -200,20 +212,127 @@ class LitSceneWriter {
     const float scale = std::max(a > 0.0 ? static_cast<float>(ha / a) : 0.f, direct_floor_);
     direct_->Select(p.polygon, scale, emitters);
     if (emitters.empty()) return;
-    p.direct.assign(p.positions.size(), glm::vec3(0.f));
-    direct_->Gather(p.polygon, emitters, p.positions, p.direct);
+    auto direct_at = [&](const Key& key, glm::vec3 x) {
+      auto [it, fresh] = at.emplace(key, glm::vec3(0.f));
+      if (fresh) direct_->Gather(p.polygon, emitters, {&x, 1}, {&it->second, 1});
+      return it->second;
+    };
     // A leaf's share is its corners' mean: the mean over the leaf of the
     // linear interpolation that viewers and hrad compare make between its
     // corners (a rule exact for a quadratic's mean, which weighs the centre,
     // measured worse: the Cornell box's p99 0.52 against 0.50, one SH
     // room's RMS 1.73 against 1.34).
-    for (size_t l = 0; l < p.leaves.size(); ++l) {
-      Leaf& leaf = p.leaves[l];
+    auto share = [&](Leaf& leaf) {
       glm::vec3 sum(0.f);
-      for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i) sum += p.direct[p.corner_vertices[l][i]];
+      for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i) sum += direct_at(leaf.keys[i], leaf.corners[i]);
       leaf.direct = sum / static_cast<float>(leaf.n);
+    };
+    const Material& material = scene_.MaterialOf(p.polygon);
+    std::vector<Leaf> out;
+    out.reserve(p.leaves.size());
+    for (Leaf& leaf : p.leaves) {
+      share(leaf);
+      SplitForDirectLight(leaf, 0, material, direct_at, share, out);
     }
+    p.leaves = std::move(out);
     p.correct = true;
+  }
+
+  // A leaf across which the direct light is not linear (at an edge's middle
+  // or the centre it differs from the mean of the corners around by more
+  // than kSplitTolerance of the leaf's radiosity, times the reflectance) is
+  // written as its four children, up to kSplitDepth levels, so that the
+  // output follows a shadow or a light's falloff that the solve's leaves
+  // only averaged. The children keep their parent's radiosity plus the
+  // reflectance times their share's difference from the parent's mean of
+  // them: the leaf's area-weighted mean radiosity is kept.
+  static constexpr int kSplitDepth = 3;
+  static constexpr float kSplitTolerance = 0.1f;
+
+  template <typename DirectAtFn, typename ShareFn>
+  void SplitForDirectLight(Leaf& leaf, int depth, const Material& material, const DirectAtFn& direct_at,
+                           const ShareFn& share, std::vector<Leaf>& out) const {
+    const float rho = MaxChannel(material.reflectance);
+    const size_t n = static_cast<size_t>(leaf.n);
+    bool splittable = depth < kSplitDepth;
+    for (size_t i = 0; i < n && splittable; ++i) {
+      const Key& a = leaf.keys[i];
+      const Key& b = leaf.keys[(i + 1) % n];
+      splittable = (a[0] + b[0]) % 2 == 0 && (a[1] + b[1]) % 2 == 0 && a != b;
+    }
+    // Light that differs little between the corners rarely bends much
+    // between them: such a leaf is not looked at closer (in one SH room, 3
+    // of 4 leaves, and their middles' rays).
+    const float limit = kSplitTolerance * std::max(MaxChannel(leaf.radiosity), direct_floor_);
+    if (splittable) {
+      glm::vec3 lo(INFINITY), hi(-INFINITY);
+      for (size_t i = 0; i < n; ++i) {
+        const glm::vec3 d = direct_at(leaf.keys[i], leaf.corners[i]);
+        lo = glm::min(lo, d);
+        hi = glm::max(hi, d);
+      }
+      splittable = rho * MaxChannel(hi - lo) > limit;
+    }
+    if (!splittable) {
+      out.push_back(leaf);
+      return;
+    }
+    // The edges' middles (m[i] between corners i and i + 1) and a quad's centre.
+    std::array<Key, 4> mk;
+    std::array<glm::vec3, 4> mx;
+    float worst = 0.f;
+    for (size_t i = 0; i < n; ++i) {
+      const size_t j = (i + 1) % n;
+      mk[i] = {(leaf.keys[i][0] + leaf.keys[j][0]) / 2, (leaf.keys[i][1] + leaf.keys[j][1]) / 2};
+      mx[i] = 0.5f * (leaf.corners[i] + leaf.corners[j]);
+      const glm::vec3 linear = 0.5f * (direct_at(leaf.keys[i], leaf.corners[i]) + direct_at(leaf.keys[j], leaf.corners[j]));
+      worst = std::max(worst, MaxChannel(glm::abs(direct_at(mk[i], mx[i]) - linear)));
+    }
+    Key ck{};
+    glm::vec3 cx(0.f);
+    if (n == 4) {
+      ck = {(leaf.keys[0][0] + leaf.keys[2][0]) / 2, (leaf.keys[0][1] + leaf.keys[2][1]) / 2};
+      cx = 0.25f * (leaf.corners[0] + leaf.corners[1] + leaf.corners[2] + leaf.corners[3]);
+      worst = std::max(worst, MaxChannel(glm::abs(direct_at(ck, cx) - leaf.direct)));
+    }
+    if (!(rho * worst > limit)) {
+      out.push_back(leaf);
+      return;
+    }
+    std::array<Leaf, 4> kids;
+    for (Leaf& k : kids) k = leaf;
+    if (n == 4) {  // (c0 m0 c m3) (m0 c1 m1 c) (c m1 c2 m2) (m3 c m2 c3), the parent's winding
+      const std::array<std::array<int, 4>, 4> pick = {{{0, 4, 8, 7}, {4, 1, 5, 8}, {8, 5, 2, 6}, {7, 8, 6, 3}}};
+      for (size_t k = 0; k < 4; ++k)
+        for (size_t i = 0; i < 4; ++i) {
+          const int q = pick[k][i];
+          kids[k].keys[i] = q < 4 ? leaf.keys[static_cast<size_t>(q)] : q < 8 ? mk[static_cast<size_t>(q - 4)] : ck;
+          kids[k].corners[i] = q < 4 ? leaf.corners[static_cast<size_t>(q)] : q < 8 ? mx[static_cast<size_t>(q - 4)] : cx;
+        }
+    } else {  // (c0 m0 m2) (m0 c1 m1) (m2 m1 c2) (m0 m1 m2)
+      const std::array<std::array<int, 3>, 4> pick = {{{0, 3, 5}, {3, 1, 4}, {5, 4, 2}, {3, 4, 5}}};
+      for (size_t k = 0; k < 4; ++k)
+        for (size_t i = 0; i < 3; ++i) {
+          const int q = pick[k][i];
+          kids[k].keys[i] = q < 3 ? leaf.keys[static_cast<size_t>(q)] : mk[static_cast<size_t>(q - 3)];
+          kids[k].corners[i] = q < 3 ? leaf.corners[static_cast<size_t>(q)] : mx[static_cast<size_t>(q - 3)];
+        }
+    }
+    glm::vec3 mean(0.f);
+    float area = 0.f;
+    for (Leaf& k : kids) {
+      k.area = n == 4 ? 0.5f * glm::length(glm::cross(k.corners[2] - k.corners[0], k.corners[3] - k.corners[1]))
+                      : 0.25f * leaf.area;
+      share(k);
+      mean += k.area * k.direct;
+      area += k.area;
+    }
+    if (area > 0.f) mean /= area;
+    for (Leaf& k : kids) {
+      k.radiosity = glm::max(leaf.radiosity + material.reflectance * (k.direct - mean), material.emission);
+      k.irradiance = leaf.irradiance + (k.direct - mean);
+      SplitForDirectLight(k, depth + 1, material, direct_at, share, out);
+    }
   }
 
   // Adds one polygon's leaves to the chunk, with shared vertices.

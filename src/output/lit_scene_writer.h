@@ -6,7 +6,13 @@
 //  - _RADIOSITY (FLOAT VEC3): radiosity B in W/m^2, linear RGB, the
 //    area-weighted mean of the leaves of the same input polygon that touch
 //    the vertex (a corner of theirs, or a point inside one of their edges: a
-//    T-junction);
+//    T-junction); with a DirectLight (output/direct_light.h), plus the
+//    reflectance times the vertex's own direct light less the leaves' mean
+//    of it (each leaf's: the mean of its corners'), and a leaf across which
+//    the direct light bends (see SplitForDirectLight) is written as up to
+//    three levels of its quarters, each with the leaf's radiosity moved by
+//    its share of the direct light, so that shadows and a light's falloff
+//    are drawn finer than the solve's leaves (the leaf's mean is kept);
 //  - COLOR_0 (FLOAT VEC3): a display colour, linear RGB in [0, 1]: radiance
 //    B / pi times an exposure pi / B_white, where B_white is the largest
 //    channel of any non-emitter leaf's radiosity (of any leaf when every

@@ -14,10 +14,13 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <tiny_gltf.h>
+
+#include <glm/common.hpp>
 
 #include "hrad/solver.h"
+#include "hrad/scene_io.h"
 #include "output/lit_scene_writer.h"
+#include "render/lit_shader.h"
 
 namespace hrad {
 namespace {
@@ -216,30 +219,41 @@ class LeafMeans final : public Solution {
   std::vector<LeafPatch> leaves_;
 };
 
-// The lit scene's floor vertices: position and _RADIOSITY.
-std::vector<std::pair<glm::vec3, glm::vec3>> ReadVertices(const std::string& path) {
-  tinygltf::TinyGLTF loader;
-  tinygltf::Model m;
-  std::string err, warn;
-  EXPECT_TRUE(loader.LoadBinaryFromFile(&m, &err, &warn, path)) << err;
-  std::vector<std::pair<glm::vec3, glm::vec3>> out;
-  for (const auto& mesh : m.meshes)
-    for (const auto& prim : mesh.primitives) {
-      auto read = [&](int accessor) {
-        const tinygltf::Accessor& a = m.accessors[static_cast<size_t>(accessor)];
-        const tinygltf::BufferView& v = m.bufferViews[static_cast<size_t>(a.bufferView)];
-        std::vector<glm::vec3> x(a.count);
-        std::memcpy(x.data(), m.buffers[static_cast<size_t>(v.buffer)].data.data() + v.byteOffset + a.byteOffset,
-                    a.count * sizeof(glm::vec3));
-        return x;
+// The radiosity a lit scene shows at floor points (y = 0), interpolated
+// across its polygons as hrad compare and render do; `polygons`: how many
+// floor polygons it has.
+std::vector<float> FloorRadiosity(const std::string& path, std::span<const glm::vec3> points, size_t* polygons) {
+  std::vector<glm::vec3> radiosity;
+  LoadOptions o;
+  o.vertex_radiosity = &radiosity;
+  auto lit = LoadScene(path, o);
+  EXPECT_TRUE(lit.ok()) << lit.status().message();
+  std::vector<float> out;
+  for (const glm::vec3& x : points) {
+    float b = -1.f;
+    for (uint32_t q = 0; q < lit->polygon_count() && b < 0.f; ++q) {
+      const std::array<glm::vec3, 4> c = lit->Corners(q);
+      if (c[0].y != 0.f) continue;
+      // Inside one of its triangles (0 1 2), (0 2 3), seen from above?
+      auto inside = [&](glm::vec3 a, glm::vec3 bb, glm::vec3 cc) {
+        auto edge = [&](glm::vec3 p0, glm::vec3 p1) {
+          return (p1.x - p0.x) * (x.z - p0.z) - (p1.z - p0.z) * (x.x - p0.x);
+        };
+        const float e0 = edge(a, bb), e1 = edge(bb, cc), e2 = edge(cc, a);
+        return (e0 >= 0 && e1 >= 0 && e2 >= 0) || (e0 <= 0 && e1 <= 0 && e2 <= 0);
       };
-      const auto p = read(prim.attributes.at("POSITION")), b = read(prim.attributes.at("_RADIOSITY"));
-      for (size_t i = 0; i < p.size(); ++i) out.push_back({p[i], b[i]});
+      if (inside(c[0], c[1], c[2]) || (lit->IsQuad(q) && inside(c[0], c[2], c[3])))
+        b = InterpolateVertexRadiosity(*lit, radiosity, q, x).x;
     }
+    EXPECT_GE(b, 0.f) << "no floor polygon at " << x.x << " " << x.z;
+    out.push_back(b);
+  }
+  *polygons = 0;
+  for (uint32_t q = 0; q < lit->polygon_count(); ++q) *polygons += lit->Corners(q)[0].y == 0.f;
   return out;
 }
 
-TEST(DirectLightTest, TheLitSceneVerticesGetTheirOwnDirectLightInPlaceOfTheLeavesMean) {
+TEST(DirectLightTest, TheLitSceneFollowsTheDirectLightWhereItsLeavesOnlyAveragedIt) {
   Room r = MakeRoom();
   AddBlocker(r);
   auto vis = Build(r.scene);
@@ -252,45 +266,35 @@ TEST(DirectLightTest, TheLitSceneVerticesGetTheirOwnDirectLightInPlaceOfTheLeave
   std::filesystem::create_directories(dir);
   ASSERT_TRUE(WriteLitScene(r.scene, solution, dir + "/mean.glb").ok());
   ASSERT_TRUE(WriteLitScene(r.scene, solution, dir + "/direct.glb", 65536, &direct).ok());
-  const auto mean = ReadVertices(dir + "/mean.glb"), gathered = ReadVertices(dir + "/direct.glb");
+  // Scored at 32 x 32 points across the floor against the exact radiosity
+  // there (0.5 x the direct light).
+  std::vector<glm::vec3> points;
+  for (int j = 0; j < 32; ++j)
+    for (int i = 0; i < 32; ++i)
+      points.push_back({-2.f + 4.f * (static_cast<float>(i) + 0.5f) / 32.f, 0.f,
+                        -2.f + 4.f * (static_cast<float>(j) + 0.5f) / 32.f});
+  size_t mean_polygons = 0, direct_polygons = 0;
+  const std::vector<float> mean = FloorRadiosity(dir + "/mean.glb", points, &mean_polygons);
+  const std::vector<float> gathered = FloorRadiosity(dir + "/direct.glb", points, &direct_polygons);
   std::filesystem::remove_all(dir);
-  ASSERT_EQ(mean.size(), gathered.size());
-  // The floor's vertices by their place on its grid (x, z = -2, -1.5, ..., 2).
-  std::map<std::pair<int, int>, std::pair<float, float>> at;  // mean, gathered
-  for (size_t i = 0; i < mean.size(); ++i) {
-    const glm::vec3 x = mean[i].first;
-    if (x.y != 0.f) continue;
-    ASSERT_EQ(x, gathered[i].first);
-    at[{static_cast<int>(std::lround(2.f * x.x)), static_cast<int>(std::lround(2.f * x.z))}] = {
-        mean[i].second.x, gathered[i].second.x};
-  }
-  ASSERT_EQ(at.size(), static_cast<size_t>((kLeaves + 1) * (kLeaves + 1)));
-  // Scored as hrad compare and viewers read a lit scene, by interpolation:
-  // at the middle of every leaf edge, the mean of its two ends, against the
-  // exact radiosity there (0.5 x the direct light).
   std::vector<uint32_t> emitters;
   exact.Select(r.floor, 0.f, emitters);
+  std::vector<glm::vec3> h(points.size());
+  exact.Gather(r.floor, emitters, points, h);
   double mean_error = 0.0, gathered_error = 0.0;
-  int edges = 0;
-  for (int a = -4; a <= 4; ++a)
-    for (int b = -4; b < 4; ++b)
-      for (bool along_x : {false, true}) {
-        const std::pair<int, int> p0 = along_x ? std::pair{b, a} : std::pair{a, b};
-        const std::pair<int, int> p1 = along_x ? std::pair{b + 1, a} : std::pair{a, b + 1};
-        const glm::vec3 mid(0.25f * static_cast<float>(p0.first + p1.first), 0.f,
-                            0.25f * static_cast<float>(p0.second + p1.second));
-        glm::vec3 h(0.f);
-        exact.Gather(r.floor, emitters, std::span<const glm::vec3>(&mid, 1), std::span<glm::vec3>(&h, 1));
-        const double truth = 0.5 * static_cast<double>(h.x);
-        mean_error += std::abs(0.5 * static_cast<double>(at[p0].first + at[p1].first) - truth);
-        gathered_error += std::abs(0.5 * static_cast<double>(at[p0].second + at[p1].second) - truth);
-        ++edges;
-      }
-  ASSERT_EQ(edges, 2 * kLeaves * (kLeaves + 1));
+  for (size_t i = 0; i < points.size(); ++i) {
+    const double truth = 0.5 * static_cast<double>(h[i].x);
+    mean_error += std::abs(static_cast<double>(mean[i]) - truth);
+    gathered_error += std::abs(static_cast<double>(gathered[i]) - truth);
+  }
+  mean_error /= static_cast<double>(points.size());
+  gathered_error /= static_cast<double>(points.size());
   // The leaves' means blur the light's falloff and the blocker's shadow;
-  // the vertices' own light follows them.
-  EXPECT_GT(mean_error, 0.02 * edges);
-  EXPECT_LT(gathered_error, 0.35 * mean_error) << mean_error;  // measured: 0.21 x
+  // the vertices' own light, and the leaves split where it bends, follow them.
+  EXPECT_EQ(mean_polygons, static_cast<size_t>(kLeaves * kLeaves));
+  EXPECT_GT(direct_polygons, mean_polygons);
+  EXPECT_GT(mean_error, 0.02);
+  EXPECT_LT(gathered_error, 0.35 * mean_error) << mean_error;  // measured 0.29 x
 }
 
 }  // namespace
