@@ -119,6 +119,14 @@ TEST_F(CliTest, SolveWritesLitSceneImageAndStats) {
   EXPECT_LT(stats["mem_total_bytes"].get<double>(), stats["peak_rss_bytes"].get<double>());
   EXPECT_GT(std::filesystem::file_size(Path("v.png")), 100u);
   EXPECT_GT(Info(Path("lit.glb"))["input_polygons"].get<int>(), 17);  // the leaves
+  // The lit scene's vertices gathered the direct light again (output/direct_light.h), by default only.
+  EXPECT_GT(stats["output_direct_rays"].get<double>(), 0.0);
+  EXPECT_GE(stats["output_s"].get<double>(), 0.0);
+  r = Run("-q solve " + Path("c.glb") + " -o " + Path("mean.glb") + " --stats " + Path("s0.json") + " --direct-rays 0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(Path("s0.json")))["output_direct_rays"].get<double>(), 0.0);
+  EXPECT_NE(ReadFile(Path("mean.glb")), ReadFile(Path("lit.glb")));
+  EXPECT_EQ(Run("solve " + Path("c.glb") + " --direct-rays -1").exit_code, 1);
 }
 
 TEST_F(CliTest, QuadMergingCanBeTurnedOff) {
@@ -225,6 +233,12 @@ TEST_F(CliTest, ReferenceAndCompare) {
     EXPECT_LT(j["rms_error"].get<double>(), previous) << epsilon;
     previous = j["rms_error"].get<double>();
   }
+  // The default lit scene (its vertices' own direct light) against the
+  // leaves' means (measured on 20,000 points: p95 0.250 against 0.310).
+  ASSERT_EQ(Run("-q solve " + Path("c.glb") + " --epsilon 1e-4 --direct-rays 0 -o " + Path("mean.glb")).exit_code, 0);
+  r = Run("compare " + Path("mean.glb") + " " + Path("ref.json") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT(previous, nlohmann::json::parse(r.out)["rms_error"].get<double>());
   // --worst: every compared point when asked for more, their shares of the
   // squared error summing to 1, largest first, the largest error among them.
   r = Run("compare " + Path("lit.glb") + " " + Path("ref.json") + " --json --worst 100000");
