@@ -18,8 +18,10 @@
 // can bring, E x min(1, A / (pi d^2)) with d the gap between the two
 // bounding spheres; at most `max_emitters` of them whose bound is at least
 // `cutoff` x the receiver's scale (its mean irradiance). Four: eight cost
-// SH's output 1.75x the time (6.5 s against 3.7 s) for p95 0.442 against
-// 0.443; two made one SH room's RMS 1.22 against 0.84 (its four panels). The rest, far or
+// SH's output 1.75x the time (6.5 s against 3.7 s, at 4 rays) for p95 0.442
+// against 0.443; two made one SH room's RMS 1.22 against 0.84 (its four
+// panels). Eight rays: four speckle a picture's penumbrae, sixteen cost SH's
+// output 10 s against 5.5 s for the Cornell box's p95 0.244 against 0.245. The rest, far or
 // dim, stay in the leaves' means, where they vary slowly. A k-d tree over
 // the emitters finds them without looking at every one (a hall has
 // thousands of ceiling panels).
@@ -39,7 +41,7 @@
 namespace hrad {
 
 struct DirectLightOptions {
-  int rays = 4;              // visibility segments per (point, emitter)
+  int rays = 8;              // visibility segments per (point, emitter)
   int max_emitters = 4;      // per receiving polygon, the strongest bounds
   double cutoff = 1e-2;      // an emitter's bound against the receiver's scale
   uint64_t seed = 1;
