@@ -60,9 +60,19 @@ enum class HardCase {
   kPiercingPolygon,   // a polygon passing through a wall
   kBrightRoom,        // MakeBrightRoom() at kBrightRoomReflectance
   kTwoSided,          // MakeTwoSided(MakeCornellBox())
+  kTwoRooms,          // MakeTwoRooms(): the second room lit only through a door
 };
 Expected<HardCase> ParseHardCase(const std::string& name);
 Scene MakeHardCase(HardCase which);
+
+// Two 3 x 3 x 2.5 m rooms side by side along x, joined by a 0.9 x 2 m door
+// in the 0.1 m wall between them (its jambs, lintel and threshold are
+// polygons too, so both rooms are closed but for the door): the first room
+// has a 0.5 m square light of 100 W/m^2 set in its ceiling, the second
+// none, so all of its light comes through the door (issue 16's scene of a
+// peer's table). Walls and ceilings reflect 0.7, floors 0.5; a camera in
+// the second room looks back at the door. 24 polygons.
+Scene MakeTwoRooms();
 
 // A closed bright room: a 2 m cube seen from inside, every surface (walls,
 // floor, ceiling, a 0.6 m box on the floor and the light itself)

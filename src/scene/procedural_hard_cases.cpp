@@ -3,6 +3,7 @@
 // through coplanar or intersecting geometry. Each has one emitter and a camera.
 #include <algorithm>
 #include <cctype>
+#include <utility>
 
 #include "scene/mesh_builder.h"
 #include "scene/procedural.h"
@@ -50,13 +51,16 @@ Expected<HardCase> ParseHardCase(const std::string& name) {
   if (n == "piercing") return HardCase::kPiercingPolygon;
   if (n == "bright-room") return HardCase::kBrightRoom;
   if (n == "two-sided") return HardCase::kTwoSided;
-  return Status::InvalidInput("unknown hard case '" + name +
-                              "' (expected shared-edge, tiny-light, coplanar-overlap, piercing, bright-room or two-sided)");
+  if (n == "two-rooms") return HardCase::kTwoRooms;
+  return Status::InvalidInput(
+      "unknown hard case '" + name +
+      "' (expected shared-edge, tiny-light, coplanar-overlap, piercing, bright-room, two-sided or two-rooms)");
 }
 
 Scene MakeHardCase(HardCase which) {
   if (which == HardCase::kBrightRoom) return MakeBrightRoom();
   if (which == HardCase::kTwoSided) return MakeTwoSided(MakeCornellBox());
+  if (which == HardCase::kTwoRooms) return MakeTwoRooms();
   Scene s;
   MeshBuilder mb(s);
   const uint32_t grey = s.AddMaterial({"grey", kGrey, glm::vec3(0.f)});
@@ -104,6 +108,7 @@ Scene MakeHardCase(HardCase which) {
     }
     case HardCase::kBrightRoom:
     case HardCase::kTwoSided:
+    case HardCase::kTwoRooms:
       break;  // made above
   }
   return s;
@@ -154,6 +159,62 @@ Scene MakeBrightRoom(float reflectance) {
   ceiling(kLo, kHi, kLo, kHi, light);
   mb.Box({0.5, 0.0, 0.6}, {1.1, 0.6, 1.2}, surface, kBoxBottom);
   s.cameras.push_back(LookAt("room", {1.8f, 1.4f, 1.9f}, {0.7f, 0.4f, 0.6f}));
+  return s;
+}
+
+Scene MakeTwoRooms() {
+  Scene s;
+  MeshBuilder mb(s);
+  const uint32_t wall = s.AddMaterial({"wall", glm::vec3(0.7f), glm::vec3(0.f)});
+  const uint32_t floor = s.AddMaterial({"floor", glm::vec3(0.5f), glm::vec3(0.f)});
+  const uint32_t light = s.AddMaterial({"light", kLightReflectance, glm::vec3(kLightExitance)});
+  constexpr double kRoom = 3.0, kWall = 0.1, kHeight = 2.5;  // room A: x in [0, 3], room B: [3.1, 6.1]
+  constexpr double kDoorZ0 = 1.05, kDoorZ1 = 1.95, kDoorTop = 2.0;
+  constexpr double kB0 = kRoom + kWall, kB1 = kB0 + kRoom;
+  // An axis-aligned rectangle in the plane `axis` = c, spanning [a0, a1] x
+  // [b0, b1] in the next two axes (cyclically), facing +axis or -axis.
+  auto rect = [&](int axis, double c, double a0, double a1, double b0, double b1, bool positive, uint32_t m) {
+    auto at = [&](double a, double b) {
+      glm::dvec3 p;
+      p[axis] = c;
+      p[(axis + 1) % 3] = a;
+      p[(axis + 2) % 3] = b;
+      return p;
+    };
+    if (positive) {
+      mb.Quad(at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1), m);
+    } else {
+      mb.Quad(at(a0, b0), at(a0, b1), at(a1, b1), at(a1, b0), m);
+    }
+  };
+  // axis 0 (x): a = y, b = z; axis 1 (y): a = z, b = x; axis 2 (z): a = x, b = y.
+  for (const auto& [x0, x1] : {std::pair{0.0, kRoom}, std::pair{kB0, kB1}}) {
+    rect(1, 0.0, 0.0, kRoom, x0, x1, true, floor);  // floor, facing up
+    rect(2, 0.0, x0, x1, 0.0, kHeight, true, wall);   // z = 0, facing +z
+    rect(2, kRoom, x0, x1, 0.0, kHeight, false, wall);  // z = 3, facing -z
+  }
+  rect(0, 0.0, 0.0, kHeight, 0.0, kRoom, true, wall);   // room A's west wall, facing +x
+  rect(0, kB1, 0.0, kHeight, 0.0, kRoom, false, wall);  // room B's east wall, facing -x
+  // Room A's ceiling around its light, which fills the hole (facing down).
+  constexpr double kLo = 1.25, kHi = 1.75;
+  rect(1, kHeight, 0.0, kRoom, 0.0, kLo, false, wall);
+  rect(1, kHeight, 0.0, kRoom, kHi, kRoom, false, wall);
+  rect(1, kHeight, 0.0, kLo, kLo, kHi, false, wall);
+  rect(1, kHeight, kHi, kRoom, kLo, kHi, false, wall);
+  rect(1, kHeight, kLo, kHi, kLo, kHi, false, light);
+  rect(1, kHeight, 0.0, kRoom, kB0, kB1, false, wall);  // room B's ceiling
+  // The wall between, each side in three pieces around the door.
+  for (const auto& [x, positive] : {std::pair{kRoom, false}, std::pair{kB0, true}}) {
+    rect(0, x, 0.0, kHeight, 0.0, kDoorZ0, positive, wall);
+    rect(0, x, 0.0, kHeight, kDoorZ1, kRoom, positive, wall);
+    rect(0, x, kDoorTop, kHeight, kDoorZ0, kDoorZ1, positive, wall);
+  }
+  // The door's passage: threshold, jambs and lintel, facing into it.
+  rect(1, 0.0, kDoorZ0, kDoorZ1, kRoom, kB0, true, floor);
+  rect(2, kDoorZ0, kRoom, kB0, 0.0, kDoorTop, true, wall);
+  rect(2, kDoorZ1, kRoom, kB0, 0.0, kDoorTop, false, wall);
+  rect(1, kDoorTop, kDoorZ0, kDoorZ1, kRoom, kB0, false, wall);
+  s.cameras.push_back(LookAt("dark room", {5.8f, 1.6f, 2.8f}, {3.1f, 1.0f, 1.5f}));
   return s;
 }
 

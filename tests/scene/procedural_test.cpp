@@ -450,7 +450,8 @@ TEST(HallTest, HalfGivenRoomGridIsRejected) {
 // ---- Hard cases --------------------------------------------------------------
 
 TEST(HardCaseTest, EachValidatesWithOneEmitterAndACamera) {
-  for (const char* name : {"shared-edge", "tiny-light", "coplanar-overlap", "piercing", "bright-room", "two-sided"}) {
+  for (const char* name :
+       {"shared-edge", "tiny-light", "coplanar-overlap", "piercing", "bright-room", "two-sided", "two-rooms"}) {
     Expected<HardCase> which = ParseHardCase(name);
     ASSERT_TRUE(which.ok()) << name;
     Scene s = MakeHardCase(*which);
@@ -465,6 +466,31 @@ TEST(HardCaseTest, EachValidatesWithOneEmitterAndACamera) {
     EXPECT_EQ(emitters, 1u) << name;
   }
   EXPECT_FALSE(ParseHardCase("nope").ok());
+}
+
+TEST(HardCaseTest, TwoRoomsFaceInwardAndMeetOnlyAtTheDoor) {
+  const Scene s = MakeTwoRooms();
+  EXPECT_EQ(s.polygon_count(), 24u);
+  // Just in front of every polygon lies the inside of room A, room B or
+  // the door's passage between them.
+  auto inside = [](glm::vec3 p) {
+    const bool height = p.y > 0.f && p.y < 2.5f, depth = p.z > 0.f && p.z < 3.f;
+    const bool a = p.x > 0.f && p.x < 3.f, b = p.x > 3.1f && p.x < 6.1f;
+    const bool door = p.x >= 3.f && p.x <= 3.1f && p.z > 1.05f && p.z < 1.95f && p.y > 0.f && p.y < 2.f;
+    return (height && depth && (a || b)) || door;
+  };
+  double area_a = 0.0, area_b = 0.0;
+  for (size_t p = 0; p < s.polygon_count(); ++p) {
+    const std::array<glm::vec3, 4> c = s.Corners(p);
+    const glm::vec3 centre = geometry::Centroid(c);
+    EXPECT_TRUE(inside(centre + 1e-3f * NormalOf(s, p))) << "polygon " << p << " faces out";
+    const double a = geometry::Area(c);
+    (centre.x < 3.07f ? area_a : area_b) += a;  // the passage (centres at x = 3.05) with room A
+  }
+  // Each room: floor 9, ceiling 9, four walls of 7.5 (less the door's 1.8
+  // on the shared one); the passage's 0.09 + 0.4 + 0.09 in room A's half.
+  EXPECT_NEAR(area_a, 18.0 + 30.0 - 1.8 + 0.09 + 0.2 + 0.2 + 0.09, 1e-4);
+  EXPECT_NEAR(area_b, 18.0 + 30.0 - 1.8, 1e-4);
 }
 
 TEST(HardCaseTest, TinyLightIsOneSquareCentimetreOfAMegawattPerSquareMetre) {
