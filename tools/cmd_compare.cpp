@@ -29,6 +29,7 @@ struct CompareArgs {
   std::optional<std::string> image, reference_image;
   bool json = false;
   size_t worst = 0;  // list this many points, largest share of the squared error first
+  int patches = 0;   // also per patch: each polygon's points averaged in a patches x patches grid
 };
 
 // A point of the --worst list.
@@ -134,6 +135,20 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
                                             " do not lie on it (a different scene?)"));
   std::vector<PointError> errors;
   const ErrorReport e = MeasureError(points, 1e-3, 0.25, args.worst > 0 ? &errors : nullptr);
+  std::optional<ErrorReport> per_patch;
+  size_t patches = 0;
+  if (args.patches > 0) {
+    std::vector<uint32_t> polygon;
+    std::vector<glm::vec3> position, normal;
+    for (size_t i : sample_of) {
+      polygon.push_back(ref->samples[i].at.polygon);
+      position.push_back(ref->samples[i].at.point);
+      normal.push_back(ref->samples[i].normal);
+    }
+    const std::vector<ComparedPoint> cells = GroupIntoPatches(points, polygon, position, normal, args.patches);
+    patches = cells.size();
+    per_patch = MeasureError(cells);
+  }
   const std::vector<WorstPoint> worst = WorstPoints(points, sample_of, errors, args.worst);
   std::optional<ImageErrorReport> img;
   if (args.image) {
@@ -156,6 +171,14 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
     j["dark_points"] = e.dark_points;
     j["unresolved_points"] = e.unresolved_points;
     j["missed_points"] = missed;
+    if (per_patch) {
+      j["patch_cells"] = args.patches;
+      j["patches"] = patches;
+      j["patch_rms_error"] = per_patch->rms_error;
+      j["patch_p95_error"] = per_patch->p95_error;
+      j["patch_mean_error"] = per_patch->mean_error;
+      j["patch_reference_noise"] = per_patch->reference_noise;
+    }
     if (args.worst > 0) {
       nlohmann::ordered_json list = nlohmann::ordered_json::array();
       for (const WorstPoint& w : worst) {
@@ -187,6 +210,11 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
                 e.below_noise ? "  (rms_error is within 2x the reference's noise: not resolved)" : "");
     std::printf("points           %zu compared, %zu dark, %zu unresolved in the reference, %zu not on the lit scene\n",
                 e.points, e.dark_points, e.unresolved_points, missed);
+    if (per_patch)
+      std::printf("per patch        rms_error %.4f, p95_error %.4f, mean_error %+.4f, reference noise %.4f (%zu patches: "
+                  "the points of each polygon averaged in a %d x %d grid)\n",
+                  per_patch->rms_error, per_patch->p95_error, per_patch->mean_error, per_patch->reference_noise, patches,
+                  args.patches, args.patches);
     if (img)
       std::printf("image            relative RMSE %.4f (RMSE %.4g W/m^2/sr), reference noise %.4f, mean ratio %.4f, "
                   "%zu pixels\n",
@@ -213,6 +241,10 @@ void AddCompareCommand(CLI::App& app, const GlobalOptions& global, CommandList& 
   sub->add_option("lit", args->lit, "lit scene written by hrad solve -o (.glb or .gltf)")->required();
   sub->add_option("reference", args->reference, "reference written by hrad reference (.json)")->required();
   sub->add_flag("--json", args->json, "print JSON");
+  sub->add_option("--patches", args->patches,
+                  "also score per patch: each polygon's points averaged in an N x N grid over it (as a peer scored "
+                  "per patch is), beside the per-point figures")
+      ->check(CLI::Range(1, 1024));
   sub->add_option("--worst", args->worst,
                   "list the N compared points that carry most of the squared error (where the solution is wrong)");
   auto* image = sub->add_option("--image", args->image, "the solution's linear render (.pfm, hrad solve --image)");

@@ -3,7 +3,11 @@
 #include <algorithm>
 
 #include <glm/common.hpp>
+#include <glm/vec2.hpp>
+#include <glm/exponential.hpp>
+#include <glm/geometric.hpp>
 #include <cmath>
+#include <map>
 #include <utility>
 #include <vector>
 
@@ -107,6 +111,55 @@ ImageErrorReport MeasureImageError(std::span<const glm::vec3> solution, std::spa
   r.noise = std::sqrt(noise / n);
   r.mean_ratio = sum_r > 0.0 ? sum_s / sum_r : 0.0;
   return r;
+}
+
+std::vector<ComparedPoint> GroupIntoPatches(std::span<const ComparedPoint> points, std::span<const uint32_t> polygon,
+                                            std::span<const glm::vec3> position, std::span<const glm::vec3> normal,
+                                            int cells) {
+  // The points of each polygon, then each polygon's frame and extent.
+  std::map<uint32_t, std::vector<size_t>> by_polygon;
+  for (size_t i = 0; i < points.size(); ++i) by_polygon[polygon[i]].push_back(i);
+  std::vector<ComparedPoint> patches;
+  const int k = std::max(cells, 1);
+  for (const auto& [poly, members] : by_polygon) {
+    const glm::vec3 n = normal[members.front()];
+    const glm::vec3 t = glm::normalize(std::abs(n.x) > 0.5f ? glm::cross(n, glm::vec3(0, 1, 0))
+                                                            : glm::cross(n, glm::vec3(1, 0, 0)));
+    const glm::vec3 b = glm::cross(n, t);
+    glm::vec2 lo(INFINITY), hi(-INFINITY);
+    std::vector<glm::vec2> uv(members.size());
+    for (size_t m = 0; m < members.size(); ++m) {
+      const glm::vec3 x = position[members[m]];
+      uv[m] = {glm::dot(x, t), glm::dot(x, b)};
+      lo = glm::min(lo, uv[m]);
+      hi = glm::max(hi, uv[m]);
+    }
+    struct Sum {
+      glm::dvec3 solution{0.0}, reference{0.0}, variance{0.0};
+      double area = 0.0;
+    };
+    std::map<int, Sum> grid;
+    for (size_t m = 0; m < members.size(); ++m) {
+      auto cell = [&](int axis) {
+        const float extent = hi[axis] - lo[axis];
+        const int c = extent > 0.f ? static_cast<int>(static_cast<float>(k) * (uv[m][axis] - lo[axis]) / extent) : 0;
+        return std::clamp(c, 0, k - 1);
+      };
+      const ComparedPoint& p = points[members[m]];
+      Sum& s = grid[cell(0) * k + cell(1)];
+      const double a = static_cast<double>(p.area);
+      s.solution += a * glm::dvec3(p.solution);
+      s.reference += a * glm::dvec3(p.reference);
+      s.variance += a * a * glm::dvec3(p.standard_error) * glm::dvec3(p.standard_error);
+      s.area += a;
+    }
+    for (const auto& [cell, s] : grid) {
+      if (!(s.area > 0.0)) continue;
+      patches.push_back({glm::vec3(s.solution / s.area), glm::vec3(s.reference / s.area),
+                         glm::vec3(glm::sqrt(s.variance) / s.area), static_cast<float>(s.area)});
+    }
+  }
+  return patches;
 }
 
 }  // namespace hrad

@@ -65,6 +65,17 @@ struct PointError {
   double error;  // B / R - 1
 };
 
+// Per patch: the points of each polygon (polygon[i], at position[i] with
+// front normal normal[i]) grouped in a cells x cells grid over their
+// extent in the polygon's plane, each cell one point: the area-weighted
+// means of solution and reference, the standard error of that mean, the
+// area summed. The peer of issue 16 is scored per patch; a point measure
+// also counts what varies inside a patch. Cells in no set order.
+// REQUIRES: the spans have points.size() entries; cells >= 1.
+std::vector<ComparedPoint> GroupIntoPatches(std::span<const ComparedPoint> points, std::span<const uint32_t> polygon,
+                                            std::span<const glm::vec3> position, std::span<const glm::vec3> normal,
+                                            int cells);
+
 // `per_point`, when given, receives the error of every compared point (not
 // the dark or unresolved ones), in the order of `points`.
 ErrorReport MeasureError(std::span<const ComparedPoint> points, double dark_fraction = 1e-3,

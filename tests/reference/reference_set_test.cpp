@@ -93,6 +93,48 @@ TEST(ErrorMeasuresTest, HandMadeErrors) {
   EXPECT_NEAR(MeasureError(tail).max_error, 0.5, 1e-6);
 }
 
+TEST(ErrorMeasuresTest, PatchesAverageEachPolygonsPointsOverAGrid) {
+  // Polygon 3: a 4 x 4 grid of points over [0, 1]^2 in z = 0 whose
+  // solution errs +20% and -20% on alternate columns: per point 20% off,
+  // but each cell of a 2 x 2 grid holds two columns of each and averages
+  // to the reference. Polygon 5: one point, its own patch.
+  std::vector<ComparedPoint> points;
+  std::vector<uint32_t> polygon;
+  std::vector<glm::vec3> position, normal;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) {
+      const float x = (static_cast<float>(i) + 0.5f) / 4.f, y = (static_cast<float>(j) + 0.5f) / 4.f;
+      points.push_back(P(i % 2 == 0 ? 1.2f : 0.8f, 1.f, 0.1f, 0.25f));
+      polygon.push_back(3);
+      position.push_back({x, y, 0.f});
+      normal.push_back({0.f, 0.f, 1.f});
+    }
+  points.push_back(P(3.f, 2.f, 0.f, 2.f));
+  polygon.push_back(5);
+  position.push_back({5.f, 5.f, 1.f});
+  normal.push_back({0.f, 1.f, 0.f});
+  EXPECT_NEAR(MeasureError(points).p95_error, 0.5, 1e-6);
+  const std::vector<ComparedPoint> patches = GroupIntoPatches(points, polygon, position, normal, 2);
+  ASSERT_EQ(patches.size(), 5u);  // 2 x 2 cells of polygon 3, one of polygon 5
+  double area = 0.0;
+  for (const ComparedPoint& c : patches) {
+    area += static_cast<double>(c.area);
+    if (c.area == 2.f) {
+      EXPECT_EQ(c.solution.x, 3.f);
+      continue;
+    }
+    EXPECT_FLOAT_EQ(c.area, 1.f);  // four points of 0.25
+    EXPECT_FLOAT_EQ(c.solution.x, 1.f);
+    EXPECT_FLOAT_EQ(c.reference.x, 1.f);
+    EXPECT_FLOAT_EQ(c.standard_error.x, 0.05f);  // the mean of four errors of 0.1
+  }
+  EXPECT_DOUBLE_EQ(area, 6.0);
+  const ErrorReport e = MeasureError(patches);
+  EXPECT_NEAR(e.mean_error, 0.5 * 2.0 / 6.0, 1e-6);  // only polygon 5 errs, +50%
+  // One cell a polygon: polygon 3's mean is exact.
+  EXPECT_EQ(GroupIntoPatches(points, polygon, position, normal, 1).size(), 2u);
+}
+
 TEST(ErrorMeasuresTest, ImageErrorLeavesOutEmittersAndEdges) {
   // 8 x 8: reference 1 everywhere except a bright emitter pixel and a dark
   // half-column; the solution 10% high. Variance 0.0004: noise 2%.
