@@ -19,6 +19,7 @@
 
 #include "hrad/solver.h"
 #include "hrad/scene_io.h"
+#include "fake_solution.h"
 #include "output/lit_scene_writer.h"
 #include "render/lit_shader.h"
 
@@ -177,47 +178,38 @@ TEST(DirectLightTest, SelectsTheStrongestEmittersThatCanReachTheReceiver) {
 
 constexpr int kLeaves = 8;  // a side of the floor's leaves, 0.5 m each
 
-// A solution of the blocked room whose floor leaves (8 x 8) hold the exact
-// mean of reflectance x direct light: what a perfect constant-element solve
-// of the direct light gives.
-class LeafMeans final : public Solution {
- public:
-  LeafMeans(const Room& r, const DirectLight& exact) {
-    constexpr int kSamples = 16;
-    std::vector<uint32_t> emitters;
-    exact.Select(r.floor, 0.f, emitters);
-    for (int j = 0; j < kLeaves; ++j)
-      for (int i = 0; i < kLeaves; ++i) {
-        const float s = 1.f / kLeaves, u = static_cast<float>(i) * s, v = static_cast<float>(j) * s;
-        // The floor: P(u, v) = (-2, 0, -2) + u (0, 0, 4) + v (4, 0, 0).
-        auto at = [](float uu, float vv) { return glm::vec3(-2.f + 4.f * vv, 0.f, -2.f + 4.f * uu); };
-        LeafPatch p{};
-        p.polygon = r.floor;
-        p.params = {{u, v}, {u + s, v}, {u + s, v + s}, {u, v + s}};
-        for (const glm::vec2& q : p.params) p.corners.push_back(at(q.x, q.y));
-        std::vector<glm::vec3> points, h(kSamples * kSamples);
-        for (int b = 0; b < kSamples; ++b)
-          for (int a = 0; a < kSamples; ++a)
-            points.push_back(at(u + s * (static_cast<float>(a) + 0.5f) / kSamples,
-                                v + s * (static_cast<float>(b) + 0.5f) / kSamples));
-        exact.Gather(r.floor, emitters, points, h);
-        glm::vec3 mean(0.f);
-        for (const glm::vec3& x : h) mean += x / static_cast<float>(h.size());
-        p.irradiance = mean;
-        p.radiosity = 0.5f * mean;
-        p.area = 1.f;
-        leaves_.push_back(p);
-      }
-  }
-  glm::vec3 RadiosityAt(uint32_t, float, float) const override { return glm::vec3(0.f); }
-  glm::vec3 RadiosityAtPoint(uint32_t, glm::vec3) const override { return glm::vec3(0.f); }
-  void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const override {
-    for (const LeafPatch& l : leaves_) visit(l);
-  }
-
- private:
-  std::vector<LeafPatch> leaves_;
-};
+// The blocked room's floor as 8 x 8 leaves holding the exact mean of
+// reflectance x direct light: what a perfect constant-element solve of the
+// direct light gives.
+std::vector<LeafPatch> LeafMeans(const Room& r, const DirectLight& exact) {
+  constexpr int kSamples = 16;
+  std::vector<uint32_t> emitters;
+  exact.Select(r.floor, 0.f, emitters);
+  std::vector<LeafPatch> leaves;
+  for (int j = 0; j < kLeaves; ++j)
+    for (int i = 0; i < kLeaves; ++i) {
+      const float s = 1.f / kLeaves, u = static_cast<float>(i) * s, v = static_cast<float>(j) * s;
+      // The floor: P(u, v) = (-2, 0, -2) + u (0, 0, 4) + v (4, 0, 0).
+      auto at = [](float uu, float vv) { return glm::vec3(-2.f + 4.f * vv, 0.f, -2.f + 4.f * uu); };
+      LeafPatch p{};
+      p.polygon = r.floor;
+      p.params = {{u, v}, {u + s, v}, {u + s, v + s}, {u, v + s}};
+      for (const glm::vec2& q : p.params) p.corners.push_back(at(q.x, q.y));
+      std::vector<glm::vec3> points, h(kSamples * kSamples);
+      for (int b = 0; b < kSamples; ++b)
+        for (int a = 0; a < kSamples; ++a)
+          points.push_back(at(u + s * (static_cast<float>(a) + 0.5f) / kSamples,
+                              v + s * (static_cast<float>(b) + 0.5f) / kSamples));
+      exact.Gather(r.floor, emitters, points, h);
+      glm::vec3 mean(0.f);
+      for (const glm::vec3& x : h) mean += x / static_cast<float>(h.size());
+      p.irradiance = mean;
+      p.radiosity = 0.5f * mean;
+      p.area = 1.f;
+      leaves.push_back(p);
+    }
+  return leaves;
+}
 
 // The radiosity a lit scene shows at floor points (y = 0), interpolated
 // across its polygons as hrad compare and render do; `polygons`: how many
@@ -260,7 +252,7 @@ TEST(DirectLightTest, TheLitSceneFollowsTheDirectLightWhereItsLeavesOnlyAveraged
   DirectLightOptions exact_options;
   exact_options.rays = 256;
   const DirectLight exact(r.scene, *vis, exact_options);
-  const LeafMeans solution(r, exact);
+  const FakeSolution solution(LeafMeans(r, exact));
   const DirectLight direct(r.scene, *vis);  // the defaults
   const std::string dir = (std::filesystem::temp_directory_path() / ("hrad_direct_" + std::to_string(::getpid()))).string();
   std::filesystem::create_directories(dir);

@@ -20,6 +20,7 @@
 #include "geometry/polygon.h"
 #include "hrad/scene_io.h"
 #include "hrad/solver.h"
+#include "fake_solution.h"
 #include "output/lit_scene_writer.h"
 #include "scene/procedural.h"
 
@@ -47,20 +48,6 @@ class LitSceneTest : public ::testing::Test {
     return names;
   }
   fs::path dir_;
-};
-
-// A Solution with given leaves.
-class FakeSolution final : public Solution {
- public:
-  explicit FakeSolution(std::vector<LeafPatch> leaves) : leaves_(std::move(leaves)) {}
-  glm::vec3 RadiosityAt(uint32_t, float, float) const override { return glm::vec3(0.f); }
-  glm::vec3 RadiosityAtPoint(uint32_t, glm::vec3) const override { return glm::vec3(0.f); }
-  void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const override {
-    for (const LeafPatch& l : leaves_) visit(l);
-  }
-
- private:
-  std::vector<LeafPatch> leaves_;
 };
 
 LeafPatch MakeLeaf(uint32_t polygon, std::vector<glm::vec3> corners, std::vector<glm::vec2> params, glm::vec3 b) {
