@@ -91,6 +91,58 @@ glm::dvec3 EscapedPower(const Scene& scene, const Solution& solution, int rays) 
   return escaped;
 }
 
+// What leaves every leaf by ray casting (`rays` cosine-distributed rays a
+// leaf, as EscapedPower): .escaped through the scene's openings (a ray that
+// hits nothing), .on_backs onto polygons' backs (one-sided surfaces absorb
+// there what the solver never counts as irradiance).
+struct Leaving {
+  glm::dvec3 escaped{0.0}, on_backs{0.0};
+};
+Leaving LeavingPower(const Scene& scene, const Solution& solution, int rays) {
+  VisibilityOptions by_side;
+  by_side.hits_by_side = true;  // of two coincident twins, the one facing the ray
+  auto visibility = Visibility::Build(scene, by_side);
+  EXPECT_TRUE(visibility.ok());
+  Leaving out;
+  uint64_t seed = 1;
+  solution.ForEachLeaf([&](const LeafPatch& leaf) {
+    const glm::vec3 n = geometry::Normal(std::span<const glm::vec3>(leaf.corners));
+    const glm::vec3 t1 = glm::normalize(glm::cross(n, std::abs(n.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0)));
+    const glm::vec3 t2 = glm::cross(n, t1);
+    const std::vector<glm::vec3> points = transport::StratifiedPoints(leaf.corners, rays, seed++);
+    std::vector<Ray> batch(static_cast<size_t>(rays));
+    Rng rng(seed * 7919);
+    for (size_t i = 0; i < batch.size(); ++i) {
+      const float u1 = static_cast<float>(rng.Uniform()), u2 = static_cast<float>(rng.Uniform());
+      const float r = std::sqrt(u1), phi = 6.2831853f * u2;
+      const glm::vec3 dir = r * std::cos(phi) * t1 + r * std::sin(phi) * t2 + std::sqrt(1.f - u1) * n;
+      batch[i] = {points[i] + 1e-4f * n, dir, INFINITY};
+    }
+    // The nearest front and the nearest back along each ray: a back strictly
+    // nearer than any front (not a two-sided surface's coincident twin)
+    // takes the ray.
+    std::vector<Ray> back_batch = batch;
+    for (Ray& r : batch) r.side = Ray::Side::kFront;
+    for (Ray& r : back_batch) r.side = Ray::Side::kBack;
+    std::vector<Hit> fronts(batch.size()), back_hits(batch.size());
+    (*visibility)->Intersect(batch, fronts);
+    (*visibility)->Intersect(back_batch, back_hits);
+    int misses = 0, backs = 0;
+    for (size_t i = 0; i < fronts.size(); ++i) {
+      const float tf = fronts[i].hit() ? fronts[i].t : INFINITY, tb = back_hits[i].hit() ? back_hits[i].t : INFINITY;
+      if (!std::isfinite(tf) && !std::isfinite(tb)) {
+        ++misses;
+      } else if (tb < tf - 1e-5f) {
+        ++backs;
+      }
+    }
+    const glm::dvec3 power = glm::dvec3(leaf.radiosity) * static_cast<double>(leaf.area);
+    out.escaped += power * (static_cast<double>(misses) / rays);
+    out.on_backs += power * (static_cast<double>(backs) / rays);
+  });
+  return out;
+}
+
 // The Cornell box as published, open at the front, with its two boxes:
 // absorbed + escaped = emitted. What escapes is estimated by ray casting.
 // At epsilon 1e-5: 0.992 of the emitted power (4, 16 or 64 visibility rays
@@ -225,7 +277,7 @@ TEST(EnergyTest, JacobiAndGaussSeidelAgree) {
 // (SolveStats::energy_gain), converged.
 TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
   for (HardCase which : {HardCase::kSharedEdge, HardCase::kTinyBrightLight, HardCase::kCoplanarOverlap,
-                         HardCase::kPiercingPolygon, HardCase::kTwoSided}) {
+                         HardCase::kPiercingPolygon, HardCase::kTwoSided, HardCase::kTwoRooms}) {
     Scene scene = MakeHardCase(which);
     ASSERT_TRUE(ValidateScene(scene, "hard case").ok());
     for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
@@ -242,6 +294,23 @@ TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
         }
       EXPECT_EQ(stats.energy_gain, 0.0) << static_cast<int>(which) << " " << static_cast<int>(algorithm);
       EXPECT_TRUE(stats.converged) << static_cast<int>(which) << " " << static_cast<int>(algorithm);
+      // Absorbed + escaped + absorbed on backs against emitted, by ray
+      // casting: within 1% where the solve conserves energy. Measured
+      // (doc/solver.md, "Energy balance"; standard / shooting): the
+      // piercing polygon 1.004 / 1.005, the two rooms 1.000 / 0.996, the
+      // two-sided Cornell box 1.000 / 0.988 (red). Not yet (issue 15): the
+      // shooting solver on the two-sided box, the shared edge 1.016, the
+      // tiny light 0.972, the coplanar overlap 1.109 (both polygons reflect
+      // where they overlap).
+      const bool conserving = which == HardCase::kPiercingPolygon || which == HardCase::kTwoRooms ||
+                              (which == HardCase::kTwoSided && algorithm == Algorithm::kHrc);
+      if (!conserving) continue;
+      const Leaving l = LeavingPower(scene, **solution, 256);
+      for (int c = 0; c < 3; ++c)
+        if (p.emitted[c] > 0.0) {
+          EXPECT_NEAR((p.absorbed[c] + l.escaped[c] + l.on_backs[c]) / p.emitted[c], 1.0, 0.01)
+              << static_cast<int>(which) << " " << static_cast<int>(algorithm) << " channel " << c;
+        }
     }
   }
 }
