@@ -91,6 +91,7 @@ struct Scene {
 struct ValidationReport {
   size_t dropped_zero_area = 0;       // polygons of (near) zero area removed
   size_t split_nonplanar_quads = 0;   // quads not planar or not convex, split into two triangles
+  size_t cut_coplanar_overlaps = 0;   // polygons cut around a smaller one overlapping them in their plane
   std::vector<std::string> warnings;  // human-readable, one per kind of fix
 };
 
@@ -100,7 +101,10 @@ struct ValidationReport {
 //    negative or non-finite emission, a non-finite camera;
 //  - repairs (counted in the report): zero-area polygons are dropped, quads
 //    that are not planar and convex are split into two triangles, unused
-//    vertices are kept.
+//    vertices are kept, and of two polygons that overlap in one plane
+//    within the visibility's offset (1e-5 of the bounding diagonal), facing
+//    the same way, the larger is cut around the smaller
+//    (scene/coplanar_overlaps.h: both would reflect the light they share).
 // `source` names the file (or generator) in error messages.
 Status ValidateScene(Scene& scene, const std::string& source, ValidationReport* report = nullptr);
 

@@ -4,6 +4,7 @@
 
 #include "geometry/polygon.h"
 #include "hrad/scene.h"
+#include "scene/coplanar_overlaps.h"
 
 namespace hrad {
 
@@ -123,6 +124,14 @@ Status ValidateScene(Scene& scene, const std::string& source, ValidationReport* 
   scene.polygons.insert(scene.polygons.end(), split_extra.begin(), split_extra.end());
   scene.polygon_material.insert(scene.polygon_material.end(), split_extra_mat.begin(), split_extra_mat.end());
 
+  // Coplanar overlaps, within the distance the visibility cannot tell
+  // apart (VisibilityOptions::relative_offset).
+  const CoplanarOverlapReport overlaps = ResolveCoplanarOverlaps(scene, 1e-5 * diag);
+  rep.cut_coplanar_overlaps = overlaps.cut;
+  if (overlaps.cut)
+    rep.warnings.push_back(source + ": " + std::to_string(overlaps.pairs) + " pair(s) of polygons overlap in one plane: " +
+                           std::to_string(overlaps.cut) + " larger one(s) cut around the smaller into " +
+                           std::to_string(overlaps.pieces) + " piece(s), so that their shared area reflects once");
   if (rep.dropped_zero_area)
     rep.warnings.push_back(source + ": dropped " + std::to_string(rep.dropped_zero_area) + " zero-area polygon(s)");
   if (rep.split_nonplanar_quads)

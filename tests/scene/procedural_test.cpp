@@ -37,6 +37,7 @@ void ExpectValidUnrepaired(const Scene& scene, const std::string& what) {
   ASSERT_TRUE(st.ok()) << st.message();
   EXPECT_EQ(rep.dropped_zero_area, 0u) << what;
   EXPECT_EQ(rep.split_nonplanar_quads, 0u) << what;
+  EXPECT_EQ(rep.cut_coplanar_overlaps, 0u) << what;
   EXPECT_EQ(copy.polygon_count(), scene.polygon_count()) << what;
 }
 
@@ -455,7 +456,14 @@ TEST(HardCaseTest, EachValidatesWithOneEmitterAndACamera) {
     Expected<HardCase> which = ParseHardCase(name);
     ASSERT_TRUE(which.ok()) << name;
     Scene s = MakeHardCase(*which);
-    ExpectValidUnrepaired(s, name);
+    if (std::string(name) == "coplanar-overlap") {  // by design: ValidateScene cuts the floor around the square
+      Scene copy = s;
+      ValidationReport rep;
+      ASSERT_TRUE(ValidateScene(copy, name, &rep).ok());
+      EXPECT_EQ(rep.cut_coplanar_overlaps, 1u);
+    } else {
+      ExpectValidUnrepaired(s, name);
+    }
     EXPECT_EQ(s.cameras.size(), 1u) << name;
     size_t emitters = 0;
     for (size_t p = 0; p < s.polygon_count(); ++p)

@@ -7,14 +7,16 @@
 namespace hrad {
 namespace {
 
-// A unit quad and a triangle with one grey material.
+// A unit quad and a triangle standing on its edge a-b, one grey material.
+// (The triangle was once (a, b, c), half of the quad: an overlap in one
+// plane, which ValidateScene now cuts.)
 Scene TwoPolygons() {
   Scene s;
   uint32_t m = s.AddMaterial({"grey", glm::vec3(0.5f), glm::vec3(0.f)});
   uint32_t a = s.AddVertex({0, 0, 0}), b = s.AddVertex({1, 0, 0}), c = s.AddVertex({1, 1, 0}),
-           d = s.AddVertex({0, 1, 0});
+           d = s.AddVertex({0, 1, 0}), e = s.AddVertex({0, 0, 1});
   s.AddQuad(a, b, c, d, m);
-  s.AddTriangle(a, b, c, m);
+  s.AddTriangle(a, b, e, m);
   return s;
 }
 
@@ -41,7 +43,7 @@ TEST(ValidateSceneTest, RefusesIndexOutOfRange) {
   Scene s = TwoPolygons();
   s.polygons[1][1] = 99;
   Status st = ValidateScene(s, "x.glb");
-  EXPECT_TRUE(Contains(st, "polygon 1 uses vertex 99 but there are only 4")) << st.message();
+  EXPECT_TRUE(Contains(st, "polygon 1 uses vertex 99 but there are only 5")) << st.message();
   Scene t = TwoPolygons();
   t.polygon_material[0] = 5;
   EXPECT_TRUE(Contains(ValidateScene(t, "x.glb"), "polygon 0 uses material 5"));
@@ -90,7 +92,7 @@ TEST(ValidateSceneTest, GeometryBytesCountsTheArrays) {
   s.positions.shrink_to_fit();
   s.polygons.shrink_to_fit();
   s.polygon_material.shrink_to_fit();
-  EXPECT_EQ(s.GeometryBytes(), 4 * sizeof(glm::vec3) + 2 * sizeof(PolygonIndices) + 2 * sizeof(uint32_t));
+  EXPECT_EQ(s.GeometryBytes(), 5 * sizeof(glm::vec3) + 2 * sizeof(PolygonIndices) + 2 * sizeof(uint32_t));
 }
 
 }  // namespace

@@ -298,11 +298,13 @@ TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
       // casting: within 1% where the solve conserves energy. Measured
       // (doc/solver.md, "Energy balance"; standard / shooting): the
       // piercing polygon 1.004 / 1.005, the two rooms 1.000 / 0.996, the
+      // coplanar overlap 1.0005 / 1.0002 (1.109 before the larger polygon
+      // was cut around the smaller: both reflected where they overlap), the
       // two-sided Cornell box 1.000 / 0.988 (red). Not yet (issue 15): the
       // shooting solver on the two-sided box, the shared edge 1.016, the
-      // tiny light 0.972, the coplanar overlap 1.109 (both polygons reflect
-      // where they overlap).
+      // tiny light 0.972.
       const bool conserving = which == HardCase::kPiercingPolygon || which == HardCase::kTwoRooms ||
+                              which == HardCase::kCoplanarOverlap ||
                               (which == HardCase::kTwoSided && algorithm == Algorithm::kHrc);
       if (!conserving) continue;
       const Leaving l = LeavingPower(scene, **solution, 256);

@@ -1,0 +1,271 @@
+#include "scene/coplanar_overlaps.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "geometry/polygon.h"
+
+namespace hrad {
+
+namespace {
+
+using Loop = std::vector<glm::dvec3>;
+
+struct Plane {
+  glm::dvec3 n;  // unit front normal
+  double d;      // n . x on the plane
+  double area;
+};
+
+Loop CornersOf(const Scene& s, size_t p) {
+  const std::array<glm::vec3, 4> c = s.Corners(p);
+  Loop out;
+  for (int i = 0; i < s.VertexCount(p); ++i) out.push_back(glm::dvec3(c[static_cast<size_t>(i)]));
+  return out;
+}
+
+double LoopArea(const Loop& l, glm::dvec3 n) {
+  glm::dvec3 sum(0.0);
+  for (size_t i = 0; i < l.size(); ++i) sum += glm::cross(l[i], l[(i + 1) % l.size()]);
+  return 0.5 * std::abs(glm::dot(sum, n));
+}
+
+// The part of `loop` where m . (x - p) >= 0 (keep) or <= 0 (!keep).
+Loop ClipLoop(const Loop& loop, glm::dvec3 m, glm::dvec3 p, bool keep) {
+  Loop out;
+  const double sign = keep ? 1.0 : -1.0;
+  for (size_t i = 0; i < loop.size(); ++i) {
+    const glm::dvec3& a = loop[i];
+    const glm::dvec3& b = loop[(i + 1) % loop.size()];
+    const double da = sign * glm::dot(m, a - p), db = sign * glm::dot(m, b - p);
+    if (da >= 0.0) out.push_back(a);
+    if ((da >= 0.0) != (db >= 0.0)) out.push_back(a + (da / (da - db)) * (b - a));
+  }
+  if (out.size() < 3) out.clear();
+  return out;
+}
+
+// B's edges as half-spaces holding B (B convex, wound about n).
+struct EdgeSpace {
+  glm::dvec3 m, p;
+};
+std::vector<EdgeSpace> InsideOf(const Loop& b, glm::dvec3 n) {
+  std::vector<EdgeSpace> out;
+  for (size_t i = 0; i < b.size(); ++i) out.push_back({glm::cross(n, b[(i + 1) % b.size()] - b[i]), b[i]});
+  return out;
+}
+
+double OverlapArea(const Loop& a, const Loop& b, glm::dvec3 n) {
+  Loop rest = a;
+  for (const EdgeSpace& e : InsideOf(b, n)) {
+    rest = ClipLoop(rest, e.m, e.p, true);
+    if (rest.empty()) return 0.0;
+  }
+  return LoopArea(rest, n);
+}
+
+// `piece` less the convex `cutter`: convex pieces, each outside one of the
+// cutter's edges and inside the ones before it.
+void Subtract(const Loop& piece, const Loop& cutter, glm::dvec3 n, double min_area, std::vector<Loop>& out) {
+  Loop rest = piece;
+  for (const EdgeSpace& e : InsideOf(cutter, n)) {
+    Loop outside = ClipLoop(rest, e.m, e.p, false);
+    if (!outside.empty() && LoopArea(outside, n) > min_area) out.push_back(std::move(outside));
+    rest = ClipLoop(rest, e.m, e.p, true);
+    if (rest.empty()) return;
+  }
+}
+
+uint64_t Quantize(double x, double step) { return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / step))); }
+
+uint64_t Mix(uint64_t h, uint64_t v) {
+  h ^= v + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+  return h * 0xBF58476D1CE4E5B9ull;
+}
+
+Plane PlaneOf(const Scene& s, size_t p) {
+  const Loop c = CornersOf(s, p);
+  glm::dvec3 sum(0.0);
+  for (size_t i = 0; i < c.size(); ++i) sum += glm::cross(c[i], c[(i + 1) % c.size()]);
+  const double len = glm::length(sum);
+  const glm::dvec3 n = len > 0.0 ? sum / len : glm::dvec3(0.0);
+  return {n, glm::dot(n, c[0]), 0.5 * len};
+}
+
+// The overlapping pairs among `group` (polygons of one plane key) into
+// `cuts` as (the one cut, its cutter). Candidates share a cell of a grid
+// over the plane whose cells are about a polygon's median extent; a pair is
+// looked at in the one cell that holds the low corner of their boxes'
+// intersection.
+void FindOverlaps(const Scene& scene, const std::vector<uint32_t>& group, double tolerance,
+                  std::vector<std::pair<uint32_t, uint32_t>>& cuts, CoplanarOverlapReport& report) {
+  const glm::dvec3 n0 = PlaneOf(scene, group[0]).n;
+  const int drop = std::abs(n0.x) >= std::abs(n0.y) && std::abs(n0.x) >= std::abs(n0.z) ? 0
+                   : std::abs(n0.y) >= std::abs(n0.z)                                    ? 1
+                                                                                         : 2;
+  const int u = (drop + 1) % 3, v = (drop + 2) % 3;
+  struct Box {
+    double lo[2], hi[2];
+  };
+  std::vector<Box> box(group.size());
+  std::vector<double> extent;
+  for (size_t i = 0; i < group.size(); ++i) {
+    Box b{{INFINITY, INFINITY}, {-INFINITY, -INFINITY}};
+    for (const glm::dvec3& x : CornersOf(scene, group[i]))
+      for (int k = 0; k < 2; ++k) {
+        const double c = x[k == 0 ? u : v];
+        b.lo[k] = std::min(b.lo[k], c), b.hi[k] = std::max(b.hi[k], c);
+      }
+    box[i] = b;
+    extent.push_back(std::max(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1]));
+  }
+  std::nth_element(extent.begin(), extent.begin() + static_cast<long>(extent.size() / 2), extent.end());
+  const double cell = std::max(extent[extent.size() / 2], 16.0 * tolerance);
+  auto cell_of = [&](double x) { return static_cast<int64_t>(std::floor(x / cell)); };
+  // A cell's key: its two coordinates packed, so that no two cells share one
+  // (a hashed key once did, and paired polygons with themselves).
+  auto cell_key = [](int64_t x, int64_t y) {
+    return static_cast<uint64_t>(static_cast<uint32_t>(x)) << 32 | static_cast<uint32_t>(y);
+  };
+  // (cell key, member) for every cell a member's box covers (a box wider
+  // than 64 cells a side is listed in 64 x 64 of its cells' rows and
+  // columns clamped: rare, and such a polygon is cut by few).
+  std::vector<std::pair<uint64_t, uint32_t>> in_cell;
+  for (uint32_t i = 0; i < group.size(); ++i) {
+    const int64_t x0 = cell_of(box[i].lo[0]), x1 = std::min(cell_of(box[i].hi[0]), x0 + 63);
+    const int64_t y0 = cell_of(box[i].lo[1]), y1 = std::min(cell_of(box[i].hi[1]), y0 + 63);
+    for (int64_t x = x0; x <= x1; ++x)
+      for (int64_t y = y0; y <= y1; ++y)
+        in_cell.push_back({cell_key(x, y), i});
+  }
+  std::sort(in_cell.begin(), in_cell.end());
+  for (size_t begin = 0; begin < in_cell.size();) {
+    size_t end = begin;
+    while (end < in_cell.size() && in_cell[end].first == in_cell[begin].first) ++end;
+    for (size_t i = begin; i < end; ++i)
+      for (size_t j = i + 1; j < end; ++j) {
+        const uint32_t ia = in_cell[i].second, ib = in_cell[j].second;
+        if (ia == ib) continue;
+        const Box& a = box[ia];
+        const Box& b = box[ib];
+        const double lo0 = std::max(a.lo[0], b.lo[0]), lo1 = std::max(a.lo[1], b.lo[1]);
+        if (std::min(a.hi[0], b.hi[0]) - lo0 <= tolerance || std::min(a.hi[1], b.hi[1]) - lo1 <= tolerance) continue;
+        // Once: in the cell of the intersection's low corner (clamped as above).
+        const int64_t cx = std::min(cell_of(lo0), std::min(cell_of(a.lo[0]) + 63, cell_of(b.lo[0]) + 63));
+        const int64_t cy = std::min(cell_of(lo1), std::min(cell_of(a.lo[1]) + 63, cell_of(b.lo[1]) + 63));
+        if (cell_key(cx, cy) != in_cell[begin].first) continue;
+        const uint32_t pa_id = group[ia], pb_id = group[ib];
+        const Plane pa = PlaneOf(scene, pa_id), pb = PlaneOf(scene, pb_id);
+        if (glm::dot(pa.n, pb.n) < 1.0 - 5e-7 || std::abs(pa.d - pb.d) > tolerance) continue;
+        const double shared = OverlapArea(CornersOf(scene, pa_id), CornersOf(scene, pb_id), pa.n);
+        // Neighbours whose shared edge the float rounding of their corners
+        // makes cross a little share slivers of 1e-6 of their area (a lit
+        // scene's leaves): not an overlap.
+        if (!(shared > 1e-3 * std::min(pa.area, pb.area))) continue;
+        ++report.pairs;
+        // The larger is cut; of equal ones the later.
+        const bool a_cut = pa.area > pb.area || (pa.area == pb.area && pa_id > pb_id);
+        cuts.push_back(a_cut ? std::pair{pa_id, pb_id} : std::pair{pb_id, pa_id});
+      }
+    begin = end;
+  }
+}
+
+}  // namespace
+
+CoplanarOverlapReport ResolveCoplanarOverlaps(Scene& scene, double tolerance) {
+  CoplanarOverlapReport report;
+  const size_t count = scene.polygon_count();
+  if (count < 2 || !(tolerance > 0.0)) return report;
+  // Polygons sorted by a 32-bit key of their quantised plane (normal to
+  // 1e-3, offset to 4 x tolerance) above their id: 8 bytes a polygon. A
+  // plane on a quantisation boundary may be missed, the price of sorting
+  // instead of searching; keys that collide only cost candidates.
+  std::vector<uint64_t> keyed(count);
+  for (size_t p = 0; p < count; ++p) {
+    const Plane pl = PlaneOf(scene, p);
+    const uint64_t key = Mix(Mix(Mix(Quantize(pl.n.x, 1e-3), Quantize(pl.n.y, 1e-3)), Quantize(pl.n.z, 1e-3)),
+                             Quantize(pl.d, 4.0 * tolerance));
+    keyed[p] = (key >> 32) << 32 | p;
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<std::pair<uint32_t, uint32_t>> cuts;  // (cut, cutter)
+  std::vector<uint32_t> group;
+  for (size_t begin = 0; begin < count;) {
+    size_t end = begin;
+    while (end < count && keyed[end] >> 32 == keyed[begin] >> 32) ++end;
+    if (end - begin >= 2) {
+      group.clear();
+      for (size_t i = begin; i < end; ++i) group.push_back(static_cast<uint32_t>(keyed[i] & 0xFFFFFFFFu));
+      FindOverlaps(scene, group, tolerance, cuts, report);
+    }
+    begin = end;
+  }
+  if (cuts.empty()) return report;
+  std::sort(cuts.begin(), cuts.end());
+  // Cut each polygon by all its cutters; keep what is left as new polygons.
+  const double min_area_of = 1e-9;
+  std::vector<bool> removed(count, false);
+  std::vector<PolygonIndices> extra;
+  std::vector<uint32_t> extra_material;
+  for (size_t begin = 0; begin < cuts.size();) {
+    const uint32_t p = cuts[begin].first;
+    size_t end = begin;
+    std::vector<Loop> pieces{CornersOf(scene, p)};
+    const Plane plane = PlaneOf(scene, p);
+    const glm::dvec3 n = plane.n;
+    const double min_area = min_area_of * plane.area;
+    for (; end < cuts.size() && cuts[end].first == p; ++end) {
+      const Loop cutter = CornersOf(scene, cuts[end].second);
+      std::vector<Loop> next;
+      for (const Loop& piece : pieces) Subtract(piece, cutter, n, min_area, next);
+      pieces = std::move(next);
+    }
+    removed[p] = true;
+    ++report.cut;
+    const uint32_t material = scene.polygon_material[p];
+    for (const Loop& piece : pieces) {
+      const uint32_t first = static_cast<uint32_t>(scene.positions.size());
+      for (const glm::dvec3& x : piece) scene.positions.push_back(glm::vec3(x));
+      std::array<glm::vec3, 4> q{};
+      if (piece.size() == 4) {
+        for (size_t i = 0; i < 4; ++i) q[i] = glm::vec3(piece[i]);
+      }
+      if (piece.size() == 4 && geometry::IsPlanarConvexQuad(q)) {
+        extra.push_back({first, first + 1, first + 2, first + 3});
+        extra_material.push_back(material);
+        ++report.pieces;
+        continue;
+      }
+      for (uint32_t i = 1; i + 1 < piece.size(); ++i) {  // a fan: the piece is convex
+        std::array<glm::vec3, 3> t{glm::vec3(piece[0]), glm::vec3(piece[i]), glm::vec3(piece[i + 1])};
+        if (!(geometry::Area(t) > min_area)) continue;
+        extra.push_back({first, first + i, first + i + 1, first + i + 1});
+        extra_material.push_back(material);
+        ++report.pieces;
+      }
+    }
+    begin = end;
+  }
+  size_t out = 0;
+  for (size_t p = 0; p < count; ++p) {
+    if (removed[p]) continue;
+    scene.polygons[out] = scene.polygons[p];
+    scene.polygon_material[out] = scene.polygon_material[p];
+    ++out;
+  }
+  scene.polygons.resize(out);
+  scene.polygon_material.resize(out);
+  scene.polygons.insert(scene.polygons.end(), extra.begin(), extra.end());
+  scene.polygon_material.insert(scene.polygon_material.end(), extra_material.begin(), extra_material.end());
+  return report;
+}
+
+}  // namespace hrad
