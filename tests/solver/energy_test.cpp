@@ -298,7 +298,7 @@ TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
       // casting: within 1% where the solve conserves energy. Measured
       // (doc/solver.md, "Energy balance"; standard / shooting): the
       // piercing polygon 1.004 / 1.005, the two rooms 1.000 / 0.996, the
-      // coplanar overlap 1.0005 / 1.0002 (1.109 before the larger polygon
+      // coplanar overlap 1.0005 / 1.0001 (1.109 before the larger polygon
       // was cut around the smaller: both reflected where they overlap), the
       // two-sided Cornell box 1.000 / 0.988 (red). Not yet (issue 15): the
       // shooting solver on the two-sided box, the shared edge 1.016, the
