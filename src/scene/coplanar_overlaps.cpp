@@ -62,13 +62,40 @@ std::vector<EdgeSpace> InsideOf(const Loop& b, glm::dvec3 n) {
   return out;
 }
 
-double OverlapArea(const Loop& a, const Loop& b, glm::dvec3 n) {
-  Loop rest = a;
-  for (const EdgeSpace& e : InsideOf(b, n)) {
-    rest = ClipLoop(rest, e.m, e.p, true);
-    if (rest.empty()) return 0.0;
+// A convex polygon of at most 12 corners on the stack: the overlap test
+// runs for every candidate pair (1.9 M of them in XL).
+struct Small {
+  std::array<glm::dvec3, 12> v;
+  size_t n = 0;
+};
+
+Small SmallOf(const Scene& s, size_t p) {
+  const std::array<glm::vec3, 4> c = s.Corners(p);
+  Small out;
+  out.n = static_cast<size_t>(s.VertexCount(p));
+  for (size_t i = 0; i < out.n; ++i) out.v[i] = glm::dvec3(c[i]);
+  return out;
+}
+
+// The area of a and b's intersection (b convex, wound about n).
+double OverlapArea(const Small& a, const Small& b, glm::dvec3 n) {
+  Small rest = a, next;
+  for (size_t e = 0; e < b.n && rest.n >= 3; ++e) {
+    const glm::dvec3 p = b.v[e], m = glm::cross(n, b.v[(e + 1) % b.n] - p);
+    next.n = 0;
+    for (size_t i = 0; i < rest.n && next.n + 2 <= next.v.size(); ++i) {
+      const glm::dvec3& x = rest.v[i];
+      const glm::dvec3& y = rest.v[(i + 1) % rest.n];
+      const double dx = glm::dot(m, x - p), dy = glm::dot(m, y - p);
+      if (dx >= 0.0) next.v[next.n++] = x;
+      if ((dx >= 0.0) != (dy >= 0.0)) next.v[next.n++] = x + (dx / (dx - dy)) * (y - x);
+    }
+    rest = next;
   }
-  return LoopArea(rest, n);
+  if (rest.n < 3) return 0.0;
+  glm::dvec3 sum(0.0);
+  for (size_t i = 0; i < rest.n; ++i) sum += glm::cross(rest.v[i], rest.v[(i + 1) % rest.n]);
+  return 0.5 * std::abs(glm::dot(sum, n));
 }
 
 // `piece` less the convex `cutter`: convex pieces, each outside one of the
@@ -91,12 +118,13 @@ uint64_t Mix(uint64_t h, uint64_t v) {
 }
 
 Plane PlaneOf(const Scene& s, size_t p) {
-  const Loop c = CornersOf(s, p);
+  const std::array<glm::vec3, 4> c = s.Corners(p);
+  const size_t k = static_cast<size_t>(s.VertexCount(p));
   glm::dvec3 sum(0.0);
-  for (size_t i = 0; i < c.size(); ++i) sum += glm::cross(c[i], c[(i + 1) % c.size()]);
+  for (size_t i = 0; i < k; ++i) sum += glm::cross(glm::dvec3(c[i]), glm::dvec3(c[(i + 1) % k]));
   const double len = glm::length(sum);
   const glm::dvec3 n = len > 0.0 ? sum / len : glm::dvec3(0.0);
-  return {n, glm::dot(n, c[0]), 0.5 * len};
+  return {n, glm::dot(n, glm::dvec3(c[0])), 0.5 * len};
 }
 
 // The overlapping pairs among `group` (polygons of one plane key) into
@@ -104,30 +132,77 @@ Plane PlaneOf(const Scene& s, size_t p) {
 // over the plane whose cells are about a polygon's median extent; a pair is
 // looked at in the one cell that holds the low corner of their boxes'
 // intersection.
-void FindOverlaps(const Scene& scene, const std::vector<uint32_t>& group, double tolerance,
+struct Box {
+  double lo[2], hi[2];
+};
+
+// Scratch kept across groups (a hall has hundreds of thousands of them).
+struct GroupScratch {
+  std::vector<Box> box;
+  std::vector<Plane> plane;
+  std::vector<double> extent;
+  std::vector<std::pair<uint64_t, uint32_t>> in_cell;
+};
+
+// Members ia and ib of `group` overlap? Then into `cuts` as (the one cut,
+// its cutter): the larger is cut; of equal ones the later.
+void TestPair(const Scene& scene, const std::vector<uint32_t>& group, const GroupScratch& g, uint32_t ia, uint32_t ib,
+              double tolerance, std::vector<std::pair<uint32_t, uint32_t>>& cuts, CoplanarOverlapReport& report) {
+  const uint32_t pa_id = group[ia], pb_id = group[ib];
+  const Plane& pa = g.plane[ia];
+  const Plane& pb = g.plane[ib];
+  if (glm::dot(pa.n, pb.n) < 1.0 - 5e-7 || std::abs(pa.d - pb.d) > tolerance) return;
+  const double shared = OverlapArea(SmallOf(scene, pa_id), SmallOf(scene, pb_id), pa.n);
+  // Neighbours whose shared edge the float rounding of their corners makes
+  // cross a little share slivers of 1e-6 of their area (a lit scene's
+  // leaves): not an overlap.
+  if (!(shared > 1e-3 * std::min(pa.area, pb.area))) return;
+  ++report.pairs;
+  const bool a_cut = pa.area > pb.area || (pa.area == pb.area && pa_id > pb_id);
+  cuts.push_back(a_cut ? std::pair{pa_id, pb_id} : std::pair{pb_id, pa_id});
+}
+
+bool BoxesOverlap(const Box& a, const Box& b, double tolerance) {
+  return std::min(a.hi[0], b.hi[0]) - std::max(a.lo[0], b.lo[0]) > tolerance &&
+         std::min(a.hi[1], b.hi[1]) - std::max(a.lo[1], b.lo[1]) > tolerance;
+}
+
+// The overlapping pairs among `group` (polygons of one plane key). A small
+// group tries every pair; in a large one candidates share a cell of a grid
+// over the plane whose cells are about a polygon's median extent, and a
+// pair is looked at in the one cell that holds the low corner of their
+// boxes' intersection.
+void FindOverlaps(const Scene& scene, const std::vector<uint32_t>& group, double tolerance, GroupScratch& g,
                   std::vector<std::pair<uint32_t, uint32_t>>& cuts, CoplanarOverlapReport& report) {
   const glm::dvec3 n0 = PlaneOf(scene, group[0]).n;
   const int drop = std::abs(n0.x) >= std::abs(n0.y) && std::abs(n0.x) >= std::abs(n0.z) ? 0
                    : std::abs(n0.y) >= std::abs(n0.z)                                    ? 1
                                                                                          : 2;
   const int u = (drop + 1) % 3, v = (drop + 2) % 3;
-  struct Box {
-    double lo[2], hi[2];
-  };
-  std::vector<Box> box(group.size());
-  std::vector<double> extent;
+  g.box.resize(group.size());
+  g.plane.resize(group.size());
+  g.extent.clear();
   for (size_t i = 0; i < group.size(); ++i) {
+    g.plane[i] = PlaneOf(scene, group[i]);
     Box b{{INFINITY, INFINITY}, {-INFINITY, -INFINITY}};
-    for (const glm::dvec3& x : CornersOf(scene, group[i]))
+    const std::array<glm::vec3, 4> corners = scene.Corners(group[i]);
+    for (const glm::vec3& x : corners)  // a triangle's fourth corner repeats its third
       for (int k = 0; k < 2; ++k) {
         const double c = x[k == 0 ? u : v];
         b.lo[k] = std::min(b.lo[k], c), b.hi[k] = std::max(b.hi[k], c);
       }
-    box[i] = b;
-    extent.push_back(std::max(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1]));
+    g.box[i] = b;
+    g.extent.push_back(std::max(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1]));
   }
-  std::nth_element(extent.begin(), extent.begin() + static_cast<long>(extent.size() / 2), extent.end());
-  const double cell = std::max(extent[extent.size() / 2], 16.0 * tolerance);
+  constexpr size_t kSmallGroup = 32;
+  if (group.size() <= kSmallGroup) {
+    for (uint32_t i = 0; i < group.size(); ++i)
+      for (uint32_t j = i + 1; j < group.size(); ++j)
+        if (BoxesOverlap(g.box[i], g.box[j], tolerance)) TestPair(scene, group, g, i, j, tolerance, cuts, report);
+    return;
+  }
+  std::nth_element(g.extent.begin(), g.extent.begin() + static_cast<long>(g.extent.size() / 2), g.extent.end());
+  const double cell = std::max(g.extent[g.extent.size() / 2], 16.0 * tolerance);
   auto cell_of = [&](double x) { return static_cast<int64_t>(std::floor(x / cell)); };
   // A cell's key: its two coordinates packed, so that no two cells share one
   // (a hashed key once did, and paired polygons with themselves).
@@ -137,42 +212,30 @@ void FindOverlaps(const Scene& scene, const std::vector<uint32_t>& group, double
   // (cell key, member) for every cell a member's box covers (a box wider
   // than 64 cells a side is listed in 64 x 64 of its cells' rows and
   // columns clamped: rare, and such a polygon is cut by few).
-  std::vector<std::pair<uint64_t, uint32_t>> in_cell;
+  g.in_cell.clear();
   for (uint32_t i = 0; i < group.size(); ++i) {
-    const int64_t x0 = cell_of(box[i].lo[0]), x1 = std::min(cell_of(box[i].hi[0]), x0 + 63);
-    const int64_t y0 = cell_of(box[i].lo[1]), y1 = std::min(cell_of(box[i].hi[1]), y0 + 63);
+    const int64_t x0 = cell_of(g.box[i].lo[0]), x1 = std::min(cell_of(g.box[i].hi[0]), x0 + 63);
+    const int64_t y0 = cell_of(g.box[i].lo[1]), y1 = std::min(cell_of(g.box[i].hi[1]), y0 + 63);
     for (int64_t x = x0; x <= x1; ++x)
-      for (int64_t y = y0; y <= y1; ++y)
-        in_cell.push_back({cell_key(x, y), i});
+      for (int64_t y = y0; y <= y1; ++y) g.in_cell.push_back({cell_key(x, y), i});
   }
-  std::sort(in_cell.begin(), in_cell.end());
-  for (size_t begin = 0; begin < in_cell.size();) {
+  std::sort(g.in_cell.begin(), g.in_cell.end());
+  for (size_t begin = 0; begin < g.in_cell.size();) {
     size_t end = begin;
-    while (end < in_cell.size() && in_cell[end].first == in_cell[begin].first) ++end;
+    while (end < g.in_cell.size() && g.in_cell[end].first == g.in_cell[begin].first) ++end;
     for (size_t i = begin; i < end; ++i)
       for (size_t j = i + 1; j < end; ++j) {
-        const uint32_t ia = in_cell[i].second, ib = in_cell[j].second;
+        const uint32_t ia = g.in_cell[i].second, ib = g.in_cell[j].second;
         if (ia == ib) continue;
-        const Box& a = box[ia];
-        const Box& b = box[ib];
-        const double lo0 = std::max(a.lo[0], b.lo[0]), lo1 = std::max(a.lo[1], b.lo[1]);
-        if (std::min(a.hi[0], b.hi[0]) - lo0 <= tolerance || std::min(a.hi[1], b.hi[1]) - lo1 <= tolerance) continue;
+        const Box& a = g.box[ia];
+        const Box& b = g.box[ib];
+        if (!BoxesOverlap(a, b, tolerance)) continue;
         // Once: in the cell of the intersection's low corner (clamped as above).
+        const double lo0 = std::max(a.lo[0], b.lo[0]), lo1 = std::max(a.lo[1], b.lo[1]);
         const int64_t cx = std::min(cell_of(lo0), std::min(cell_of(a.lo[0]) + 63, cell_of(b.lo[0]) + 63));
         const int64_t cy = std::min(cell_of(lo1), std::min(cell_of(a.lo[1]) + 63, cell_of(b.lo[1]) + 63));
-        if (cell_key(cx, cy) != in_cell[begin].first) continue;
-        const uint32_t pa_id = group[ia], pb_id = group[ib];
-        const Plane pa = PlaneOf(scene, pa_id), pb = PlaneOf(scene, pb_id);
-        if (glm::dot(pa.n, pb.n) < 1.0 - 5e-7 || std::abs(pa.d - pb.d) > tolerance) continue;
-        const double shared = OverlapArea(CornersOf(scene, pa_id), CornersOf(scene, pb_id), pa.n);
-        // Neighbours whose shared edge the float rounding of their corners
-        // makes cross a little share slivers of 1e-6 of their area (a lit
-        // scene's leaves): not an overlap.
-        if (!(shared > 1e-3 * std::min(pa.area, pb.area))) continue;
-        ++report.pairs;
-        // The larger is cut; of equal ones the later.
-        const bool a_cut = pa.area > pb.area || (pa.area == pb.area && pa_id > pb_id);
-        cuts.push_back(a_cut ? std::pair{pa_id, pb_id} : std::pair{pb_id, pa_id});
+        if (cell_key(cx, cy) != g.in_cell[begin].first) continue;
+        TestPair(scene, group, g, ia, ib, tolerance, cuts, report);
       }
     begin = end;
   }
@@ -198,13 +261,14 @@ CoplanarOverlapReport ResolveCoplanarOverlaps(Scene& scene, double tolerance) {
   std::sort(keyed.begin(), keyed.end());
   std::vector<std::pair<uint32_t, uint32_t>> cuts;  // (cut, cutter)
   std::vector<uint32_t> group;
+  GroupScratch scratch;
   for (size_t begin = 0; begin < count;) {
     size_t end = begin;
     while (end < count && keyed[end] >> 32 == keyed[begin] >> 32) ++end;
     if (end - begin >= 2) {
       group.clear();
       for (size_t i = begin; i < end; ++i) group.push_back(static_cast<uint32_t>(keyed[i] & 0xFFFFFFFFu));
-      FindOverlaps(scene, group, tolerance, cuts, report);
+      FindOverlaps(scene, group, tolerance, scratch, cuts, report);
     }
     begin = end;
   }
