@@ -37,18 +37,38 @@ double LoopArea(const Loop& l, glm::dvec3 n) {
   return 0.5 * std::abs(glm::dot(sum, n));
 }
 
-// The part of `loop` where m . (x - p) >= 0 (keep) or <= 0 (!keep).
-Loop ClipLoop(const Loop& loop, glm::dvec3 m, glm::dvec3 p, bool keep) {
-  Loop out;
+// A convex polygon of at most 12 corners on the stack, for the overlap
+// test that runs for every candidate pair (1.9 M of them in XL).
+struct Small {
+  std::array<glm::dvec3, 12> v;
+  size_t n = 0;
+  size_t size() const { return n; }
+  const glm::dvec3& operator[](size_t i) const { return v[i]; }
+  void clear() { n = 0; }
+  void push_back(const glm::dvec3& x) {
+    if (n < v.size()) v[n++] = x;
+  }
+};
+
+// The part of `in` where m . (x - p) >= 0 (keep) or <= 0 (!keep), into
+// `out` (Sutherland-Hodgman against one plane; emptied below 3 corners).
+template <typename Poly>
+void Clip(const Poly& in, glm::dvec3 m, glm::dvec3 p, bool keep, Poly& out) {
+  out.clear();
   const double sign = keep ? 1.0 : -1.0;
-  for (size_t i = 0; i < loop.size(); ++i) {
-    const glm::dvec3& a = loop[i];
-    const glm::dvec3& b = loop[(i + 1) % loop.size()];
+  for (size_t i = 0; i < in.size(); ++i) {
+    const glm::dvec3& a = in[i];
+    const glm::dvec3& b = in[(i + 1) % in.size()];
     const double da = sign * glm::dot(m, a - p), db = sign * glm::dot(m, b - p);
     if (da >= 0.0) out.push_back(a);
     if ((da >= 0.0) != (db >= 0.0)) out.push_back(a + (da / (da - db)) * (b - a));
   }
   if (out.size() < 3) out.clear();
+}
+
+Loop ClipLoop(const Loop& loop, glm::dvec3 m, glm::dvec3 p, bool keep) {
+  Loop out;
+  Clip(loop, m, p, keep, out);
   return out;
 }
 
@@ -62,18 +82,10 @@ std::vector<EdgeSpace> InsideOf(const Loop& b, glm::dvec3 n) {
   return out;
 }
 
-// A convex polygon of at most 12 corners on the stack: the overlap test
-// runs for every candidate pair (1.9 M of them in XL).
-struct Small {
-  std::array<glm::dvec3, 12> v;
-  size_t n = 0;
-};
-
 Small SmallOf(const Scene& s, size_t p) {
   const std::array<glm::vec3, 4> c = s.Corners(p);
   Small out;
-  out.n = static_cast<size_t>(s.VertexCount(p));
-  for (size_t i = 0; i < out.n; ++i) out.v[i] = glm::dvec3(c[i]);
+  for (int i = 0; i < s.VertexCount(p); ++i) out.push_back(glm::dvec3(c[static_cast<size_t>(i)]));
   return out;
 }
 
@@ -81,15 +93,7 @@ Small SmallOf(const Scene& s, size_t p) {
 double OverlapArea(const Small& a, const Small& b, glm::dvec3 n) {
   Small rest = a, next;
   for (size_t e = 0; e < b.n && rest.n >= 3; ++e) {
-    const glm::dvec3 p = b.v[e], m = glm::cross(n, b.v[(e + 1) % b.n] - p);
-    next.n = 0;
-    for (size_t i = 0; i < rest.n && next.n + 2 <= next.v.size(); ++i) {
-      const glm::dvec3& x = rest.v[i];
-      const glm::dvec3& y = rest.v[(i + 1) % rest.n];
-      const double dx = glm::dot(m, x - p), dy = glm::dot(m, y - p);
-      if (dx >= 0.0) next.v[next.n++] = x;
-      if ((dx >= 0.0) != (dy >= 0.0)) next.v[next.n++] = x + (dx / (dx - dy)) * (y - x);
-    }
+    Clip(rest, glm::cross(n, b.v[(e + 1) % b.n] - b.v[e]), b.v[e], true, next);
     rest = next;
   }
   if (rest.n < 3) return 0.0;
