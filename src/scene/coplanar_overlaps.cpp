@@ -24,9 +24,11 @@ struct Plane {
   double area;
 };
 
-Loop CornersOf(const Scene& s, size_t p) {
+// A polygon's corners in double, as a Loop or a Small.
+template <typename Poly>
+Poly CornersAs(const Scene& s, size_t p) {
   const std::array<glm::vec3, 4> c = s.Corners(p);
-  Loop out;
+  Poly out;
   for (int i = 0; i < s.VertexCount(p); ++i) out.push_back(glm::dvec3(c[static_cast<size_t>(i)]));
   return out;
 }
@@ -79,13 +81,6 @@ struct EdgeSpace {
 std::vector<EdgeSpace> InsideOf(const Loop& b, glm::dvec3 n) {
   std::vector<EdgeSpace> out;
   for (size_t i = 0; i < b.size(); ++i) out.push_back({glm::cross(n, b[(i + 1) % b.size()] - b[i]), b[i]});
-  return out;
-}
-
-Small SmallOf(const Scene& s, size_t p) {
-  const std::array<glm::vec3, 4> c = s.Corners(p);
-  Small out;
-  for (int i = 0; i < s.VertexCount(p); ++i) out.push_back(glm::dvec3(c[static_cast<size_t>(i)]));
   return out;
 }
 
@@ -156,7 +151,7 @@ void TestPair(const Scene& scene, const std::vector<uint32_t>& group, const Grou
   const Plane& pa = g.plane[ia];
   const Plane& pb = g.plane[ib];
   if (glm::dot(pa.n, pb.n) < 1.0 - 5e-7 || std::abs(pa.d - pb.d) > tolerance) return;
-  const double shared = OverlapArea(SmallOf(scene, pa_id), SmallOf(scene, pb_id), pa.n);
+  const double shared = OverlapArea(CornersAs<Small>(scene, pa_id), CornersAs<Small>(scene, pb_id), pa.n);
   // Neighbours whose shared edge the float rounding of their corners makes
   // cross a little share slivers of 1e-6 of their area (a lit scene's
   // leaves): not an overlap.
@@ -286,12 +281,12 @@ CoplanarOverlapReport ResolveCoplanarOverlaps(Scene& scene, double tolerance) {
   for (size_t begin = 0; begin < cuts.size();) {
     const uint32_t p = cuts[begin].first;
     size_t end = begin;
-    std::vector<Loop> pieces{CornersOf(scene, p)};
+    std::vector<Loop> pieces{CornersAs<Loop>(scene, p)};
     const Plane plane = PlaneOf(scene, p);
     const glm::dvec3 n = plane.n;
     const double min_area = min_area_of * plane.area;
     for (; end < cuts.size() && cuts[end].first == p; ++end) {
-      const Loop cutter = CornersOf(scene, cuts[end].second);
+      const Loop cutter = CornersAs<Loop>(scene, cuts[end].second);
       std::vector<Loop> next;
       for (const Loop& piece : pieces) Subtract(piece, cutter, n, min_area, next);
       pieces = std::move(next);

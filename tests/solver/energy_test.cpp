@@ -60,41 +60,12 @@ Scene ClosedCornellBox(bool with_boxes) {
   return s;
 }
 
-// Power (W, per channel) that leaves the scene through its openings: every
-// leaf's radiosity times its area times the fraction of cosine-distributed
-// rays from it that hit nothing, by ray casting (`rays` per leaf, stratified
-// points and directions): independent of the solver's links.
-glm::dvec3 EscapedPower(const Scene& scene, const Solution& solution, int rays) {
-  auto visibility = Visibility::Build(scene);
-  EXPECT_TRUE(visibility.ok());
-  glm::dvec3 escaped(0.0);
-  uint64_t seed = 1;
-  solution.ForEachLeaf([&](const LeafPatch& leaf) {
-    const glm::vec3 n = geometry::Normal(std::span<const glm::vec3>(leaf.corners));
-    const glm::vec3 t1 = glm::normalize(glm::cross(n, std::abs(n.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0)));
-    const glm::vec3 t2 = glm::cross(n, t1);
-    const std::vector<glm::vec3> points = transport::StratifiedPoints(leaf.corners, rays, seed++);
-    std::vector<Ray> batch(static_cast<size_t>(rays));
-    Rng rng(seed * 7919);
-    for (size_t i = 0; i < batch.size(); ++i) {
-      const float u1 = static_cast<float>(rng.Uniform()), u2 = static_cast<float>(rng.Uniform());
-      const float r = std::sqrt(u1), phi = 6.2831853f * u2;
-      const glm::vec3 dir = r * std::cos(phi) * t1 + r * std::sin(phi) * t2 + std::sqrt(1.f - u1) * n;
-      batch[i] = {points[i] + 1e-4f * n, dir, INFINITY};
-    }
-    std::vector<Hit> hits(batch.size());
-    (*visibility)->Intersect(batch, hits);
-    int misses = 0;
-    for (const Hit& h : hits) misses += h.hit() ? 0 : 1;
-    escaped += glm::dvec3(leaf.radiosity) * static_cast<double>(leaf.area) * (static_cast<double>(misses) / rays);
-  });
-  return escaped;
-}
-
 // What leaves every leaf by ray casting (`rays` cosine-distributed rays a
-// leaf, as EscapedPower): .escaped through the scene's openings (a ray that
-// hits nothing), .on_backs onto polygons' backs (one-sided surfaces absorb
-// there what the solver never counts as irradiance).
+// leaf, stratified points and directions; independent of the solver's
+// links): .escaped through the scene's openings (a ray that hits nothing),
+// .on_backs onto polygons' backs (one-sided surfaces absorb there what the
+// solver never counts as irradiance). Power in W, per channel: a leaf's
+// radiosity times its area times the share of its rays.
 struct Leaving {
   glm::dvec3 escaped{0.0}, on_backs{0.0};
 };
@@ -142,6 +113,12 @@ Leaving LeavingPower(const Scene& scene, const Solution& solution, int rays) {
   });
   return out;
 }
+
+// Power (W, per channel) that leaves the scene through its openings.
+glm::dvec3 EscapedPower(const Scene& scene, const Solution& solution, int rays) {
+  return LeavingPower(scene, solution, rays).escaped;
+}
+
 
 // The Cornell box as published, open at the front, with its two boxes:
 // absorbed + escaped = emitted. What escapes is estimated by ray casting.
