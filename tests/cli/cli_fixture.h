@@ -3,6 +3,7 @@
 #pragma once
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -30,8 +31,11 @@ inline std::string ReadFile(const std::filesystem::path& p) {
 class CliTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    // The process id too: two suites run at once (a CI clone beside a
+    // sanitizer build) must not share, and remove, each other's folders.
     dir_ = std::filesystem::temp_directory_path() /
-           ("hrad_cli_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("hrad_cli_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
   }

@@ -1,3 +1,4 @@
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 
@@ -13,7 +14,8 @@ class ImageTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = std::filesystem::temp_directory_path() /
-           ("hrad_image_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("hrad_image_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }

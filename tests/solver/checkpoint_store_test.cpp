@@ -3,6 +3,7 @@
 // resumes to the uninterrupted result; a full LMDB map is grown and the
 // transaction redone without the solve noticing; a damaged page is refused
 // on resume.
+#include <unistd.h>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -194,7 +195,7 @@ TEST(CheckpointLmdbTest, MapGrowsAndAFullMapResumes) {
   SolveStats whole_stats;
   ASSERT_TRUE(whole.Run(whole_stats, {}).ok());
 
-  const auto dir = std::filesystem::temp_directory_path() / "hrad_checkpoint_lmdb_test";
+  const auto dir = std::filesystem::temp_directory_path() / ("hrad_checkpoint_lmdb_test_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   storage::LmdbOptions small;
   small.initial_map_bytes = 1 << 20;

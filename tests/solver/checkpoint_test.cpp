@@ -3,6 +3,7 @@
 // does; thread counts do not change a result (so a checkpoint need not
 // record them); damaged state is refused; Solve() with a store refuses
 // another scene's or options' checkpoint.
+#include <unistd.h>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -222,7 +223,7 @@ TEST(CheckpointTest, DamagedStateIsRefused) {
 // a fresh run; resuming a finished run gives its result; another scene or
 // other options are refused.
 TEST(CheckpointTest, SolveWithAStoreRefusesForeignCheckpoints) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "hrad_checkpoint_test_store";
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("hrad_checkpoint_test_store_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   Scene scene = MakeCornellBox();
   ASSERT_TRUE(ValidateScene(scene, "cornell").ok());

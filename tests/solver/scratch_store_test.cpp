@@ -18,7 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(ScratchStoreTest, FoldersOfDeadProcessesAreRemovedOthersKept) {
-  const fs::path dir = fs::temp_directory_path() / "hrad_scratch_store_test";
+  const fs::path dir = fs::temp_directory_path() / ("hrad_scratch_store_test_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const pid_t child = fork();

@@ -4,6 +4,7 @@
 // solver; a store that fails on write keeps the chunks in memory with the
 // same result; a chunk damaged in the store ends the solve with an error
 // naming it; and under a budget, Solve() pages where it saves memory.
+#include <unistd.h>
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -125,7 +126,7 @@ TEST_F(TexturePagingTest, PagedTexturesGiveTheInCoreRadiosity) {
 }
 
 TEST_F(TexturePagingTest, LmdbStoreAndTheOtherPolicyGiveTheSameBits) {
-  const std::string folder = (std::filesystem::temp_directory_path() / "hrad_texture_paging_lmdb").string();
+  const std::string folder = (std::filesystem::temp_directory_path() / ("hrad_texture_paging_lmdb_" + std::to_string(::getpid()))).string();
   std::filesystem::remove_all(folder);
   auto store = storage::OpenLmdbPageStore(folder, {});
   ASSERT_TRUE(store.ok()) << store.status().message();
@@ -250,7 +251,7 @@ TEST_F(TexturePagingTest, SolveWithAStoreCheckpointsAndResumesAPagedSolve) {
   SolveStats plain_stats;
   auto plain = Solve(Hall(), options, &plain_stats);
   ASSERT_TRUE(plain.ok()) << plain.status().message();
-  const std::string folder = (std::filesystem::temp_directory_path() / "hrad_texture_paging_run").string();
+  const std::string folder = (std::filesystem::temp_directory_path() / ("hrad_texture_paging_run_" + std::to_string(::getpid()))).string();
   std::filesystem::remove_all(folder);
   auto same_radiosity = [&](const Solution& a, const Solution& b) {
     for (uint32_t p = 0; p < Hall().polygon_count(); ++p)
