@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <utility>
 #include <vector>
@@ -183,11 +184,12 @@ void FindOverlaps(const Scene& scene, const std::vector<uint32_t>& group, double
   g.extent.clear();
   for (size_t i = 0; i < group.size(); ++i) {
     g.plane[i] = PlaneOf(scene, group[i]);
-    Box b{{INFINITY, INFINITY}, {-INFINITY, -INFINITY}};
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    Box b{{kInf, kInf}, {-kInf, -kInf}};
     const std::array<glm::vec3, 4> corners = scene.Corners(group[i]);
     for (const glm::vec3& x : corners)  // a triangle's fourth corner repeats its third
       for (int k = 0; k < 2; ++k) {
-        const double c = x[k == 0 ? u : v];
+        const double c = static_cast<double>(x[k == 0 ? u : v]);
         b.lo[k] = std::min(b.lo[k], c), b.hi[k] = std::max(b.hi[k], c);
       }
     g.box[i] = b;
