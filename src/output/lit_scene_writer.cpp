@@ -152,8 +152,12 @@ class LitSceneWriter {
     bool correct = false;                                 // the direct light replaces the leaves' mean of it
   };
   // Leaves gathered before their polygons are written: the vertices and
-  // their direct light are found for a batch of polygons in parallel.
-  static constexpr size_t kBatchLeaves = 8192;
+  // their direct light are found for a batch of polygons in parallel. The
+  // batch is memory the output holds beside the solution: SH solved at
+  // --memory 6MiB peaked at 54.8 MB with 8192 leaves a batch, 49.2 MB with
+  // 2048 and 47.9 MB with 1024 (45.1 MB with --direct-rays 0; the solve's
+  // own 34.4 MB), its output 4.1, 4.9 and 5.1 s; the lit scene the same.
+  static constexpr size_t kBatchLeaves = 2048;
 
   void FlushBatch() {
     if (!error_.ok() || batch_.empty()) return;
