@@ -14,14 +14,13 @@
 
 #include "geometry/polygon.h"
 #include "transport/form_factor.h"
+#include "util/max_channel.h"
 
 namespace hrad {
 
 namespace {
 
 constexpr uint32_t kLeafEmitters = 4;
-
-float MaxChannel(glm::vec3 v) { return std::max({v.x, v.y, v.z}); }
 
 // The bounding sphere's radius about the centroid.
 float Radius(std::span<const glm::vec3> c, glm::vec3 centroid) {

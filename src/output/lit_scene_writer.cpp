@@ -15,6 +15,7 @@
 #include "output/direct_light.h"
 #include "scene/gltf_stream_writer.h"
 #include "util/parallel.h"
+#include "util/max_channel.h"
 
 namespace hrad {
 
@@ -41,8 +42,6 @@ struct Leaf {
   glm::vec3 direct;  // DirectLight at its corners, their mean
   float area;
 };
-
-float MaxChannel(glm::vec3 v) { return std::max({v.x, v.y, v.z}); }
 
 // One straight edge of a leaf in the parameter domain, on a line of one of
 // three families: v = c (horizontal), u = c (vertical), u + v = c (the

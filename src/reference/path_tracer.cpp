@@ -11,6 +11,7 @@
 #include "util/check.h"
 #include "util/parallel.h"
 #include "util/random.h"
+#include "util/max_channel.h"
 
 namespace hrad {
 namespace {
@@ -23,8 +24,6 @@ constexpr float kRelativeRayOffset = 1e-5f;
 // energy, and terminating them early only adds variance.
 constexpr int kRouletteStartBounce = 3;
 constexpr float kMinSurvival = 0.05f, kMaxSurvival = 0.95f;
-
-float MaxChannel(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
 
 // Orthonormal basis around unit n (Duff et al. 2017, branchless).
 void Basis(glm::vec3 n, glm::vec3& t, glm::vec3& b) {

@@ -10,10 +10,9 @@
 #include "hrad/solver.h"
 #include "solver/checkpointer.h"
 #include "transport/transfer.h"
+#include "util/max_channel.h"
 
 namespace hrad {
-
-inline float MaxChannel(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
 
 // What one iteration changed at the leaves (largest channel of each): the
 // largest change of a leaf's radiosity, the power of the changes (sum of
