@@ -92,6 +92,7 @@ struct ValidationReport {
   size_t dropped_zero_area = 0;       // polygons of (near) zero area removed
   size_t split_nonplanar_quads = 0;   // quads not planar or not convex, split into two triangles
   size_t cut_coplanar_overlaps = 0;   // polygons cut around a smaller one overlapping them in their plane
+  size_t cut_pierced_polygons = 0;    // polygons cut along a wall they pass through
   std::vector<std::string> warnings;  // human-readable, one per kind of fix
 };
 
@@ -104,8 +105,15 @@ struct ValidationReport {
 //    vertices are kept, and of two polygons that overlap in one plane
 //    within the visibility's offset (1e-5 of the bounding diagonal), facing
 //    the same way, the larger is cut around the smaller
-//    (scene/coplanar_overlaps.h: both would reflect the light they share).
-// `source` names the file (or generator) in error messages.
-Status ValidateScene(Scene& scene, const std::string& source, ValidationReport* report = nullptr);
+//    (scene/coplanar_overlaps.h: both would reflect the light they share),
+//    and a polygon that passes through a wall is cut along the wall's plane
+//    (scene/pierced_polygons.h: it would carry light through the wall).
+// `source` names the file (or generator) in error messages. With
+// CuttingRepairs::kOff the two repairs that cut polygons into pieces on new
+// vertices (the overlaps and the pierced polygons) are left out: for a lit
+// scene, whose vertices carry the radiosity a solve wrote.
+enum class CuttingRepairs { kOn, kOff };
+Status ValidateScene(Scene& scene, const std::string& source, ValidationReport* report = nullptr,
+                     CuttingRepairs cutting = CuttingRepairs::kOn);
 
 }  // namespace hrad

@@ -11,69 +11,20 @@
 
 #include <glm/geometric.hpp>
 
-#include "geometry/polygon.h"
+#include "scene/polygon_cutting.h"
 
 namespace hrad {
 
 namespace {
 
-using Loop = std::vector<glm::dvec3>;
-
-struct Plane {
-  glm::dvec3 n;  // unit front normal
-  double d;      // n . x on the plane
-  double area;
-};
-
-// A polygon's corners in double, as a Loop or a Small.
-template <typename Poly>
-Poly CornersAs(const Scene& s, size_t p) {
-  const std::array<glm::vec3, 4> c = s.Corners(p);
-  Poly out;
-  for (int i = 0; i < s.VertexCount(p); ++i) out.push_back(glm::dvec3(c[static_cast<size_t>(i)]));
-  return out;
-}
-
-double LoopArea(const Loop& l, glm::dvec3 n) {
-  glm::dvec3 sum(0.0);
-  for (size_t i = 0; i < l.size(); ++i) sum += glm::cross(l[i], l[(i + 1) % l.size()]);
-  return 0.5 * std::abs(glm::dot(sum, n));
-}
-
-// A convex polygon of at most 12 corners on the stack, for the overlap
-// test that runs for every candidate pair (1.9 M of them in XL).
-struct Small {
-  std::array<glm::dvec3, 12> v;
-  size_t n = 0;
-  size_t size() const { return n; }
-  const glm::dvec3& operator[](size_t i) const { return v[i]; }
-  void clear() { n = 0; }
-  void push_back(const glm::dvec3& x) {
-    if (n < v.size()) v[n++] = x;
-  }
-};
-
-// The part of `in` where m . (x - p) >= 0 (keep) or <= 0 (!keep), into
-// `out` (Sutherland-Hodgman against one plane; emptied below 3 corners).
-template <typename Poly>
-void Clip(const Poly& in, glm::dvec3 m, glm::dvec3 p, bool keep, Poly& out) {
-  out.clear();
-  const double sign = keep ? 1.0 : -1.0;
-  for (size_t i = 0; i < in.size(); ++i) {
-    const glm::dvec3& a = in[i];
-    const glm::dvec3& b = in[(i + 1) % in.size()];
-    const double da = sign * glm::dot(m, a - p), db = sign * glm::dot(m, b - p);
-    if (da >= 0.0) out.push_back(a);
-    if ((da >= 0.0) != (db >= 0.0)) out.push_back(a + (da / (da - db)) * (b - a));
-  }
-  if (out.size() < 3) out.clear();
-}
-
-Loop ClipLoop(const Loop& loop, glm::dvec3 m, glm::dvec3 p, bool keep) {
-  Loop out;
-  Clip(loop, m, p, keep, out);
-  return out;
-}
+using cutting::Clip;
+using cutting::ClipLoop;
+using cutting::CornersAs;
+using cutting::Loop;
+using cutting::LoopArea;
+using cutting::Plane;
+using cutting::PlaneOf;
+using cutting::Small;
 
 // B's edges as half-spaces holding B (B convex, wound about n).
 struct EdgeSpace {
@@ -115,16 +66,6 @@ uint64_t Quantize(double x, double step) { return static_cast<uint64_t>(static_c
 uint64_t Mix(uint64_t h, uint64_t v) {
   h ^= v + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
   return h * 0xBF58476D1CE4E5B9ull;
-}
-
-Plane PlaneOf(const Scene& s, size_t p) {
-  const std::array<glm::vec3, 4> c = s.Corners(p);
-  const size_t k = static_cast<size_t>(s.VertexCount(p));
-  glm::dvec3 sum(0.0);
-  for (size_t i = 0; i < k; ++i) sum += glm::cross(glm::dvec3(c[i]), glm::dvec3(c[(i + 1) % k]));
-  const double len = glm::length(sum);
-  const glm::dvec3 n = len > 0.0 ? sum / len : glm::dvec3(0.0);
-  return {n, glm::dot(n, glm::dvec3(c[0])), 0.5 * len};
 }
 
 // The overlapping pairs among `group` (polygons of one plane key) into
@@ -275,61 +216,26 @@ CoplanarOverlapReport ResolveCoplanarOverlaps(Scene& scene, double tolerance) {
   }
   if (cuts.empty()) return report;
   std::sort(cuts.begin(), cuts.end());
-  // Cut each polygon by all its cutters; keep what is left as new polygons.
-  const double min_area_of = 1e-9;
-  std::vector<bool> removed(count, false);
-  std::vector<PolygonIndices> extra;
-  std::vector<uint32_t> extra_material;
+  // Cut each polygon by all its cutters; what is left replaces it.
+  constexpr double kMinAreaShare = 1e-9;
+  std::vector<cutting::CutPolygon> cut_polygons;
   for (size_t begin = 0; begin < cuts.size();) {
     const uint32_t p = cuts[begin].first;
     size_t end = begin;
     std::vector<Loop> pieces{CornersAs<Loop>(scene, p)};
     const Plane plane = PlaneOf(scene, p);
-    const glm::dvec3 n = plane.n;
-    const double min_area = min_area_of * plane.area;
+    const double min_area = kMinAreaShare * plane.area;
     for (; end < cuts.size() && cuts[end].first == p; ++end) {
       const Loop cutter = CornersAs<Loop>(scene, cuts[end].second);
       std::vector<Loop> next;
-      for (const Loop& piece : pieces) Subtract(piece, cutter, n, min_area, next);
+      for (const Loop& piece : pieces) Subtract(piece, cutter, plane.n, min_area, next);
       pieces = std::move(next);
     }
-    removed[p] = true;
-    ++report.cut;
-    const uint32_t material = scene.polygon_material[p];
-    for (const Loop& piece : pieces) {
-      const uint32_t first = static_cast<uint32_t>(scene.positions.size());
-      for (const glm::dvec3& x : piece) scene.positions.push_back(glm::vec3(x));
-      std::array<glm::vec3, 4> q{};
-      if (piece.size() == 4) {
-        for (size_t i = 0; i < 4; ++i) q[i] = glm::vec3(piece[i]);
-      }
-      if (piece.size() == 4 && geometry::IsPlanarConvexQuad(q)) {
-        extra.push_back({first, first + 1, first + 2, first + 3});
-        extra_material.push_back(material);
-        ++report.pieces;
-        continue;
-      }
-      for (uint32_t i = 1; i + 1 < piece.size(); ++i) {  // a fan: the piece is convex
-        std::array<glm::vec3, 3> t{glm::vec3(piece[0]), glm::vec3(piece[i]), glm::vec3(piece[i + 1])};
-        if (!(geometry::Area(t) > min_area)) continue;
-        extra.push_back({first, first + i, first + i + 1, first + i + 1});
-        extra_material.push_back(material);
-        ++report.pieces;
-      }
-    }
+    cut_polygons.push_back({p, std::move(pieces)});
     begin = end;
   }
-  size_t out = 0;
-  for (size_t p = 0; p < count; ++p) {
-    if (removed[p]) continue;
-    scene.polygons[out] = scene.polygons[p];
-    scene.polygon_material[out] = scene.polygon_material[p];
-    ++out;
-  }
-  scene.polygons.resize(out);
-  scene.polygon_material.resize(out);
-  scene.polygons.insert(scene.polygons.end(), extra.begin(), extra.end());
-  scene.polygon_material.insert(scene.polygon_material.end(), extra_material.begin(), extra_material.end());
+  report.cut = cut_polygons.size();
+  report.pieces = cutting::ReplaceByPieces(scene, cut_polygons, kMinAreaShare);
   return report;
 }
 

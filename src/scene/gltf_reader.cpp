@@ -789,7 +789,12 @@ Expected<Scene> Extractor::Run() {
     report_.warnings.push_back(path_ + ": skipped " + std::to_string(skipped_primitives_) +
                                " primitive(s) of mode POINTS or LINES (not surfaces)");
   ValidationReport validation;
-  HRAD_RETURN_IF_ERROR(ValidateScene(scene_, path_, &validation));
+  // A lit scene is a result, judged (hrad compare) and shown as written:
+  // cutting it would make vertices that carry no radiosity.
+  const bool lit = options_.vertex_radiosity && !options_.vertex_radiosity->empty();
+  HRAD_RETURN_IF_ERROR(ValidateScene(scene_, path_, &validation, lit ? CuttingRepairs::kOff : CuttingRepairs::kOn));
+  if (lit && options_.vertex_radiosity->size() != scene_.positions.size())
+    return Status::Internal(path_ + ": validation changed the vertices of a lit scene");
   report_.warnings.insert(report_.warnings.end(), validation.warnings.begin(), validation.warnings.end());
   // Exact already, unless ValidateScene dropped or split polygons.
   scene_.positions.shrink_to_fit();

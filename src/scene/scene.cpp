@@ -5,6 +5,7 @@
 #include "geometry/polygon.h"
 #include "hrad/scene.h"
 #include "scene/coplanar_overlaps.h"
+#include "scene/pierced_polygons.h"
 
 namespace hrad {
 
@@ -38,7 +39,7 @@ Status CheckMaterial(const Material& m, size_t i, const std::string& source) {
 
 }  // namespace
 
-Status ValidateScene(Scene& scene, const std::string& source, ValidationReport* report) {
+Status ValidateScene(Scene& scene, const std::string& source, ValidationReport* report, CuttingRepairs cutting) {
   ValidationReport local;
   ValidationReport& rep = report ? *report : local;
 
@@ -124,14 +125,25 @@ Status ValidateScene(Scene& scene, const std::string& source, ValidationReport* 
   scene.polygons.insert(scene.polygons.end(), split_extra.begin(), split_extra.end());
   scene.polygon_material.insert(scene.polygon_material.end(), split_extra_mat.begin(), split_extra_mat.end());
 
-  // Coplanar overlaps, within the distance the visibility cannot tell
-  // apart (VisibilityOptions::relative_offset).
-  const CoplanarOverlapReport overlaps = ResolveCoplanarOverlaps(scene, 1e-5 * diag);
-  rep.cut_coplanar_overlaps = overlaps.cut;
-  if (overlaps.cut)
-    rep.warnings.push_back(source + ": " + std::to_string(overlaps.pairs) + " pair(s) of polygons overlap in one plane: " +
-                           std::to_string(overlaps.cut) + " larger one(s) cut around the smaller into " +
-                           std::to_string(overlaps.pieces) + " piece(s), so that their shared area reflects once");
+  if (cutting == CuttingRepairs::kOn) {
+    // Coplanar overlaps, within the distance the visibility cannot tell
+    // apart (VisibilityOptions::relative_offset).
+    const CoplanarOverlapReport overlaps = ResolveCoplanarOverlaps(scene, 1e-5 * diag);
+    rep.cut_coplanar_overlaps = overlaps.cut;
+    if (overlaps.cut)
+      rep.warnings.push_back(source + ": " + std::to_string(overlaps.pairs) + " pair(s) of polygons overlap in one plane: " +
+                             std::to_string(overlaps.cut) + " larger one(s) cut around the smaller into " +
+                             std::to_string(overlaps.pieces) + " piece(s), so that their shared area reflects once");
+    // Polygons that pass through a wall, cut along it (after the overlaps,
+    // so that a duplicated wall counts once).
+    const PiercedPolygonReport pierced = CutPiercedPolygons(scene, 1e-5 * diag);
+    rep.cut_pierced_polygons = pierced.pierced;
+    if (pierced.pierced)
+      rep.warnings.push_back(source + ": " + std::to_string(pierced.pierced) +
+                             " polygon(s) pass through another's plane where polygons there bar the way: cut along " +
+                             std::to_string(pierced.planes) + " plane(s) into " + std::to_string(pierced.pieces) +
+                             " piece(s), so that no element lies on both sides");
+  }
   if (rep.dropped_zero_area)
     rep.warnings.push_back(source + ": dropped " + std::to_string(rep.dropped_zero_area) + " zero-area polygon(s)");
   if (rep.split_nonplanar_quads)

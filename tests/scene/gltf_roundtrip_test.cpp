@@ -193,6 +193,37 @@ TEST_F(GlbWindowTest, VertexRadiosityOfALitGlbIsReadThroughTheWindow) {
   EXPECT_EQ(radiosity.capacity(), radiosity.size());
 }
 
+// A lit scene is loaded as written: the repairs that cut polygons on new
+// vertices (here a shelf through a wall) would leave those vertices without
+// radiosity, so they are left out; the same scene read as an input is cut.
+TEST_F(GlbWindowTest, ALitSceneIsNotCutWhereAnInputSceneIs) {
+  Scene s;
+  const uint32_t m = s.AddMaterial({"grey", glm::vec3(0.5f), glm::vec3(0.f)});
+  s.AddQuad(s.AddVertex({0, 0, 1}), s.AddVertex({0, 1.5f, 1}), s.AddVertex({2, 1.5f, 1}), s.AddVertex({2, 0, 1}), m);
+  s.AddQuad(s.AddVertex({0.5f, 0.5f, 0.5f}), s.AddVertex({0.5f, 0.5f, 1.5f}), s.AddVertex({1.5f, 0.5f, 1.5f}),
+            s.AddVertex({1.5f, 0.5f, 0.5f}), m);
+  ChunkAttributes attributes;
+  for (int k = 0; k < 8; ++k) attributes.radiosity.push_back({static_cast<float>(k), 1.f, 2.f});
+  for (const char* name : {"lit.glb", "plain.glb"}) {
+    auto writer = GltfStreamWriter::Create(Path(name));
+    ASSERT_TRUE(writer.ok()) << writer.status().message();
+    ASSERT_TRUE((*writer)->AddChunk("shelf", s, std::string(name) == "lit.glb" ? attributes : ChunkAttributes{}).ok());
+    ASSERT_TRUE((*writer)->Finish().ok());
+  }
+  std::vector<glm::vec3> radiosity;
+  LoadOptions options;
+  options.vertex_radiosity = &radiosity;
+  LoadReport report;
+  auto lit = LoadScene(Path("lit.glb"), options, &report);
+  ASSERT_TRUE(lit.ok()) << lit.status().message();
+  EXPECT_EQ(lit->polygon_count(), 2u);
+  EXPECT_EQ(radiosity.size(), lit->positions.size());
+  EXPECT_EQ(report.warnings, std::vector<std::string>{});
+  auto plain = LoadScene(Path("plain.glb"));
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  EXPECT_EQ(plain->polygon_count(), 4u);  // the shelf and the wall, each in two
+}
+
 // LoadOptions::vertex_radiosity_optional: a scene with no _RADIOSITY reads
 // with the vector empty (refused without the option); one with it on some
 // primitives and not on others is refused either way.

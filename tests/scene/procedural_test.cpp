@@ -29,8 +29,9 @@ glm::vec3 NormalOf(const Scene& s, size_t p) { return geometry::Normal(Corners(s
 glm::vec3 CentroidOf(const Scene& s, size_t p) { return geometry::Centroid(Corners(s, p)); }
 double AreaOf(const Scene& s, size_t p) { return geometry::Area(Corners(s, p)); }
 
-// Validates a copy and expects no errors and no repairs.
-void ExpectValidUnrepaired(const Scene& scene, const std::string& what) {
+// Validates a copy and expects no errors and no repairs but `pierced`
+// polygons cut along a wall they pass through.
+void ExpectValidUnrepaired(const Scene& scene, const std::string& what, size_t pierced = 0) {
   Scene copy = scene;
   ValidationReport rep;
   Status st = ValidateScene(copy, what, &rep);
@@ -38,7 +39,23 @@ void ExpectValidUnrepaired(const Scene& scene, const std::string& what) {
   EXPECT_EQ(rep.dropped_zero_area, 0u) << what;
   EXPECT_EQ(rep.split_nonplanar_quads, 0u) << what;
   EXPECT_EQ(rep.cut_coplanar_overlaps, 0u) << what;
-  EXPECT_EQ(copy.polygon_count(), scene.polygon_count()) << what;
+  EXPECT_EQ(rep.cut_pierced_polygons, pierced) << what;
+  if (pierced == 0) {
+    EXPECT_EQ(copy.polygon_count(), scene.polygon_count()) << what;
+  }
+}
+
+// A hall's room or rooms: valid, and nothing repaired but furniture whose
+// parts pass through each other (a chair's back through its seat, a
+// shelf's boards into its sides), which ValidateScene cuts
+// (scene/pierced_polygons.h): some, under 1/40 of the polygons.
+void ExpectValidFurnished(const Scene& scene, const std::string& what) {
+  Scene copy = scene;
+  ValidationReport rep;
+  ASSERT_TRUE(ValidateScene(copy, what, &rep).ok()) << what;
+  EXPECT_GT(rep.cut_pierced_polygons, 0u) << what;
+  EXPECT_LT(rep.cut_pierced_polygons, scene.polygon_count() / 40) << what;
+  ExpectValidUnrepaired(scene, what, rep.cut_pierced_polygons);
 }
 
 // Every directed edge appears once and its reverse once: a closed,
@@ -253,7 +270,7 @@ class CheckingSink final : public SceneSink {
 
  private:
   void Check(const std::string& name, const Scene& chunk) {
-    ExpectValidUnrepaired(chunk, name);
+    ExpectValidFurnished(chunk, name);
     unsigned ix = 0, iz = 0;
     ASSERT_EQ(std::sscanf(name.c_str(), "room_%u_%u", &ix, &iz), 2) << name;
     const float x0 = static_cast<float>(ix) * kHallRoomPitch, z0 = static_cast<float>(iz) * kHallRoomPitch;
@@ -438,7 +455,7 @@ TEST(HallTest, CollectedSmallHallValidates) {
   ASSERT_TRUE(GenerateHall(params, collector).ok());
   Scene s = collector.Take();
   EXPECT_EQ(s.materials.size(), 8u);  // the palette, merged across rooms
-  ExpectValidUnrepaired(s, "hall 3x2");
+  ExpectValidFurnished(s, "hall 3x2");
 }
 
 TEST(HallTest, HalfGivenRoomGridIsRejected) {
@@ -461,6 +478,8 @@ TEST(HardCaseTest, EachValidatesWithOneEmitterAndACamera) {
       ValidationReport rep;
       ASSERT_TRUE(ValidateScene(copy, name, &rep).ok());
       EXPECT_EQ(rep.cut_coplanar_overlaps, 1u);
+    } else if (std::string(name) == "piercing") {  // by design: the floor, the shelf and the wall's two faces are cut
+      ExpectValidUnrepaired(s, name, 4);
     } else {
       ExpectValidUnrepaired(s, name);
     }
