@@ -40,6 +40,11 @@ struct LoadOptions {
   // refused (a viewer that shows a lit scene lit and any other one plain).
   // One where some primitives carry it and others do not is still refused.
   bool vertex_radiosity_optional = false;
+  // ValidateScene's repairs that cut polygons into pieces (the overlaps and
+  // the pierced polygons). Off for a lit scene whatever this says (see
+  // ValidateScene); tests of the readers turn it off to see the file as
+  // written.
+  CuttingRepairs cutting_repairs = CuttingRepairs::kOn;
   // .glb: the BIN chunk is not loaded whole but read from the file through a
   // window of this many bytes (raised to 64 if smaller; tests use small ones).
   size_t glb_window_bytes = size_t{4} << 20;

@@ -792,7 +792,7 @@ Expected<Scene> Extractor::Run() {
   // A lit scene is a result, judged (hrad compare) and shown as written:
   // cutting it would make vertices that carry no radiosity.
   const bool lit = options_.vertex_radiosity && !options_.vertex_radiosity->empty();
-  HRAD_RETURN_IF_ERROR(ValidateScene(scene_, path_, &validation, lit ? CuttingRepairs::kOff : CuttingRepairs::kOn));
+  HRAD_RETURN_IF_ERROR(ValidateScene(scene_, path_, &validation, lit ? CuttingRepairs::kOff : options_.cutting_repairs));
   if (lit && options_.vertex_radiosity->size() != scene_.positions.size())
     return Status::Internal(path_ + ": validation changed the vertices of a lit scene");
   report_.warnings.insert(report_.warnings.end(), validation.warnings.begin(), validation.warnings.end());
@@ -815,7 +815,7 @@ Expected<Scene> LoadScene(const std::string& path, const LoadOptions& options, L
     auto scene = ReadMgf(path, options, rep);
     if (!scene.ok()) return scene.status();
     ValidationReport validation;
-    HRAD_RETURN_IF_ERROR(ValidateScene(*scene, path, &validation));
+    HRAD_RETURN_IF_ERROR(ValidateScene(*scene, path, &validation, options.cutting_repairs));
     rep.warnings.insert(rep.warnings.end(), validation.warnings.begin(), validation.warnings.end());
     scene->positions.shrink_to_fit();
     scene->polygons.shrink_to_fit();

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -31,11 +32,23 @@ struct Box {
   float lo[3], hi[3];
 };
 
-Box BoxOf(const Scene& s, size_t p) {
+Box BoxOf(const std::array<glm::vec3, 4>& corners) {
   Box b{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
-  for (const glm::vec3& c : s.Corners(p))  // a triangle's fourth corner repeats its third
+  for (const glm::vec3& c : corners)  // a triangle's fourth corner repeats its third
     for (int k = 0; k < 3; ++k) b.lo[k] = std::min(b.lo[k], c[k]), b.hi[k] = std::max(b.hi[k], c[k]);
   return b;
+}
+Box BoxOf(const Scene& s, size_t p) { return BoxOf(s.Corners(p)); }
+
+Box Grown(Box b, float by) {
+  for (int k = 0; k < 3; ++k) b.lo[k] -= by, b.hi[k] += by;
+  return b;
+}
+
+bool Meet(const Box& a, const Box& b) {
+  bool meet = true;
+  for (int k = 0; k < 3; ++k) meet = meet && a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k];
+  return meet;
 }
 
 // A bounding-volume hierarchy over the polygons' boxes, for the pairs whose
@@ -99,9 +112,7 @@ class BoxTree {
     stack[top++] = 0;
     while (top > 0) {
       const Node& node = nodes_[stack[--top]];
-      bool meets = true;
-      for (int k = 0; k < 3; ++k) meets = meets && node.box.lo[k] <= box.hi[k] && box.lo[k] <= node.box.hi[k];
-      if (!meets) continue;
+      if (!Meet(node.box, box)) continue;
       if (node.count > 0) {
         for (uint32_t k = node.first; k < node.first + node.count; ++k) visit(ids_[k]);
       } else {
@@ -111,8 +122,18 @@ class BoxTree {
     }
   }
 
+  // The leaves, and the box and polygons of one.
+  std::vector<uint32_t> Leaves() const {
+    std::vector<uint32_t> out;
+    for (uint32_t i = 0; i < nodes_.size(); ++i)
+      if (nodes_[i].count > 0) out.push_back(i);
+    return out;
+  }
+  const Box& box(uint32_t node) const { return nodes_[node].box; }
+  std::span<const uint32_t> polygons(uint32_t node) const { return {ids_.data() + nodes_[node].first, nodes_[node].count}; }
+
  private:
-  static constexpr uint32_t kLeafSize = 4;
+  static constexpr uint32_t kLeafSize = 8;  // 11 bytes of nodes a polygon; 4 took 21 and no less time
   std::vector<uint32_t> ids_;
   std::vector<Node> nodes_;
 };
@@ -194,21 +215,51 @@ double CoveredShare(std::vector<std::pair<double, double>> covered, double lo, d
   return total / (hi - lo);
 }
 
+// False where p's corners surely do not lie beyond q's plane on both sides
+// by `tolerance`: a float test with half the tolerance's slack, before the
+// exact one in double (XL: 170 M candidate pairs, a few thousand cross).
+bool MayCross(const std::array<glm::vec3, 4>& p, int p_corners, const std::array<glm::vec3, 4>& q, float tolerance) {
+  // For a quad the diagonals' cross product, for a triangle (q[3] = q[2])
+  // its edges'.
+  const glm::vec3 n = glm::cross(q[2] - q[0], q[3] - q[1]);
+  const float len = glm::length(n);
+  if (!(len > 0.f)) return true;  // degenerate in float: the exact test decides
+  float lo = INFINITY, hi = -INFINITY;
+  for (int i = 0; i < p_corners; ++i) {
+    const float d = glm::dot(n, p[static_cast<size_t>(i)] - q[0]);
+    lo = std::min(lo, d), hi = std::max(hi, d);
+  }
+  const float slack = 0.5f * tolerance * len;
+  return hi > slack && lo < -slack;
+}
+
+// A polygon near a leaf: its id, corners and box, fetched once for the
+// leaf's polygons.
+struct Near {
+  uint32_t id;
+  std::array<glm::vec3, 4> corners;
+  Box box;
+};
+
 // The barriers across polygon p, those that cover kBarrierShare of their
-// line or more, widest first.
-std::vector<Barrier> BarriersAcross(const Scene& scene, const BoxTree& tree, uint32_t p, double tolerance) {
+// line or more, widest first, among the polygons `near` it.
+std::vector<Barrier> BarriersAcross(const Scene& scene, const std::vector<Near>& near, uint32_t p, double tolerance) {
   std::vector<Barrier> barriers;
   const Small poly = cutting::CornersAs<Small>(scene, p);
-  Box box = BoxOf(scene, p);
-  for (int k = 0; k < 3; ++k) box.lo[k] -= static_cast<float>(tolerance), box.hi[k] += static_cast<float>(tolerance);
-  tree.ForEachNear(box, [&](uint32_t q) {
-    if (q == p) return;
+  const std::array<glm::vec3, 4> corners = scene.Corners(p);
+  const int corner_count = scene.VertexCount(p);
+  const Box box = Grown(BoxOf(corners), static_cast<float>(tolerance));
+  for (const Near& candidate : near) {
+    const uint32_t q = candidate.id;
+    if (q == p || !Meet(box, candidate.box) ||
+        !MayCross(corners, corner_count, candidate.corners, static_cast<float>(tolerance)))
+      continue;
     const Plane own = cutting::PlaneOf(scene, q);
-    if (!(own.area > 0.0)) return;
+    if (!(own.area > 0.0)) continue;
     glm::dvec3 a(0.0), b(0.0);
-    if (!CrossingSegment(poly, own, tolerance, a, b)) return;
+    if (!CrossingSegment(poly, own, tolerance, a, b)) continue;
     double t0, t1;
-    if (!ClipToPolygon(a, b, cutting::CornersAs<Small>(scene, q), own.n, tolerance, t0, t1)) return;
+    if (!ClipToPolygon(a, b, cutting::CornersAs<Small>(scene, q), own.n, tolerance, t0, t1)) continue;
     const Plane plane = Canonical(own);  // q's twin facing the other way is the same barrier
     for (Barrier& barrier : barriers) {
       if (!SamePlane(barrier.plane, plane, tolerance)) continue;
@@ -218,10 +269,10 @@ std::vector<Barrier> BarriersAcross(const Scene& scene, const BoxTree& tree, uin
       auto along = [&](glm::dvec3 x) { return glm::dot(x - barrier.a, dir) / len2; };
       const double s0 = along(a + t0 * (b - a)), s1 = along(a + t1 * (b - a));
       barrier.covered.push_back({std::min(s0, s1), std::max(s0, s1)});
-      return;
+      continue;
     }
     barriers.push_back({plane, a, b, {{t0, t1}}, 0.0});
-  });
+  }
   std::erase_if(barriers, [](Barrier& barrier) {
     barrier.share = CoveredShare(barrier.covered, 0.0, 1.0);
     return barrier.share < kBarrierShare;
@@ -278,27 +329,39 @@ PiercedPolygonReport CutPiercedPolygons(Scene& scene, double tolerance) {
   std::vector<size_t> planes_applied;
   {
     const BoxTree tree(scene);
-    constexpr size_t kGrain = 4096;
-    // One slot a chunk, so that the cuts come out in polygon order
-    // whatever the threads' timing.
-    std::vector<std::vector<cutting::CutPolygon>> chunk_cuts((count + kGrain - 1) / kGrain);
+    const std::vector<uint32_t> leaves = tree.Leaves();
+    // One query of the tree a leaf, for its polygons together; one slot a
+    // chunk of leaves, sorted by polygon at the end, so that the cuts come
+    // out in polygon order whatever the threads' timing.
+    constexpr size_t kGrain = 256;
+    std::vector<std::vector<cutting::CutPolygon>> chunk_cuts((leaves.size() + kGrain - 1) / kGrain);
     std::vector<size_t> chunk_planes(chunk_cuts.size(), 0);
-    ThreadPool::Default().ParallelFor(count, kGrain, [&](size_t begin, size_t end) {
-      for (size_t p = begin; p < end; ++p) {
-        const std::vector<Barrier> barriers = BarriersAcross(scene, tree, static_cast<uint32_t>(p), tolerance);
-        if (barriers.empty()) continue;
-        const Plane plane = cutting::PlaneOf(scene, p);
-        std::vector<Loop> pieces{cutting::CornersAs<Loop>(scene, p)};
-        const size_t applied = CutAlong(barriers, plane.area, plane.n, tolerance, pieces);
-        if (applied == 0) continue;
-        chunk_planes[begin / kGrain] += applied;
-        chunk_cuts[begin / kGrain].push_back({static_cast<uint32_t>(p), std::move(pieces)});
+    ThreadPool::Default().ParallelFor(leaves.size(), kGrain, [&](size_t begin, size_t end) {
+      std::vector<Near> near;
+      for (size_t l = begin; l < end; ++l) {
+        near.clear();
+        tree.ForEachNear(Grown(tree.box(leaves[l]), static_cast<float>(tolerance)), [&](uint32_t q) {
+          const std::array<glm::vec3, 4> corners = scene.Corners(q);
+          near.push_back({q, corners, BoxOf(corners)});
+        });
+        for (const uint32_t p : tree.polygons(leaves[l])) {
+          const std::vector<Barrier> barriers = BarriersAcross(scene, near, p, tolerance);
+          if (barriers.empty()) continue;
+          const Plane plane = cutting::PlaneOf(scene, p);
+          std::vector<Loop> pieces{cutting::CornersAs<Loop>(scene, p)};
+          const size_t applied = CutAlong(barriers, plane.area, plane.n, tolerance, pieces);
+          if (applied == 0) continue;
+          chunk_planes[begin / kGrain] += applied;
+          chunk_cuts[begin / kGrain].push_back({p, std::move(pieces)});
+        }
       }
     });
     for (size_t c = 0; c < chunk_cuts.size(); ++c) {
       report.planes += chunk_planes[c];
       for (cutting::CutPolygon& cut : chunk_cuts[c]) cuts.push_back(std::move(cut));
     }
+    std::sort(cuts.begin(), cuts.end(),
+              [](const cutting::CutPolygon& a, const cutting::CutPolygon& b) { return a.polygon < b.polygon; });
   }
   report.pierced = cuts.size();
   report.pieces = cutting::ReplaceByPieces(scene, cuts, 1e-9);

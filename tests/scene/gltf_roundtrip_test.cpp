@@ -151,14 +151,16 @@ class GlbWindowTest : public GltfTest {
 
 TEST_F(GlbWindowTest, AnyWindowGivesTheSceneOfTheWholeBuffer) {
   LoadReport whole_report;
-  auto whole = LoadScene(Path("h.gltf"), {}, &whole_report);
+  LoadOptions as_written;
+  as_written.cutting_repairs = CuttingRepairs::kOff;  // the hall's furniture would be cut, with a warning
+  auto whole = LoadScene(Path("h.gltf"), as_written, &whole_report);
   ASSERT_TRUE(whole.ok()) << whole.status().message();
   EXPECT_GT(whole->polygon_count(), 1000u);
   // 0 is raised to the smallest window; 100 and 4100 are not multiples of
   // any element size, so elements start anywhere in a block.
   for (size_t window : {size_t{0}, size_t{100}, size_t{4100}, size_t{4} << 20}) {
     SCOPED_TRACE(window);
-    LoadOptions options;
+    LoadOptions options = as_written;
     options.glb_window_bytes = window;
     LoadReport report;
     auto streamed = LoadScene(Path("h.glb"), options, &report);

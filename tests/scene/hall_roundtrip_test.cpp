@@ -72,7 +72,9 @@ class HallRoundTripTest : public GltfTest {
 
   void CompareWithFile(const Totals& delivered, const std::string& path, const std::string& label) {
     LoadReport report;
-    auto scene = LoadScene(path, LoadOptions{}, &report);
+    LoadOptions options;
+    options.cutting_repairs = CuttingRepairs::kOff;  // the file as written: the furniture's pierced parts stay whole
+    auto scene = LoadScene(path, options, &report);
     ASSERT_TRUE(scene.ok()) << scene.status().message();
     Totals back;
     back.Add(*scene);

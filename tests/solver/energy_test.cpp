@@ -2,6 +2,7 @@
 // no gain in the hard cases, reciprocity of surface links, and the
 // statistics' memory figures.
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -287,12 +288,15 @@ TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
       // standard / shooting, 512 rays a leaf and more for bright ones):
       // shared edge 1.000 / 1.000, tiny light 0.999 / 0.999, coplanar
       // overlap 1.001 / 1.001 (1.109 before the larger polygon was cut
-      // around the smaller), piercing 1.002 / 1.001, two rooms 1.000 /
+      // around the smaller), piercing 1.002 / 0.999, two rooms 1.000 /
       // 0.996. The two-sided Cornell box (0.993 / 0.988) is left to
       // OpenCornellBoxBalancesAbsorbedAndEscapedPower: the one-sided box
       // is 0.995 there, at epsilon 1e-5.
-      if (which == HardCase::kTwoSided) continue;
       const Leaving l = LeavingPower(scene, **solution, 512);
+      std::printf("case %d, algorithm %d: balance %.4f, escaped %.4f, on backs %.4f (green)\n", static_cast<int>(which),
+                  static_cast<int>(algorithm), (p.absorbed[1] + l.escaped[1] + l.on_backs[1]) / p.emitted[1],
+                  l.escaped[1] / p.emitted[1], l.on_backs[1] / p.emitted[1]);
+      if (which == HardCase::kTwoSided) continue;
       for (int c = 0; c < 3; ++c)
         if (p.emitted[c] > 0.0) {
           EXPECT_NEAR((p.absorbed[c] + l.escaped[c] + l.on_backs[c]) / p.emitted[c], 1.0, 0.01)
