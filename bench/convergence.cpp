@@ -4,8 +4,9 @@
 // radiosity is exactly (emitted power) / ((1 - rho) x area). Each is solved with the default options and again with a tolerance
 // of 1e-7 (the converged result the stopping rule must be close to), and the
 // area-weighted mean radiosity of each is printed with its error, the worst
-// leaf against the analytic value (furnace), iterations and time.
-//   convergence [--level-sums] [scene ...]   scenes: furnace0.9 furnace0.99 room0.95 room0.99 (default: all)
+// leaf and the worst polygon (its area-weighted mean) against the analytic
+// value (furnace), iterations and time.
+//   convergence [--level-sums] [--no-conserve-delivery] [scene ...]   scenes: furnace0.9 furnace0.99 room0.95 room0.99 (default: all)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,7 +22,7 @@ namespace {
 using namespace hrad;
 
 struct Result {
-  double mean_b = 0.0, worst_leaf = 0.0, seconds = 0.0;
+  double mean_b = 0.0, worst_leaf = 0.0, worst_polygon = 0.0, seconds = 0.0;
   int iterations = 0;
   bool converged = false, sane = true;
 };
@@ -39,14 +40,20 @@ Result Run(const Scene& scene, SolverOptions options, double uniform) {
     return r;
   }
   double power = 0.0, area = 0.0;
+  std::vector<double> polygon_power(scene.polygon_count()), polygon_area(scene.polygon_count());
   (*solution)->ForEachLeaf([&](const LeafPatch& p) {
     const double b = static_cast<double>(p.radiosity.x);
     if (!std::isfinite(b) || b < 0.0) r.sane = false;
     power += b * static_cast<double>(p.area);
     area += static_cast<double>(p.area);
+    polygon_power[p.polygon] += b * static_cast<double>(p.area);
+    polygon_area[p.polygon] += static_cast<double>(p.area);
     if (uniform > 0.0) r.worst_leaf = std::max(r.worst_leaf, std::abs(b / uniform - 1.0));
   });
   r.mean_b = power / area;
+  for (size_t p = 0; uniform > 0.0 && p < polygon_area.size(); ++p)
+    if (polygon_area[p] > 0.0)
+      r.worst_polygon = std::max(r.worst_polygon, std::abs(polygon_power[p] / polygon_area[p] / uniform - 1.0));
   r.iterations = stats.iterations;
   r.converged = stats.converged;
   return r;
@@ -59,10 +66,14 @@ int main(int argc, char** argv) {
   std::vector<std::string> names = {"furnace0.9", "furnace0.99", "room0.95", "room0.99"};
   bool level_sums = false;  // --level-sums: SolverOptions::level_sums (the standard solver; shooting ignores it)
   std::vector<std::string> args(argv + 1, argv + argc);
-  if (!args.empty() && args.front() == "--level-sums") level_sums = true, args.erase(args.begin());
+  bool conserve_delivery = true;  // --no-conserve-delivery: SolverOptions::conserve_delivery off (as before it)
+  while (!args.empty() && (args.front() == "--level-sums" || args.front() == "--no-conserve-delivery")) {
+    (args.front() == "--level-sums" ? level_sums : conserve_delivery) = args.front() == "--level-sums";
+    args.erase(args.begin());
+  }
   if (!args.empty()) names = args;
-  std::printf("%-12s %-6s %10s %10s %9s %9s %11s %6s %8s %6s %8s\n", "scene", "solver", "mean B", "converged",
-              "error", "analytic", "worst leaf", "iters", "time s", "iters*", "time* s");
+  std::printf("%-12s %-6s %10s %10s %9s %9s %11s %9s %6s %8s %6s %8s\n", "scene", "solver", "mean B", "converged",
+              "error", "analytic", "worst leaf", "worst pol", "iters", "time s", "iters*", "time* s");
   for (const std::string& name : names) {
     const bool furnace = name.rfind("furnace", 0) == 0;
     const float rho = std::stof(name.substr(furnace ? 7 : 4));
@@ -73,15 +84,16 @@ int main(int argc, char** argv) {
       SolverOptions defaults;
       defaults.algorithm = algorithm;
       defaults.level_sums = level_sums && algorithm == Algorithm::kHrc;
+      defaults.conserve_delivery = conserve_delivery;
       if (level_sums && algorithm != Algorithm::kHrc) continue;
       SolverOptions tight = defaults;
       tight.tolerance = 1e-7;
       tight.max_iterations = 20000;
       const Result d = Run(scene, defaults, uniform), c = Run(scene, tight, uniform);
-      std::printf("%-12s %-6s %10.4f %10.4f %8.2f%% %8.2f%% %10.2f%% %6d %8.2f %6d %8.2f%s%s\n", name.c_str(),
+      std::printf("%-12s %-6s %10.4f %10.4f %8.2f%% %8.2f%% %10.2f%% %8.2f%% %6d %8.2f %6d %8.2f%s%s\n", name.c_str(),
                   algorithm == Algorithm::kHrc ? "hrc" : "shoot", d.mean_b, c.mean_b,
                   100.0 * (d.mean_b / c.mean_b - 1.0), 100.0 * (d.mean_b / analytic - 1.0),
-                  100.0 * d.worst_leaf, d.iterations, d.seconds, c.iterations, c.seconds,
+                  100.0 * d.worst_leaf, 100.0 * d.worst_polygon, d.iterations, d.seconds, c.iterations, c.seconds,
                   d.converged ? "" : " (not converged)", d.sane && c.sane ? "" : " (NaN or negative)");
     }
   }

@@ -23,7 +23,8 @@ inline constexpr std::string_view kStoreMagic = "hrad store";
 inline constexpr uint32_t kStoreFormatVersion = 1;
 inline constexpr uint32_t kIdentityPageId = 0;          // kMeta
 inline constexpr uint32_t kCheckpointHeaderPageId = 1;  // kMeta
-inline constexpr uint32_t kCheckpointFormatVersion = 1;
+// 2: the solvers' delivery scales (2026-12-19).
+inline constexpr uint32_t kCheckpointFormatVersion = 2;
 inline constexpr size_t kMaxCheckpointCommandBytes = size_t{1} << 20;
 
 struct CheckpointHeader {

@@ -72,6 +72,7 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["converged"] = s.converged;
   j["diverged"] = s.diverged;
   j["energy_gain"] = s.energy_gain;
+  j["least_delivery_scale"] = s.least_delivery_scale;
   j["checkpoints"] = s.checkpoints;
   j["resumed_from_iteration"] = s.resumed_from_iteration;
   j["store_pages_written"] = s.store_pages_written;
@@ -476,6 +477,9 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
                "standard solver: level the coefficient sums of each polygon's closed leaves to the polygon's mean "
                "(exact in a closed furnace at about the plain solve's time; darker than plain in bright rooms with "
                "objects, doc/solver.md)");
+  sub->add_flag("--no-conserve-delivery", [args](int64_t) { args->options.conserve_delivery = false; },
+                "deliver what the transfers estimate even where an iteration delivers more light than it sent "
+                "(closed bright scenes then gain energy; doc/solver.md)");
   sub->add_option("--min-area", args->options.min_element_area,
                   "smallest element area in m^2, beside 1e-4 x the squared size of the cluster holding a link's two ends "
                   "(0: the visibility offset squared, what an occlusion ray resolves)")

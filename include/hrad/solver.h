@@ -79,6 +79,14 @@ struct SolverOptions {
   // (plain: +5.6%, +17.5%) at the plain solve's time; but bright closed
   // rooms come out darker than plain (doc/solver.md, "Levelled sums").
   bool level_sums = false;
+  // Both solvers: no iteration delivers more light to the surfaces than its
+  // links carried from their emitters (DeliveryScale, ShotDelivery in
+  // solver/solver_common.h; doc/solver.md, "No iteration delivers more than
+  // it sends"). Scales nothing in an open scene; in closed bright ones it
+  // removes the transfers' gain (furnace at rho 0.9: +5.7% / +6.8% off,
+  // -0.1% on; at 0.99 the shooting solver diverges off). Off: what the
+  // transfers estimate is delivered as it is.
+  bool conserve_delivery = true;
   GatherMethod gather = GatherMethod::kJacobi;
   // Shooting only: the budget (bytes) for links, elements and radiosity
   // textures; 0: none. Links are stored down to a cut-off depth of the link
@@ -194,6 +202,12 @@ struct SolveStats {
   // form-factor sums above 1 in closed bright scenes. hrad solve warns
   // above 2%.
   double energy_gain = 0.0;
+  // The least scale an iteration put on the light its links delivered, so
+  // as to deliver no more than they sent (DeliveryScale in
+  // solver/solver_common.h; doc/solver.md): 1 where the transfers never
+  // delivered more than they sent (open scenes), below 1 in closed bright
+  // ones whose transfers gain energy.
+  double least_delivery_scale = 1.0;
   // With a store (CheckpointOptions): the checkpoints committed, the
   // iteration a resumed solve started from (0: a fresh one), the pages and
   // bytes (raw: before compression; stored: in the store) written and

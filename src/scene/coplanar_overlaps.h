@@ -24,10 +24,9 @@ struct CoplanarOverlapReport {
 
 // Finds the overlaps (polygons whose planes agree within `tolerance`
 // metres, normals within 1e-3 rad, sharing more than 1e-3 of the smaller's
-// area) and cuts them. The cut polygons leave the polygon list; their
-// pieces (triangles, or a quad where a piece is one) are appended at the
-// end with the cut polygon's material, on new vertices. Polygon order is
-// otherwise kept. Transient memory: 8 bytes a polygon, and a plane's
+// area) and cuts them. Each cut polygon's pieces (fans of quads and a
+// triangle at most) take its place in the polygon list, with its
+// material, on new vertices; the order is otherwise kept. Transient memory: 8 bytes a polygon, and a plane's
 // candidates.
 CoplanarOverlapReport ResolveCoplanarOverlaps(Scene& scene, double tolerance);
 

@@ -27,9 +27,9 @@ struct PiercedPolygonReport {
   size_t pieces = 0;   // polygons made of them
 };
 
-// Finds and cuts the pierced polygons. The cut ones leave the polygon
-// list; their pieces are appended at the end with their material, on new
-// vertices (cutting::ReplaceByPieces). Transient memory: about 30 bytes a
+// Finds and cuts the pierced polygons. Each cut one's pieces take its
+// place in the polygon list, with its material, on new vertices
+// (cutting::ReplaceByPieces). Transient memory: about 30 bytes a
 // polygon (a bounding-volume hierarchy over the polygons' boxes).
 PiercedPolygonReport CutPiercedPolygons(Scene& scene, double tolerance);
 

@@ -19,14 +19,29 @@ Plane PlaneOf(const Scene& s, size_t p) {
 size_t ReplaceByPieces(Scene& scene, const std::vector<CutPolygon>& cuts, double min_area_share) {
   if (cuts.empty()) return 0;
   const size_t count = scene.polygon_count();
-  std::vector<bool> removed(count, false);
-  std::vector<PolygonIndices> extra;
-  std::vector<uint32_t> extra_material;
-  for (const CutPolygon& cut : cuts) {
-    removed[cut.polygon] = true;
-    const double min_area = min_area_share * PlaneOf(scene, cut.polygon).area;
-    const uint32_t material = scene.polygon_material[cut.polygon];
-    for (const Loop& piece : cut.pieces) {
+  // Each cut polygon's pieces take its place in the order (a caller's
+  // spatial or file order keeps its neighbours together).
+  std::vector<const CutPolygon*> cut_of(count, nullptr);
+  for (const CutPolygon& cut : cuts) cut_of[cut.polygon] = &cut;
+  std::vector<PolygonIndices> polygons;
+  std::vector<uint32_t> materials;
+  polygons.reserve(count + cuts.size());
+  materials.reserve(count + cuts.size());
+  size_t pieces = 0;
+  for (size_t p = 0; p < count; ++p) {
+    const uint32_t material = scene.polygon_material[p];
+    if (!cut_of[p]) {
+      polygons.push_back(scene.polygons[p]);
+      materials.push_back(material);
+      continue;
+    }
+    const double min_area = min_area_share * PlaneOf(scene, static_cast<uint32_t>(p)).area;
+    auto add = [&](const PolygonIndices& polygon) {
+      polygons.push_back(polygon);
+      materials.push_back(material);
+      ++pieces;
+    };
+    for (const Loop& piece : cut_of[p]->pieces) {
       const uint32_t first = static_cast<uint32_t>(scene.positions.size());
       for (const glm::dvec3& x : piece) scene.positions.push_back(glm::vec3(x));
       // A fan of quads (0, i, i+1, i+2) and at most one triangle: each a
@@ -34,17 +49,14 @@ size_t ReplaceByPieces(Scene& scene, const std::vector<CutPolygon>& cuts, double
       // triangles. A quad that rounding made non-planar is two triangles.
       auto triangle = [&](uint32_t a, uint32_t b, uint32_t c) {
         std::array<glm::vec3, 3> t{glm::vec3(piece[a]), glm::vec3(piece[b]), glm::vec3(piece[c])};
-        if (!(geometry::Area(t) > min_area)) return;
-        extra.push_back({first + a, first + b, first + c, first + c});
-        extra_material.push_back(material);
+        if (geometry::Area(t) > min_area) add({first + a, first + b, first + c, first + c});
       };
       for (uint32_t i = 1; i + 1 < piece.size();) {
         if (i + 2 < piece.size()) {
           std::array<glm::vec3, 4> q{glm::vec3(piece[0]), glm::vec3(piece[i]), glm::vec3(piece[i + 1]),
                                      glm::vec3(piece[i + 2])};
           if (geometry::IsPlanarConvexQuad(q)) {
-            extra.push_back({first, first + i, first + i + 1, first + i + 2});
-            extra_material.push_back(material);
+            add({first, first + i, first + i + 1, first + i + 2});
           } else {
             triangle(0, i, i + 1);
             triangle(0, i + 1, i + 2);
@@ -57,18 +69,9 @@ size_t ReplaceByPieces(Scene& scene, const std::vector<CutPolygon>& cuts, double
       }
     }
   }
-  size_t out = 0;
-  for (size_t p = 0; p < count; ++p) {
-    if (removed[p]) continue;
-    scene.polygons[out] = scene.polygons[p];
-    scene.polygon_material[out] = scene.polygon_material[p];
-    ++out;
-  }
-  scene.polygons.resize(out);
-  scene.polygon_material.resize(out);
-  scene.polygons.insert(scene.polygons.end(), extra.begin(), extra.end());
-  scene.polygon_material.insert(scene.polygon_material.end(), extra_material.begin(), extra_material.end());
-  return extra.size();
+  scene.polygons = std::move(polygons);
+  scene.polygon_material = std::move(materials);
+  return pieces;
 }
 
 }  // namespace hrad::cutting

@@ -85,11 +85,11 @@ struct CutPolygon {
   std::vector<Loop> pieces;
 };
 
-// Replaces each cut polygon by its pieces: the cut ones leave the polygon
-// list (the others keep their order), the pieces are appended at the end
-// with the cut polygon's material, on new vertices, each piece as a fan
-// of quads and at most one triangle, leaving out triangles of area <=
-// min_area_share x the cut polygon's area. Returns the polygons appended.
+// Replaces each cut polygon by its pieces, in its place in the polygon
+// list (the order is otherwise kept: neighbours stay together), with the
+// cut polygon's material, on new vertices, each piece as a fan of quads
+// and at most one triangle, leaving out triangles of area <= min_area_share
+// x the cut polygon's area. Returns the polygons the pieces made.
 size_t ReplaceByPieces(Scene& scene, const std::vector<CutPolygon>& cuts, double min_area_share);
 
 }  // namespace hrad::cutting

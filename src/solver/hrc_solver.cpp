@@ -263,7 +263,11 @@ glm::vec3 HrcSolver::PushPullElement(uint32_t e, glm::vec3 from_clusters, glm::v
   if (el.first_child == kNoChild) {
     glm::vec3 h = from_clusters + state_.element_irradiance[e] + state_.element_correction[e] * from_elements;
     const float scale = leaf_scale_.empty() ? 1.f : leaf_scale_[e];
-    if (!unit_pass_) h *= scale;
+    if (!unit_pass_) {
+      h *= scale;
+      change.delivered += static_cast<double>(hierarchy_.Area(e)) * glm::dvec3(h);
+      h *= delivery_scale_;
+    }
     const Material& m = scene_.MaterialOf(el.polygon);
     const glm::vec3 b = m.emission + m.reflectance * h;
     const double delta = static_cast<double>(MaxChannel(glm::abs(b - state_.element_radiosity[e])));
@@ -343,7 +347,13 @@ Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkp
     if (options_.leaf_correction && (it == 1 || refined > 0))
       ComputeLeafCorrections(hierarchy_, transfer_, links_, {element_link_first_, element_link_arrivals_}, *pool_,
                              state_.element_correction);
+    // What the links gather from: the radiosity of the last push-pull (the
+    // emission alone before the first).
+    const glm::dvec3 sent = static_cast<double>(hierarchy_.cluster(0).area) * glm::dvec3(state_.cluster_radiosity[0]);
     const LeafChange change = PushPull();
+    if (options_.conserve_delivery) delivery_scale_ = DeliveryScale(sent, change.delivered);
+    least_delivery_scale_ =
+        std::min(least_delivery_scale_, std::min({delivery_scale_.x, delivery_scale_.y, delivery_scale_.z}));
     // The power of the change still to come, relative to the leaves' (see
     // RemainingChange), once refinement has settled.
     const double remaining = RemainingChange(run_, change.power);
@@ -370,6 +380,7 @@ Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkp
   stats.residual = run_.residual;
   stats.converged = run_.converged != 0;
   stats.diverged = Diverging(run_);
+  stats.least_delivery_scale = least_delivery_scale_;
   stats.rays = rays_;
   stats.mem_refine_peak_bytes = refine_peak_bytes_;
   stats.links = links_.size();

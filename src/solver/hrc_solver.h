@@ -125,6 +125,10 @@ class HrcSolver {
   bool unit_pass_ = false;  // UnitSums() running: the receivers' factors are not applied
   uint64_t rays_ = 0;
   size_t refine_peak_bytes_ = 0;  // largest transient memory of one Refine()
+  // The scale on what the links deliver to the leaves (DeliveryScale of the
+  // iteration before; 1 for the first), and the least scale of the solve.
+  glm::vec3 delivery_scale_{1.f};
+  float least_delivery_scale_ = 1.f;
   RunProgress run_;
 };
 

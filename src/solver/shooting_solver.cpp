@@ -584,7 +584,8 @@ bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3
   bool referenced = false;
   if (hierarchy_.IsLeaf(e)) {
     // Reflect: the whole texture below the leaf gains the same radiosity.
-    const glm::vec3 delta = scene_.MaterialOf(hierarchy_.element(e).polygon).reflectance * h;
+    delivered_power_ += static_cast<double>(hierarchy_.Area(e)) * glm::dvec3(h);
+    const glm::vec3 delta = scene_.MaterialOf(hierarchy_.element(e).polygon).reflectance * (delivery_.scale * h);
     textures_.Reflect(t, delta);
     max_delta_ = std::max(max_delta_, static_cast<double>(MaxChannel(delta)));
     reflected_power_ += static_cast<double>(hierarchy_.Area(e) * MaxChannel(delta));
@@ -619,7 +620,8 @@ void ShootingSolver::ShootSimplified(uint32_t c, std::vector<Item>& work,
   for (const DirectionalIrradiance& d : dirs) h += 0.25f * d.irradiance;
   for (const DirectionalIrradiance& d : g.dirs) h += 0.25f * d.irradiance;
   const NodeId node = NodeId::Cluster(c);
-  const glm::vec3 delta = hierarchy_.Reflectance(node) * h;
+  delivered_power_ += static_cast<double>(hierarchy_.NodeArea(node)) * glm::dvec3(h);
+  const glm::vec3 delta = hierarchy_.Reflectance(node) * (delivery_.scale * h);
   cluster_b_[c] += delta;
   cluster_next_u_[c] = delta;
   max_delta_ = std::max(max_delta_, static_cast<double>(MaxChannel(delta)));
@@ -657,9 +659,13 @@ double ShootingSolver::Iterate() {
   EstimateCutoff();
   min_cutoff_ = std::min(min_cutoff_, cutoff_);
   root_unshot_power_ = static_cast<double>(hierarchy_.cluster(0).area * MaxChannel(cluster_u_[0]));
+  const glm::dvec3 sent = static_cast<double>(hierarchy_.cluster(0).area) * glm::dvec3(cluster_u_[0]);
+  delivered_power_ = glm::dvec3(0.0);
+  if (options_.conserve_delivery) delivery_.Begin(sent);
   std::vector<Item> work{{root_link_, 0}};
   std::vector<DirectionalIrradiance> dirs;
   ShootCluster(0, work, dirs, glm::vec3(0.f));
+  if (options_.conserve_delivery) delivery_.End(sent, delivered_power_);
   // Cluster simplification once the direct light and its first bounce were
   // shot at full resolution (and every cluster's self-link refined once).
   if (iteration_ == 2 && options_.simplify_view) SimplifyClusters();
@@ -726,6 +732,7 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
   stats.residual = run_.residual;
   stats.converged = run_.converged != 0;
   stats.diverged = Diverging(run_);
+  stats.least_delivery_scale = delivery_.least;
   stats.rays = rays_;
   stats.links = links_.live();
   stats.elements = hierarchy_.live_element_count();

@@ -268,6 +268,10 @@ class ShootingSolver {
   ElementFloor floor_;  // the smallest element
   double max_delta_ = 0.0;
   double reflected_power_ = 0.0;  // this iteration's shot (W, largest channel)
+  // What this shot delivers to the surfaces (W a channel, before the
+  // scale), and the scale on it (ShotDelivery, solver_common.h).
+  glm::dvec3 delivered_power_{0.0};
+  ShotDelivery delivery_;
   // The two last shots' powers (the sources' emission for the first), and
   // the factor 1 / (1 - their ratio) on the power that a link carries.
   double shot_before_ = 0.0, shot_last_ = 0.0, to_come_ = 1.0;

@@ -40,6 +40,7 @@ uint64_t OptionsFingerprint(const SolverOptions& o) {
   h.AddValue(static_cast<int32_t>(o.visibility_samples));
   h.AddValue(static_cast<uint8_t>(o.leaf_correction));
   if (o.level_sums) h.AddValue(uint8_t{0x4C});  // only when on: stores of earlier runs keep their fingerprint
+  if (!o.conserve_delivery) h.AddValue(uint8_t{0x44});  // only when off, as level_sums
   h.AddValue(static_cast<uint32_t>(o.gather));
   h.AddValue(o.memory_budget_bytes);
   h.AddValue(static_cast<uint8_t>(o.page_textures));  // counting paged textures changes the budget's decisions

@@ -10,6 +10,25 @@
 
 namespace hrad {
 
+void ShotDelivery::Begin(const glm::dvec3& sent) {
+  for (int c = 0; c < 3; ++c) {
+    scale[c] = 1.f;
+    if (!(ratio[c] > 0.0 && sent[c] > 0.0)) continue;
+    // Deliver what is sent less what is owed, as the last shot's ratio
+    // predicts this one's.
+    const double s = (sent[c] - owed[c]) / (ratio[c] * sent[c]);
+    scale[c] = static_cast<float>(std::clamp(s, static_cast<double>(kLeastScale), 1.0));
+    least = std::min(least, scale[c]);
+  }
+}
+
+void ShotDelivery::End(const glm::dvec3& sent, const glm::dvec3& delivered) {
+  for (int c = 0; c < 3; ++c) {
+    owed[c] = owed[c] + static_cast<double>(scale[c]) * delivered[c] - sent[c];
+    ratio[c] = sent[c] > 0.0 ? delivered[c] / sent[c] : 0.0;
+  }
+}
+
 double RemainingChange(RunProgress& run, double change) {
   const double ratio = run.previous > 0.0 ? change / run.previous : HUGE_VAL;
   const double r = std::max(ratio, run.previous_ratio);

@@ -19,6 +19,62 @@ namespace hrad {
 // area x |change|) and the power of the radiosity itself (sum of area x B).
 struct LeafChange {
   double largest = 0.0, power = 0.0, total_power = 0.0;
+  // The power the links delivered to the leaves' fronts (sum of area x
+  // irradiance, per channel, before DeliveryScale).
+  glm::dvec3 delivered{0.0};
+};
+
+// Energy conservation in aggregate (doc/solver.md, "No iteration delivers
+// more than it sends"). The light an iteration's links deliver to the
+// surfaces can be no more than the power they carry from their emitters
+// (every emitter's light lands once at most: sum_i A_i F_ij <= A_j). Where
+// the transfers deliver more (closed bright scenes, whose form factors are
+// estimated above 1 in sum here and below it there), what is delivered is
+// scaled down, per channel; where an iteration delivered no more than it
+// sent, as in any open scene, the scale is 1 and the scene is solved
+// exactly as without it.
+//
+// The standard solver's form: each iteration gathers the whole solution
+// again, so the scale of the iteration before, min(1, sent / delivered),
+// is exact once the iterations have settled.
+inline glm::vec3 DeliveryScale(const glm::dvec3& sent, const glm::dvec3& delivered) {
+  glm::vec3 scale(1.f);
+  for (int c = 0; c < 3; ++c)
+    if (delivered[c] > sent[c] && delivered[c] > 0.0) scale[c] = static_cast<float>(sent[c] / delivered[c]);
+  return scale;
+}
+
+// The shooting solver's form: each shot adds to the radiosity for good, and
+// what a shot delivers is known only once it is over. So the bound is kept
+// over the solve: a shot's scale is predicted from the shot before's ratio
+// of delivered to sent, so as to bring what all shots delivered down to
+// what they sent. Light delivered in excess at one shot and light withheld
+// at a later one add the same rho / (1 - rho) times themselves to the
+// radiosity to come, so the paid-back solve holds the light a conserving
+// one would. A shot that delivered less than it sent is credited: in a
+// closed room the first shot, from a small light, delivered 5% less than
+// it sent and the later ones more, and a bound per shot left the room
+// 1.4% dark (bright room at 0.95, shooting; over the solve: -0.2%). In an
+// open scene the credit only grows, and the scale stays 1.
+struct ShotDelivery {
+  static constexpr float kLeastScale = 0.5f;  // no shot is cut by more
+  glm::dvec3 ratio{0.0};  // the last shot's delivered / sent before its scale (0: none yet)
+  // Over the solve: delivered (after the scales) less sent, W a channel;
+  // negative where less was delivered.
+  glm::dvec3 owed{0.0};
+  glm::vec3 scale{1.f};   // this shot's
+  float least = 1.f;      // the least of the solve's scales
+  // Before a shot that sends `sent` (W a channel): sets `scale`.
+  void Begin(const glm::dvec3& sent);
+  // After it: what it delivered, before the scale.
+  void End(const glm::dvec3& sent, const glm::dvec3& delivered);
+  template <class Ar>
+  void Archive(Ar& ar) {
+    ar(ratio);
+    ar(owed);
+    ar(scale);
+    ar(least);
+  }
 };
 
 // The stopping rule both solvers share. An iteration's change is measured

@@ -86,6 +86,7 @@ void ShootingSolver::Archive(Ar& ar) {
   ar(shot_last_);
   ar(to_come_);
   ar(shot_ratio_);
+  delivery_.Archive(ar);
   ar(cutoff_);
   ar(min_cutoff_);
   ar.Vector(demand_);
@@ -147,6 +148,8 @@ void HrcSolver::Archive(Ar& ar) {
   ar.Vector(element_link_arrivals_);
   ar(rays_);
   ar(refine_peak_bytes_);
+  ar(delivery_scale_);
+  ar(least_delivery_scale_);
   if (options_.level_sums) {  // only then: the options' fingerprint tells a reader which layout it has
     ar.Tag(0x4C45564Cu);  // "LEVL"
     ar.Vector(coverage_);

@@ -66,10 +66,12 @@ TEST(CoplanarOverlapsTest, TheLargerIsCutAroundTheSmallerWhichStaysWhole) {
   EXPECT_EQ(r.pairs, 1u);
   EXPECT_EQ(r.cut, 1u);
   EXPECT_GE(r.pieces, 1u);
-  // The rug (now first) is whole and blue; the floor less the rug's half is grey.
-  EXPECT_EQ(s.polygon_material[0], 1u);
+  // The floor less the rug's half is grey, its pieces where the floor was
+  // (first); the rug (now last) is whole and blue.
+  const size_t last = s.polygon_count() - 1;
+  EXPECT_EQ(s.polygon_material[last], 1u);
   EXPECT_NEAR(Area(s), 4.0 - 0.5 + 1.0, 1e-5);
-  for (size_t p = 1; p < s.polygon_count(); ++p) EXPECT_EQ(s.polygon_material[p], 0u);
+  for (size_t p = 0; p < last; ++p) EXPECT_EQ(s.polygon_material[p], 0u);
   // Every point of the union is covered once.
   for (float x = 0.05f; x < 2.5f; x += 0.1f)
     for (float z = 0.05f; z < 2.f; z += 0.1f) {

@@ -104,7 +104,10 @@ TEST(FurnaceSums, LeafKernelCorrectionMakesEveryLeafSumToOne) {
 // Levelled sums (SolverOptions::level_sums) at the default epsilon: the
 // furnace's leaves are all closed and its six faces alike, so every leaf's
 // sum goes to its face's mean (1 within the links' errors), and the
-// radiosity to E / (1 - R) everywhere: plain HRC is 5.6% high at 0.9.
+// radiosity to E / (1 - R) everywhere. Plain HRC is 5.6% high at 0.9 where
+// nothing scales what it delivers (SolverOptions::conserve_delivery); with
+// the scale its mean is right, but not its leaves: they spread as their
+// sums do.
 TEST(FurnaceSums, LevelledSumsMakeTheFurnaceExact) {
   Scene scene = MakeFurnace(0.9f, 1.f);
   auto visibility = Visibility::Build(scene);
@@ -132,7 +135,8 @@ TEST(FurnaceSums, LevelledSumsMakeTheFurnaceExact) {
     }
     if (!level) {
       plain_worst = worst_b;
-      EXPECT_GT(mean_b / area, 0.03);  // the gain levelling removes
+      EXPECT_LT(std::abs(mean_b / area), 5e-3);  // the delivery scale's
+      EXPECT_GT(worst_b, 0.05);                  // the spread levelling removes
       continue;
     }
     // The rounds stop at a mean distance of 1e-4 from the targets (each a

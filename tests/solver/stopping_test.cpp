@@ -35,19 +35,23 @@ INSTANTIATE_TEST_SUITE_P(BrightScenes, StopsNearConvergedTest,
 // The power bound (EnergyBoundExcess): in the furnace, closed and of one
 // reflectance, the sum of area x B meets it exactly, so the excess is the
 // mean's error against E / (1 - rho); an open scene stays below it. The
-// shooting solver's transfers gain energy in the furnace at 0.99 (issue
-// 15, item 2): each shot returns about 0.995 of the last where the
-// reflectance allows 0.99, and after 200 iterations it already holds more
-// light than the furnace can (after 2,000, 3.8 times as much).
+// transfers gain energy in the furnace where nothing scales what they
+// deliver (SolverOptions::conserve_delivery off; on, the gain is 0:
+// tests/solver/conserve_delivery_test.cpp). The shooting solver's at 0.99:
+// each shot returns about 0.995 of the last where the reflectance allows
+// 0.99, and after 200 iterations it already holds more light than the
+// furnace can (after 2,000, 3.8 times as much).
 TEST(StoppingTest, EnergyGainIsMeasuredAgainstThePowerBound) {
+  SolverOptions unscaled;
+  unscaled.conserve_delivery = false;
   {
     const Scene furnace = testing::MakeBrightScene("furnace0.9");
-    const testing::MeanRadiosity r = testing::SolveMean(furnace, SolverOptions{});
+    const testing::MeanRadiosity r = testing::SolveMean(furnace, unscaled);
     EXPECT_NEAR(r.stats.energy_gain, r.mean / testing::ExactMeanRadiosity(furnace) - 1.0, 1e-4);
-    EXPECT_GT(r.stats.energy_gain, 0.0);  // plain HRC: 3.9% (doc/solver.md)
+    EXPECT_GT(r.stats.energy_gain, 0.0);  // plain HRC: 5.7% (doc/solver.md)
   }
-  EXPECT_EQ(testing::SolveMean(MakeCornellBox(), SolverOptions{}).stats.energy_gain, 0.0);
-  SolverOptions options;
+  EXPECT_EQ(testing::SolveMean(MakeCornellBox(), unscaled).stats.energy_gain, 0.0);
+  SolverOptions options = unscaled;
   options.algorithm = Algorithm::kShoot;
   options.max_iterations = 200;
   const testing::MeanRadiosity r = testing::SolveMean(testing::MakeBrightScene("furnace0.99"), options);
@@ -59,11 +63,14 @@ TEST(StoppingTest, EnergyGainIsMeasuredAgainstThePowerBound) {
 
 // A solve that holds half again the light any scene can is ended as
 // diverging (NoteRunaway), not run on to the iteration limit: the shooting
-// solver in the furnace at 0.99 passes the bound by half after about 210
-// iterations (and would hold 4.9 times the furnace's light after 2,000).
+// solver in the furnace at 0.99, with nothing to scale what its shots
+// deliver, passes the bound by half after about 210 iterations (and would
+// hold 4.9 times the furnace's light after 2,000). With the scale (the
+// default) it converges: tests/solver/slow/.
 TEST(StoppingTest, ARunawayPastThePowerBoundEndsAsDiverging) {
   SolverOptions options;
   options.algorithm = Algorithm::kShoot;
+  options.conserve_delivery = false;
   const testing::MeanRadiosity r = testing::SolveMean(testing::MakeBrightScene("furnace0.99"), options);
   EXPECT_TRUE(r.stats.diverged);
   EXPECT_FALSE(r.stats.converged);

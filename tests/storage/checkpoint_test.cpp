@@ -1,5 +1,7 @@
 #include "storage/checkpoint.h"
 
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "storage/byte_io.h"
@@ -246,7 +248,9 @@ TEST_F(StorageCheckpointTest, HeaderOfANewerVersionOrDamagedIsRefused) {
   auto h = ReadCheckpointHeader(paged_);
   ASSERT_FALSE(h.ok());
   EXPECT_EQ(h.status().code(), StatusCode::kUnsupported);
-  EXPECT_EQ(h.status().message(), "memory store: meta page 1: checkpoint format version 2, this hrad reads 1");
+  EXPECT_EQ(h.status().message(), "memory store: meta page 1: checkpoint format version " +
+                                      std::to_string(kCheckpointFormatVersion + 1) + ", this hrad reads " +
+                                      std::to_string(kCheckpointFormatVersion));
 
   // A valid header, cut at every length, and with a hostile command length.
   ASSERT_TRUE(WriteCheckpoint(paged_, Stream(1000, 1), 1).ok());

@@ -1,8 +1,10 @@
 // The stopping rule at reflectance 0.99 (issue 15): the light bounces about
 // 100 times and the standard solver takes minutes to converge, so these
-// are labelled slow. The shooting solver in the furnace at 0.99 is not
-// here: its transfers gain energy there and it diverges (issue 15, item 2;
-// EnergyGainIsMeasuredAgainstThePowerBound in tests/solver/stopping_test.cpp).
+// are labelled slow. The shooting solver in the furnace at 0.99 converges
+// since no shot delivers more than it sends (SolverOptions::
+// conserve_delivery); without that its transfers gain energy and it
+// diverges (ARunawayPastThePowerBoundEndsAsDiverging in
+// tests/solver/stopping_test.cpp).
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -23,7 +25,8 @@ TEST_P(StopsNearConvergedSlowTest, WithinHalfAPercentAtTheDefaults) {
 INSTANTIATE_TEST_SUITE_P(BrightScenes, StopsNearConvergedSlowTest,
                          ::testing::Values(testing::BrightCase{"room0.99", Algorithm::kHrc},
                                            testing::BrightCase{"room0.99", Algorithm::kShoot},
-                                           testing::BrightCase{"furnace0.99", Algorithm::kHrc}),
+                                           testing::BrightCase{"furnace0.99", Algorithm::kHrc},
+                                           testing::BrightCase{"furnace0.99", Algorithm::kShoot}),
                          testing::BrightCaseName);
 
 }  // namespace
