@@ -384,9 +384,15 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     direct = std::make_unique<DirectLight>(*scene, *output_visibility, o);
   }
   nlohmann::ordered_json stats_json = StatsJson(stats);
-  if (args.output_path) {
+  // The picture is of the lit scene as written (below), so --image alone
+  // writes it too, to a temporary file beside the image; output_s is the
+  // lit scene's writing, with or without -o.
+  const std::optional<std::string> lit_path =
+      args.output_path ? args.output_path
+                       : (args.image_path ? std::optional<std::string>(*args.image_path + ".lit.tmp.glb") : std::nullopt);
+  if (lit_path) {
     const auto start = std::chrono::steady_clock::now();
-    if (Status st = WriteLitScene(*scene, **solution, *args.output_path, 65536, direct.get()); !st.ok())
+    if (Status st = WriteLitScene(*scene, **solution, *lit_path, 65536, direct.get()); !st.ok())
       return ReportError(st);
     stats_json["output_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats_json["output_direct_rays"] = direct ? direct->rays() : 0;
@@ -402,22 +408,16 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (args.image_path) {
     Expected<Camera> camera = ChooseCamera(*scene, args.scene, args.camera);
     if (!camera.ok()) return ReportError(camera.status());
-    // The picture is of the lit scene as written, its vertex radiosity
-    // interpolated across each polygon: what hrad render shows and hrad
-    // compare scores, not one flat block an element. Without -o the lit
-    // scene goes to a temporary file beside the image.
-    const std::string lit_path = args.output_path ? *args.output_path : *args.image_path + ".lit.tmp.glb";
-    if (!args.output_path) {
-      if (Status st = WriteLitScene(*scene, **solution, lit_path, 65536, direct.get()); !st.ok())
-        return ReportError(st);
-    }
+    // The lit scene's vertex radiosity interpolated across each polygon:
+    // what hrad render shows and hrad compare scores, not one flat block an
+    // element.
     direct.reset();
     output_visibility.reset();
     solution->reset();  // its memory, before the lit scene is read
     std::vector<glm::vec3> radiosity;
-    Expected<Scene> lit = LoadSceneForCommand(lit_path, global, &radiosity);
+    Expected<Scene> lit = LoadSceneForCommand(*lit_path, global, &radiosity);
     std::error_code ignored;
-    if (!args.output_path) std::filesystem::remove(lit_path, ignored);
+    if (!args.output_path) std::filesystem::remove(*lit_path, ignored);
     if (!lit.ok()) return ReportError(lit.status());
     auto visibility = Visibility::Build(*lit);
     if (!visibility.ok()) return ReportError(visibility.status());

@@ -102,8 +102,14 @@ TEST_F(CliTest, RenderShowsALitSceneByItsRadiosity) {
   ASSERT_EQ(Run("render " + Path("c.glb") + " -o " + Path("plain.pfm") + size).exit_code, 0);
   EXPECT_EQ(ReadFile(Path("solve.pfm")), ReadFile(Path("lit.pfm")));
   EXPECT_NE(ReadFile(Path("plain.pfm")), ReadFile(Path("lit.pfm")));
-  ASSERT_EQ(Run("-q solve " + Path("c.glb") + " --image " + Path("alone.pfm") + size).exit_code, 0);
+  ASSERT_EQ(Run("-q solve " + Path("c.glb") + " --image " + Path("alone.pfm") + size + " --stats " + Path("alone.json"))
+                .exit_code,
+            0);
   EXPECT_EQ(ReadFile(Path("alone.pfm")), ReadFile(Path("lit.pfm")));
+  // Its statistics count the lit scene it wrote for the picture.
+  const nlohmann::json alone = nlohmann::json::parse(ReadFile(Path("alone.json")));
+  EXPECT_GT(alone.value("output_direct_rays", 0.0), 0.0);
+  EXPECT_GE(alone.value("output_s", -1.0), 0.0);
   for (const auto& entry : std::filesystem::directory_iterator(dir_))
     EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
 }
