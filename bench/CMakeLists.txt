@@ -29,3 +29,7 @@ target_link_libraries(convergence PRIVATE hrad_warnings hrad_solver hrad_scene)
 # Coefficient sums against hemisphere coverage per leaf, any scene (issue 15 diagnostic; not Google Benchmark).
 add_executable(coefficient_sums ${CMAKE_CURRENT_SOURCE_DIR}/coefficient_sums.cpp)
 target_link_libraries(coefficient_sums PRIVATE hrad_warnings hrad_solver hrad_transport hrad_visibility hrad_scene)
+
+# The near-field form factor's accuracy against its cost per quadrature setting (issue 16; not Google Benchmark).
+add_executable(quadrature_accuracy ${CMAKE_CURRENT_SOURCE_DIR}/quadrature_accuracy.cpp)
+target_link_libraries(quadrature_accuracy PRIVATE hrad_warnings hrad_transport hrad_geometry hrad_util)

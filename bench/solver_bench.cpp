@@ -1,4 +1,5 @@
-// Micro-benchmarks of the solver's parts: the form-factor kernels (point to
+// Micro-benchmarks of the solver's parts: the contour kernel's edge angle
+// (util/angle.h against libm's atan2), the form-factor kernels (point to
 // polygon, adaptive polygon to polygon near and far, the fixed 2 x 2 rule),
 // one gather, one push-pull, and a whole refinement pass, on the Cornell box
 // refined at epsilon 1e-5 (245 K links, 9 K elements).
@@ -7,12 +8,16 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
+#include <cmath>
 #include <memory>
+#include <vector>
 
 #include "hrad/solver.h"
 #include "scene/procedural.h"
 #include "solver/hrc_solver.h"
 #include "transport/form_factor.h"
+#include "util/angle.h"
+#include "util/random.h"
 #include "visibility/visibility.h"
 
 namespace hrad {
@@ -23,6 +28,28 @@ const Quad kReceiver = {glm::vec3(0, 0, 0), glm::vec3(1, 0, 0), glm::vec3(1, 1, 
 const Quad kOpposite = {glm::vec3(0, 0, 1), glm::vec3(0, 1, 1), glm::vec3(1, 1, 1), glm::vec3(1, 0, 1)};
 const Quad kAdjacent = {glm::vec3(0, 0, 0), glm::vec3(0, 1, 0), glm::vec3(0, 1, 1), glm::vec3(0, 0, 1)};
 const Quad kFar = {glm::vec3(0, 0, 3), glm::vec3(0, 1, 3), glm::vec3(1, 1, 3), glm::vec3(1, 0, 3)};
+
+// The edge angle of the contour kernel, atan2(|a x b|, a . b), over 4,096
+// random directions of the upper half plane: libm (Arg 0) against
+// AngleFromSinCos (Arg 1).
+void BM_EdgeAngle(benchmark::State& state) {
+  std::vector<double> ys, xs;
+  Rng rng(3);
+  for (int i = 0; i < 4096; ++i) {
+    const double angle = 3.141592653589793 * rng.UniformDouble();
+    ys.push_back(std::sin(angle));
+    xs.push_back(std::cos(angle));
+  }
+  const bool fast = state.range(0) == 1;
+  for (auto _ : state) {
+    double sum = 0.0;
+    for (size_t i = 0; i < ys.size(); ++i) sum += fast ? AngleFromSinCos(ys[i], xs[i]) : std::atan2(ys[i], xs[i]);
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(ys.size()));
+  state.SetLabel(fast ? "AngleFromSinCos" : "std::atan2");
+}
+BENCHMARK(BM_EdgeAngle)->Arg(0)->Arg(1);
 
 void BM_PointToPolygon(benchmark::State& state) {
   double x = 0.0;

@@ -8,6 +8,7 @@
 #include <glm/geometric.hpp>
 
 #include "geometry/polygon.h"
+#include "util/angle.h"
 #include "util/check.h"
 #include "util/random.h"
 
@@ -40,15 +41,16 @@ Emitter PrepareEmitter(std::span<const glm::vec3> corners) {
 // One edge of the contour, from r_a to r_b (both relative to x):
 // angle(r_a, r_b) times the cosine between n and the normal of their plane.
 double EdgeTerm(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& n) {
-  glm::dvec3 c = glm::cross(b, a);
-  double len = glm::length(c);
-  double cosine = glm::dot(a, b);
-  // Degenerate edge (zero or collinear ends): no area swept. With x off the
-  // emitter's plane the ends cannot be opposite, so dropping the term is the
-  // limit; opposite ends mean x is on the edge within rounding, where the
-  // term has no limit and dropping it keeps the sum bounded.
-  if (!(len > 1e-12 * std::sqrt(glm::dot(a, a) * glm::dot(b, b)))) return 0.0;
-  return std::atan2(len, cosine) * glm::dot(n, c) / len;
+  const glm::dvec3 c = glm::cross(b, a);
+  const double len2 = glm::dot(c, c);
+  // Degenerate edge (zero or collinear ends: |c| <= 1e-12 |a| |b|, compared
+  // squared): no area swept. With x off the emitter's plane the ends cannot
+  // be opposite, so dropping the term is the limit; opposite ends mean x is
+  // on the edge within rounding, where the term has no limit and dropping it
+  // keeps the sum bounded.
+  if (!(len2 > 1e-24 * (glm::dot(a, a) * glm::dot(b, b)))) return 0.0;
+  const double len = std::sqrt(len2);
+  return AngleFromSinCos(len, glm::dot(a, b)) * glm::dot(n, c) / len;
 }
 
 double Kernel(const Emitter& e, const glm::dvec3& x, const glm::dvec3& n) {

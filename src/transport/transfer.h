@@ -27,10 +27,24 @@
 
 namespace hrad {
 
+// The form factor a link takes: FormFactorOptions' own defaults but for the
+// adaptive quadrature's relative tolerance, 1e-2 instead of 1e-3. Why: the
+// quadrature of surfaces that touch or nearly touch was 94% of the kernel
+// evaluations of a default solve of the SH hall, and at 1e-2 the solve took
+// 18% less time for the same error against the reference (RMS 0.2416 both,
+// mean -3.31% both); on the near-contact pairs of bench/quadrature_accuracy
+// the power error is 1.6e-3 against 5e-4 at 1e-3, a pair's p99 1.9% (doc/solver.md,
+// "The near-field quadrature").
+inline transport::FormFactorOptions LinkFormFactorOptions() {
+  transport::FormFactorOptions o;
+  o.rel_tol = 1e-2;
+  return o;
+}
+
 struct TransferOptions {
   int visibility_samples = 4;  // N segment samples per link; 0: no occlusion test
   uint64_t seed = 1;
-  transport::FormFactorOptions form_factor;
+  transport::FormFactorOptions form_factor = LinkFormFactorOptions();
   // Fill Transfer::variation for surface pairs (five point-kernel
   // evaluations each); only the receiver-relative oracle reads it.
   bool compute_variation = false;

@@ -1,11 +1,16 @@
 // Transfer coefficients with a cluster at one end: finite in every
 // configuration (a NaN here spreads to every passive link above it).
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
+#include "geometry/polygon.h"
 #include "hierarchy/hierarchy.h"
+#include "transport/form_factor.h"
 #include "transport/transfer.h"
 
 namespace hrad {
@@ -36,6 +41,57 @@ TEST(TransferTest, ClusterKernelIsFiniteWhenCentresCoincide) {
   EXPECT_TRUE(std::isfinite(t.coefficient)) << t.coefficient;
   EXPECT_TRUE(t.must_refine);  // the point model does not hold there
   EXPECT_TRUE(std::isfinite(evaluator.Unoccluded(h.root(), NodeId::Element(1))));
+}
+
+// A link's near-field quadrature (LinkFormFactorOptions: rel_tol 1e-2)
+// against the same quadrature run tight, on surfaces that touch or nearly
+// touch, both directions: each within 2%, all together within 0.5% of the
+// power, for at most 0.7x the evaluations of FormFactor's own defaults
+// (bench/quadrature_accuracy measures it on thousands of such pairs).
+TEST(TransferTest, ALinksNearFieldQuadratureIsCloseForLessWork) {
+  using Quad = std::array<glm::vec3, 4>;
+  const Quad floor = {glm::vec3(-1, 0, 1), glm::vec3(1, 0, 1), glm::vec3(1, 0, -1), glm::vec3(-1, 0, -1)};  // +y
+  const std::array<Quad, 4> near = {{
+      // a 0.1 m face standing on the floor, facing +x
+      {glm::vec3(0.2f, 0, 0.05f), glm::vec3(0.2f, 0, -0.05f), glm::vec3(0.2f, 0.1f, -0.05f),
+       glm::vec3(0.2f, 0.1f, 0.05f)},
+      // a wall along the floor's edge, 1 mm above it, facing -x
+      {glm::vec3(1, 0.001f, 1), glm::vec3(1, 2, 1), glm::vec3(1, 2, -1), glm::vec3(1, 0.001f, -1)},
+      // a wall meeting the floor's edge, facing +z
+      {glm::vec3(-1, 0, -1), glm::vec3(1, 0, -1), glm::vec3(1, 1.5f, -1), glm::vec3(-1, 1.5f, -1)},
+      // a 0.3 m face 1 cm above the floor, facing down
+      {glm::vec3(0.0f, 0.01f, 0.3f), glm::vec3(0.0f, 0.01f, 0.0f), glm::vec3(0.3f, 0.01f, 0.0f),
+       glm::vec3(0.3f, 0.01f, 0.3f)},
+  }};
+  transport::FormFactorOptions tight;
+  tight.rel_tol = 1e-8;
+  tight.abs_tol = 1e-14;
+  tight.max_evaluations = 20000000;
+  const transport::FormFactorOptions link = TransferOptions{}.form_factor;
+  EXPECT_EQ(link.rel_tol, LinkFormFactorOptions().rel_tol);
+  double link_evaluations = 0.0, default_evaluations = 0.0, power = 0.0, power_error = 0.0;
+  for (size_t k = 0; k < near.size(); ++k) {
+    const Quad& face = near[k];
+    for (int dir = 0; dir < 2; ++dir) {
+      SCOPED_TRACE("pair " + std::to_string(k) + (dir == 0 ? ", floor receiving" : ", floor emitting"));
+      const Quad& r = dir == 0 ? floor : face;
+      const Quad& e = dir == 0 ? face : floor;
+      const double exact = transport::FormFactor(r, e, tight).value;
+      const transport::FormFactorResult got = transport::FormFactor(r, e, link);
+      ASSERT_GT(exact, 0.0);
+      EXPECT_EQ(got.rule_order, 0) << "not the quadrature";
+      EXPECT_LT(std::abs(got.value - exact), 0.02 * exact) << got.value << " against " << exact;
+      link_evaluations += got.evaluations;
+      default_evaluations += transport::FormFactor(r, e).evaluations;
+      const double area = geometry::Area(std::span<const glm::vec3>(r));
+      power += exact * area;
+      power_error += std::abs(got.value - exact) * area;
+    }
+  }
+  std::printf("  link quadrature: %.3g of the default's evaluations, power error %.2e\n",
+              link_evaluations / default_evaluations, power_error / power);
+  EXPECT_LT(link_evaluations, 0.7 * default_evaluations);
+  EXPECT_LT(power_error, 0.005 * power);
 }
 
 }  // namespace
