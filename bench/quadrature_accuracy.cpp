@@ -3,8 +3,9 @@
 // FormFactor() to the adaptive quadrature in a furnished hall: a small face
 // standing on a floor (a table's foot, a box's side), a wall meeting a floor
 // along an edge or at a small gap, a face hovering just above a floor (a
-// shelf's underside), in both directions. Each is scored against the same
-// quadrature run far tighter (rel_tol 1e-8). Not Google Benchmark: it
+// shelf's underside), in both directions. Each is scored against the
+// adaptive quadrature alone over the whole receiver, run far tighter
+// (rel_tol 1e-8, no fixed rules). Not Google Benchmark: it
 // counts point-kernel evaluations, which are the cost and are exact.
 //
 //   build/bench/quadrature_accuracy [pairs (default 3000)]
@@ -76,6 +77,7 @@ int Main(int argc, char** argv) {
   tight.abs_tol = 1e-14;
   tight.max_evaluations = 20000000;
   tight.max_depth = 20;
+  tight.graded_rules = false;  // no fixed rule anywhere: the whole receiver adaptively
 
   // Both directions of each pair, kept where the default goes to the quadrature.
   std::vector<Pair> kept;

@@ -162,21 +162,10 @@ class Integrator {
  public:
   Integrator(const ReceiverMap& r, const Emitter& e, int order) : r_(r), e_(e), rule_(Gauss(order)), order_(order) {}
 
-  // Integral of the kernel times the area element over one cell.
-  double Rule(double u0, double v0, double h) {
-    double s = 0.0;
-    for (int i = 0; i < order_; ++i) {
-      double u = u0 + h * rule_.t[i];
-      double row = 0.0;
-      for (int j = 0; j < order_; ++j) {
-        double v = v0 + h * rule_.t[j];
-        row += rule_.w[j] * Kernel(e_, r_.Point(u, v), r_.normal) * r_.Jacobian(u, v);
-      }
-      s += rule_.w[i] * row;
-    }
-    evaluations_ += order_ * order_;
-    return s * h * h;
-  }
+  // Integral of the kernel times the area element over one cell, by the
+  // quadrature's rule or by the Gauss rule of another order.
+  double Rule(double u0, double v0, double h) { return RuleOfOrder(u0, v0, h, rule_, order_); }
+  double Rule(double u0, double v0, double h, int order) { return RuleOfOrder(u0, v0, h, Gauss(order), order); }
 
   Cell MakeCell(double u0, double v0, double h, int depth, double coarse) {
     double k = 0.5 * h;
@@ -188,6 +177,21 @@ class Integrator {
   int SplitCost() const { return 16 * order_ * order_; }
 
  private:
+  double RuleOfOrder(double u0, double v0, double h, const GaussRule& rule, int order) {
+    double s = 0.0;
+    for (int i = 0; i < order; ++i) {
+      double u = u0 + h * rule.t[i];
+      double row = 0.0;
+      for (int j = 0; j < order; ++j) {
+        double v = v0 + h * rule.t[j];
+        row += rule.w[j] * Kernel(e_, r_.Point(u, v), r_.normal) * r_.Jacobian(u, v);
+      }
+      s += rule.w[i] * row;
+    }
+    evaluations_ += order * order;
+    return s * h * h;
+  }
+
   const ReceiverMap& r_;
   const Emitter& e_;
   const GaussRule& rule_;
@@ -262,8 +266,17 @@ double DistanceToPolygon(const glm::dvec3& x, std::span<const glm::vec3> polygon
   return inside ? std::abs(height) : edge;
 }
 
-FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
-                                            const FormFactorOptions& options) {
+namespace {
+
+// The adaptive quadrature. `facing`: every point of the receiver is in
+// front of the emitter's plane and the emitter wholly in front of the
+// receiver's (FormFactor's clipped pieces), so that the kernel has no
+// horizon over it and a cell far from the emitter for its size takes the
+// fixed rule GradedRuleOrder gives it, settled, with no error estimate
+// and no children, as FormFactor's pieces do; otherwise every cell goes to
+// the adaptive loop.
+FormFactorResult AdaptiveQuadrature(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
+                                    const FormFactorOptions& options, bool facing) {
   HRAD_CHECK(receiver.size() == 3 || receiver.size() == 4);
   FormFactorResult result;
   const double area = geometry::Area(receiver);
@@ -286,6 +299,7 @@ FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver,
     int depth;
   };
   std::vector<Square> pending{{0.0, 0.0, 1.0, 0}};
+  double settled = 0.0;  // F times area over the cells settled by a fixed rule
   while (!pending.empty()) {
     Square sq = pending.back();
     pending.pop_back();
@@ -298,12 +312,21 @@ FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver,
       for (int q = 0; q < 4; ++q) pending.push_back({sq.u0 + k * (q & 1), sq.v0 + k * (q >> 1), k, sq.depth + 1});
       continue;
     }
+    // (The gap between bounding spheres is at most the distance from the
+    // cell's centre to the emitter less the cell's radius: a higher order
+    // than the pieces' own test would give, never a lower one.)
+    const int settled_order = facing && radius > 0.0 ? GradedRuleOrder(gap / (2.0 * radius)) : 0;
+    if (settled_order > 0) {
+      settled += integrator.Rule(sq.u0, sq.v0, sq.h, settled_order);
+      continue;
+    }
     heap.push_back(integrator.MakeCell(sq.u0, sq.v0, sq.h, sq.depth, integrator.Rule(sq.u0, sq.v0, sq.h)));
   }
   std::make_heap(heap.begin(), heap.end(), less_error);
   double total = 0.0, error = 0.0;
   for (const Cell& c : heap) total += c.Fine(), error += c.Error();
-  double final_total = 0.0, final_error = 0.0;  // cells at the depth limit
+  // Cells at the depth limit, and those settled by a fixed rule above.
+  double final_total = settled, final_error = 0.0;
 
   // Split the worst cell until the error estimate meets the tolerance; the
   // absolute part scales with the largest possible F_{R->E} = min(1, A_E / A_R).
@@ -340,6 +363,13 @@ FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver,
   result.converged = err <= tolerance(sum);
   result.evaluations = integrator.evaluations();
   return result;
+}
+
+}  // namespace
+
+FormFactorResult PolygonToPolygonFormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
+                                            const FormFactorOptions& options) {
+  return AdaptiveQuadrature(receiver, emitter, options, false);
 }
 
 namespace {
@@ -437,7 +467,7 @@ class ReceiverPieces {
       // The pieces share the one evaluation limit.
       FormFactorOptions capped = options_;
       capped.max_evaluations = std::max(options_.max_evaluations - result.evaluations, 0);
-      const FormFactorResult q = PolygonToPolygonFormFactor(p, emitter_, capped);
+      const FormFactorResult q = AdaptiveQuadrature(p, emitter_, capped, true);
       result.evaluations += q.evaluations;
       result.error += q.error * geometry::Area(p);
       result.converged = result.converged && q.converged;

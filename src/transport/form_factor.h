@@ -103,8 +103,8 @@ double DistanceToPolygon(const glm::dvec3& x, std::span<const glm::vec3> polygon
 
 // The order of the fixed rule on R that is as accurate as the adaptive
 // quadrature at its default tolerance, from the gap = distance from R's
-// centroid to E / R's diameter: 2 beyond 4, 4 beyond 1, 6 beyond 1/2; 0
-// nearer (no fixed rule will do). The kernel varies over R as diameter /
+// centroid to E / R's diameter: 2 beyond 3.5, 3 beyond 1, 4 beyond 1/4, 6
+// beyond 1/10; 0 nearer (no fixed rule will do). The kernel varies over R as diameter /
 // distance, so a rule exact for polynomials of degree 2 order - 1 loses
 // about (1 / gap)^(2 order). FormFactorTest.GradedRulesMatchTheAdaptive-
 // Quadrature measures it on random pairs that face each other: worst 0.09%
@@ -115,7 +115,10 @@ int GradedRuleOrder(double gap);
 // The far field when the polygons are far apart for their size (see
 // FormFactorOptions::far_field_ratio), else the fixed rule of
 // GradedRuleOrder where there is one (FormFactorOptions::graded_rules; its
-// result has no error estimate: `error` 0), else PolygonToPolygonFormFactor.
+// result has no error estimate: `error` 0), else PolygonToPolygonFormFactor's
+// quadrature, except that there, on pieces clipped to face each other, a
+// first cell far from E for its size takes GradedRuleOrder's rule too (no
+// children, no error estimate; doc/solver.md, "The near-field quadrature").
 FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
                             const FormFactorOptions& options = {});
 

@@ -33,7 +33,7 @@ namespace hrad {
 // evaluations of a default solve of the SH hall, and at 1e-2 the solve took
 // 18% less time for the same error against the reference (RMS 0.2416 both,
 // mean -3.31% both); on the near-contact pairs of bench/quadrature_accuracy
-// the power error is 1.6e-3 against 5e-4 at 1e-3, a pair's p99 1.9% (doc/solver.md,
+// the power error is 1.7e-3 against 5e-4 at 1e-3, a pair's p99 2% (doc/solver.md,
 // "The near-field quadrature").
 inline transport::FormFactorOptions LinkFormFactorOptions() {
   transport::FormFactorOptions o;

@@ -67,6 +67,7 @@ TEST(TransferTest, ALinksNearFieldQuadratureIsCloseForLessWork) {
   tight.rel_tol = 1e-8;
   tight.abs_tol = 1e-14;
   tight.max_evaluations = 20000000;
+  tight.graded_rules = false;  // the adaptive quadrature alone, over the whole receiver
   const transport::FormFactorOptions link = TransferOptions{}.form_factor;
   EXPECT_EQ(link.rel_tol, LinkFormFactorOptions().rel_tol);
   double link_evaluations = 0.0, default_evaluations = 0.0, power = 0.0, power_error = 0.0;
