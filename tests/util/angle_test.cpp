@@ -15,7 +15,7 @@ namespace {
 // double's precision.
 double RelativeError(double y, double x) {
   const long double exact = std::atan2(static_cast<long double>(y), static_cast<long double>(x));
-  const long double got = AngleFromSinCos(y, x);
+  const long double got = static_cast<long double>(AngleFromSinCos(y, x));
   return exact == 0.0L ? static_cast<double>(std::abs(got)) : static_cast<double>(std::abs(got - exact) / exact);
 }
 
