@@ -43,11 +43,12 @@ TEST(TransferTest, ClusterKernelIsFiniteWhenCentresCoincide) {
   EXPECT_TRUE(std::isfinite(evaluator.Unoccluded(h.root(), NodeId::Element(1))));
 }
 
-// A link's near-field quadrature (LinkFormFactorOptions: rel_tol 1e-2)
-// against the same quadrature run tight, on surfaces that touch or nearly
-// touch, both directions: each within 2%, all together within 0.5% of the
-// power, for at most 0.7x the evaluations of FormFactor's own defaults
-// (bench/quadrature_accuracy measures it on thousands of such pairs).
+// A link's near-field quadrature (LinkFormFactorOptions: rel_tol 3e-3)
+// against the adaptive quadrature alone run tight, on surfaces that touch
+// or nearly touch, both directions: each within 2%, all together within
+// 0.5% of the power, for at most 0.85x the evaluations of FormFactor's own
+// defaults (0.79 measured; bench/quadrature_accuracy measures it on
+// thousands of such pairs).
 TEST(TransferTest, ALinksNearFieldQuadratureIsCloseForLessWork) {
   using Quad = std::array<glm::vec3, 4>;
   const Quad floor = {glm::vec3(-1, 0, 1), glm::vec3(1, 0, 1), glm::vec3(1, 0, -1), glm::vec3(-1, 0, -1)};  // +y
@@ -91,7 +92,7 @@ TEST(TransferTest, ALinksNearFieldQuadratureIsCloseForLessWork) {
   }
   std::printf("  link quadrature: %.3g of the default's evaluations, power error %.2e\n",
               link_evaluations / default_evaluations, power_error / power);
-  EXPECT_LT(link_evaluations, 0.7 * default_evaluations);
+  EXPECT_LT(link_evaluations, 0.85 * default_evaluations);
   EXPECT_LT(power_error, 0.005 * power);
 }
 
