@@ -157,7 +157,7 @@ bool SamePlane(const Plane& a, const Plane& b, double tolerance) {
 template <typename Poly>
 bool CrossingSegment(const Poly& poly, const Plane& plane, double tolerance, glm::dvec3& a, glm::dvec3& b) {
   std::array<double, 12> dist{};
-  double lo = INFINITY, hi = -INFINITY;
+  double lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < poly.size(); ++i) {
     dist[i] = glm::dot(plane.n, poly[i]) - plane.d;
     lo = std::min(lo, dist[i]), hi = std::max(hi, dist[i]);

@@ -380,7 +380,7 @@ Status HrcSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, Checkp
   stats.residual = run_.residual;
   stats.converged = run_.converged != 0;
   stats.diverged = Diverging(run_);
-  stats.least_delivery_scale = least_delivery_scale_;
+  stats.least_delivery_scale = static_cast<double>(least_delivery_scale_);
   stats.rays = rays_;
   stats.mem_refine_peak_bytes = refine_peak_bytes_;
   stats.links = links_.size();

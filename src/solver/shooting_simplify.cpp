@@ -13,8 +13,8 @@ namespace hrad {
 double ShootingSolver::ProjectedPixels(uint32_t c) const {
   const Camera& view = *options_.simplify_view;
   const NodeId node = NodeId::Cluster(c);
-  const double r = hierarchy_.Radius(node);
-  const double d = glm::length(hierarchy_.Center(node) - view.eye);
+  const double r = static_cast<double>(hierarchy_.Radius(node));
+  const double d = static_cast<double>(glm::length(hierarchy_.Center(node) - view.eye));
   if (d <= r) return std::numeric_limits<double>::infinity();  // the eye is inside
   // The bounding sphere's disk on the image: radius f tan(asin(r / d)).
   const double f = options_.simplify_height / (2.0 * std::tan(0.5 * static_cast<double>(view.yfov)));

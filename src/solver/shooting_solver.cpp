@@ -470,10 +470,10 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
         const HierLink& k = links_[c];
         double w = 1.0;
         if (l.is_self()) {
-          w = (k.is_self() ? hierarchy_.NodeArea(k.receiver) : EffectiveArea(hierarchy_, k.receiver)) /
-              hierarchy_.NodeArea(l.receiver);
+          w = static_cast<double>((k.is_self() ? hierarchy_.NodeArea(k.receiver) : EffectiveArea(hierarchy_, k.receiver)) /
+                                  hierarchy_.NodeArea(l.receiver));
         } else if (k.receiver != l.receiver) {
-          w = EffectiveArea(hierarchy_, k.receiver) / EffectiveArea(hierarchy_, l.receiver);
+          w = static_cast<double>(EffectiveArea(hierarchy_, k.receiver) / EffectiveArea(hierarchy_, l.receiver));
         }
         unocc += w * static_cast<double>(k.unoccluded);
         coef += w * static_cast<double>(k.coefficient());
@@ -732,7 +732,7 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
   stats.residual = run_.residual;
   stats.converged = run_.converged != 0;
   stats.diverged = Diverging(run_);
-  stats.least_delivery_scale = delivery_.least;
+  stats.least_delivery_scale = static_cast<double>(delivery_.least);
   stats.rays = rays_;
   stats.links = links_.live();
   stats.elements = hierarchy_.live_element_count();
