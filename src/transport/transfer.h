@@ -31,8 +31,8 @@ namespace hrad {
 // adaptive quadrature's relative tolerance, 3e-3 instead of 1e-3. Why: the
 // quadrature of surfaces that touch or nearly touch was 94% of the kernel
 // evaluations of a default solve of the SH hall; at 3e-3 the solve took
-// 20% less time for the same error against the reference (RMS 0.2416,
-// mean -3.31%, both); on the near-contact pairs of bench/quadrature_accuracy
+// 8% less time (26.2 -> 24.2 s) for the same error against the reference
+// (RMS 0.2416, mean -3.31%, both); on the near-contact pairs of bench/quadrature_accuracy
 // the power error is 1.0e-3 against 5e-4 at 1e-3, 4 pairs of 5,930 off by
 // more than 3% against 2. 1e-2 was faster still but let 22 pairs go more
 // than 3% wrong, up to 29% (doc/solver.md, "The near-field quadrature").
