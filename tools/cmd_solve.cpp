@@ -387,9 +387,16 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   // The picture is of the lit scene as written (below), so --image alone
   // writes it too, to a temporary file beside the image; output_s is the
   // lit scene's writing, with or without -o.
-  const std::optional<std::string> lit_path =
-      args.output_path ? args.output_path
-                       : (args.image_path ? std::optional<std::string>(*args.image_path + ".lit.tmp.glb") : std::nullopt);
+  std::optional<std::string> lit_path = args.output_path;
+  if (!lit_path && args.image_path) lit_path = *args.image_path + ".lit.tmp.glb";
+  // The temporary one goes on every way out, an error's included.
+  struct RemoveTemporary {
+    std::string path;
+    ~RemoveTemporary() {
+      std::error_code ignored;
+      if (!path.empty()) std::filesystem::remove(path, ignored);
+    }
+  } temporary{args.output_path || !lit_path ? std::string() : *lit_path};
   if (lit_path) {
     const auto start = std::chrono::steady_clock::now();
     if (Status st = WriteLitScene(*scene, **solution, *lit_path, 65536, direct.get()); !st.ok())
@@ -416,8 +423,6 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     solution->reset();  // its memory, before the lit scene is read
     std::vector<glm::vec3> radiosity;
     Expected<Scene> lit = LoadSceneForCommand(*lit_path, global, &radiosity);
-    std::error_code ignored;
-    if (!args.output_path) std::filesystem::remove(*lit_path, ignored);
     if (!lit.ok()) return ReportError(lit.status());
     auto visibility = Visibility::Build(*lit);
     if (!visibility.ok()) return ReportError(visibility.status());

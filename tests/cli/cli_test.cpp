@@ -110,6 +110,8 @@ TEST_F(CliTest, RenderShowsALitSceneByItsRadiosity) {
   const nlohmann::json alone = nlohmann::json::parse(ReadFile(Path("alone.json")));
   EXPECT_GT(alone.value("output_direct_rays", 0.0), 0.0);
   EXPECT_GE(alone.value("output_s", -1.0), 0.0);
+  // A camera refused after the solve leaves no temporary lit scene either.
+  EXPECT_EQ(Run("-q solve " + Path("c.glb") + " --image " + Path("bad.pfm") + size + " --camera 0,0,0").exit_code, 1);
   for (const auto& entry : std::filesystem::directory_iterator(dir_))
     EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << entry.path();
 }
