@@ -13,7 +13,7 @@ hrad_module_tests(visibility_tests visibility hrad_visibility)
 hrad_module_tests(reference_tests reference hrad_reference)
 hrad_module_tests(transport_tests transport hrad_transport)
 hrad_module_tests(hierarchy_tests hierarchy hrad_hierarchy)
-hrad_module_tests(solver_tests solver hrad_solver hrad_scene hrad_reference)
+hrad_module_tests(solver_tests solver hrad_solver hrad_scene hrad_reference hrad_output)
 # Solver cases that take minutes (reflectance 0.99): not in the default suite.
 hrad_gtest(solver_slow_tests SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/solver/slow/bright_scenes_slow_test.cpp
            LIBS hrad_solver hrad_scene LABELS slow)

@@ -392,6 +392,21 @@ size_t Hierarchy::SubdivideGrowthBytes() const {
   return (hrad::GrownCapacity(elements_.capacity()) - elements_.capacity()) * (sizeof(ElementNode) + sizeof(float));
 }
 
+void Hierarchy::ReleaseClusters() {
+  clusters_ = {};
+  cluster_children_ = {};
+  sample_polygons_ = {};
+  polygon_cluster_ = {};
+}
+
+void Hierarchy::ReleaseSubdivision() {
+  root_child_.assign(root_child_.size(), kNoChild);
+  elements_ = {};
+  element_area_.resize(root_child_.size());
+  element_area_.shrink_to_fit();
+  free_blocks_ = {};
+}
+
 size_t Hierarchy::cluster_bytes() const {
   return clusters_.capacity() * sizeof(ClusterNode) + cluster_children_.capacity() * sizeof(NodeId) +
          sample_polygons_.capacity() * sizeof(uint32_t) + polygon_cluster_.capacity() * sizeof(uint32_t);

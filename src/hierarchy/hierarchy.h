@@ -219,6 +219,16 @@ class Hierarchy {
 
   size_t polygon_element_bytes() const { return scene_->polygon_count() * (sizeof(uint32_t) + sizeof(float)); }
 
+  // The solve is over: frees the clusters (a solution reads its leaves
+  // through the elements, never the clusters: 41 to 61 bytes a polygon in
+  // the halls, freed before the output builds a visibility structure of its
+  // own). Afterwards only the element methods may be called.
+  void ReleaseClusters();
+  // Also frees the subdivision: every input polygon is a leaf element
+  // again, its area kept (a shooting solve's textures hold what the
+  // subdivision held, so that its solution needs the polygons alone).
+  void ReleaseSubdivision();
+
  private:
   uint32_t BuildClusters(std::span<uint32_t> polygons, const std::vector<glm::vec3>& centroids,
                          const HierarchyOptions& options);

@@ -158,6 +158,13 @@ class RadiosityTextures {
   // arrays' growth step; 0 when a freed block or the capacity has room).
   size_t SplitGrowthBytes(uint32_t chunk) const;
 
+  // The hierarchy moved (the textures read its scene and polygons' areas).
+  void set_hierarchy(const Hierarchy& hierarchy) { hierarchy_ = &hierarchy; }
+  // The solve is over: the roots' unshot values are freed (24 bytes a
+  // polygon; a solution reads radiosity alone). unshot() and next_unshot()
+  // of a root may not be called afterwards.
+  void ReleaseRootUnshot() { root_unshot_ = {}; }
+
   // ---- paging (solver/texture_pager.h) ----
   // The backing that stored chunks are read from; null: every chunk stays
   // in memory (then nothing may be evicted).

@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <numbers>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -499,8 +500,10 @@ float WhitePoint(const Scene& scene, const Solution& solution) {
 
 }  // namespace
 
-Status WriteLitScene(const Scene& scene, const Solution& solution, const std::string& path,
-                     uint32_t polygons_per_chunk, const DirectLight* direct) {
+namespace {
+
+Status WriteLitSceneOrThrow(const Scene& scene, const Solution& solution, const std::string& path,
+                            uint32_t polygons_per_chunk, const DirectLight* direct) {
   const float white = WhitePoint(scene, solution);
   float direct_floor = 0.f;
   if (direct) {  // a hundredth of the mean irradiance of the scene's surfaces
@@ -520,8 +523,27 @@ Status WriteLitScene(const Scene& scene, const Solution& solution, const std::st
   return lit.Finish();
 }
 
+}  // namespace
+
+Status WriteLitScene(const Scene& scene, const Solution& solution, const std::string& path,
+                     uint32_t polygons_per_chunk, const DirectLight* direct) {
+  // A solution whose textures are paged reads them back as it is walked;
+  // a page that cannot be read ends the writing (the file being written is
+  // a temporary one, removed: nothing at `path` is touched).
+  try {
+    return WriteLitSceneOrThrow(scene, solution, path, polygons_per_chunk, direct);
+  } catch (const std::runtime_error& e) {
+    return Status::IoError(path + ": the solution could not be read: " + e.what());
+  }
+}
+
 Status WriteSimplifiedClusters(const Scene& scene, const Solution& solution, const std::string& path) {
-  const float white = WhitePoint(scene, solution);
+  float white = 1.f;
+  try {  // WriteLitScene's reason
+    white = WhitePoint(scene, solution);
+  } catch (const std::runtime_error& e) {
+    return Status::IoError(path + ": the solution could not be read: " + e.what());
+  }
   auto writer = GltfStreamWriter::Create(path);
   if (!writer.ok()) return writer.status();
   LitSceneWriter lit(scene, path, **writer, 65536, white);

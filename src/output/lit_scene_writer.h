@@ -37,7 +37,8 @@ namespace hrad {
 class DirectLight;
 
 // REQUIRES: `solution` was solved for `scene`. Errors: a path that cannot be
-// written (IoError, naming the path; no temporary file is left), a leaf that
+// written (IoError, naming the path; no temporary file is left), a paged
+// solution whose chunks cannot be read back (IoError), a leaf that
 // does not fit the scene (InvalidInput).
 // With `direct`, each vertex's direct light is gathered again there (see
 // output/direct_light.h).

@@ -75,11 +75,15 @@ void ShootingSolver::PageTextures(storage::PagedStore& store, uint64_t cap_bytes
   texture_pager_ = std::make_unique<TexturePager>(textures_, store, cap_bytes, mapped_limit_bytes, policy);
 }
 
-Status ShootingSolver::FinishSolve() {
+Status ShootingSolver::FinishSolve(Textures textures) {
   links_ = LinkPool();
   visit_ = {}, kept_ = {}, cost_ = {};
   cache_ = TransferCache(0);
   if (!texture_pager_) return Status::Ok();
+  if (textures == Textures::kKeepPaged) {
+    texture_pager_.reset();
+    return Status::Ok();
+  }
   try {
     textures_.LoadAll();
   } catch (const TextureBackingError& e) {

@@ -66,10 +66,15 @@ class ShootingSolver {
   void PageTextures(storage::PagedStore& store, uint64_t cap_bytes, uint64_t mapped_limit_bytes,
                     EvictionPolicy policy = EvictionPolicy::kLeastRecentlyUsed);
   const TexturePager* texture_pager() const { return texture_pager_.get(); }
-  // The end of the solve: the links freed, then every texture chunk read
-  // back and the pager gone (before TakeTextures()). An error: a chunk
-  // that could not be read back.
-  Status FinishSolve();
+  // The end of the solve: the links freed and the pager gone (before
+  // TakeTextures()). kLoad: every texture chunk read back first (an error:
+  // one that could not be). kKeepPaged: the chunks stay where they are, so
+  // that the output stays within the budget; the textures taken must be
+  // given a backing on the same store before a stored chunk is read
+  // (MakeTextureSolution does).
+  enum class Textures { kLoad, kKeepPaged };
+  Status FinishSolve(Textures textures = Textures::kLoad);
+  uint64_t texture_cap_bytes() const { return texture_pager_ ? texture_pager_->cap_bytes() : 0; }
   void set_elapsed_s(double seconds) { run_.elapsed_s = seconds; }
   // One RefineGatherAndPushPull traversal; returns the largest change of a
   // leaf's radiosity (the largest reflected dB, max channel).

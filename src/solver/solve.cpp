@@ -27,7 +27,9 @@ namespace {
 class HierarchySolution final : public Solution {
  public:
   HierarchySolution(Hierarchy hierarchy, RadiosityState state)
-      : hierarchy_(std::move(hierarchy)), state_(std::move(state)) {}
+      : hierarchy_(std::move(hierarchy)), state_(std::move(state)) {
+    hierarchy_.ReleaseClusters();  // the leaves are read through the elements alone
+  }
 
   glm::vec3 RadiosityAt(uint32_t polygon, float u, float v) const override {
     return state_.element_radiosity[hierarchy_.LeafAt(polygon, u, v)];
@@ -237,9 +239,14 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     std::vector<SimplifiedCluster> simplified;
     std::vector<uint32_t> polygon_cluster;
     solver.SimplifiedOutput(simplified, polygon_cluster);
-    HRAD_RETURN_IF_ERROR(solver.FinishSolve());  // links freed, textures back in memory for the output
+    // The links freed; paged textures stay paged for the output.
+    const bool paged = texture_store && solver.texture_pager() && solver.texture_pager()->enabled();
+    TexturePaging paging;
+    if (paged) paging = {std::move(texture_store), solver.texture_cap_bytes(), plan.mapped_bytes};
+    HRAD_RETURN_IF_ERROR(
+        solver.FinishSolve(paged ? ShootingSolver::Textures::kKeepPaged : ShootingSolver::Textures::kLoad));
     solution = MakeTextureSolution(solver.TakeHierarchy(), solver.TakeTextures(), std::move(simplified),
-                                   std::move(polygon_cluster));
+                                   std::move(polygon_cluster), std::move(paging));
   } else {
     HrcSolver solver(scene, **visibility, options);
     auto store = PrepareStore(scene, options, checkpoint, solver, stats);
@@ -256,7 +263,11 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     stats.mem_links_bytes = solver.links_bytes();
     solution.reset(new HierarchySolution(solver.TakeHierarchy(), solver.TakeState()));
   }
-  stats.energy_gain = EnergyBoundExcess(scene, *solution);
+  try {  // a paged solution reads its chunks back (TextureSolution)
+    stats.energy_gain = EnergyBoundExcess(scene, *solution);
+  } catch (const TextureBackingError& e) {
+    return Status::IoError(e.what());
+  }
   stats.mem_total_bytes = stats.mem_init_bytes + stats.mem_clusters_bytes + stats.mem_hierarchy_bytes +
                           stats.mem_links_bytes + stats.mem_visibility_bytes;
   // A resumed solve's time includes what the runs before it spent.

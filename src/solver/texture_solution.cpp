@@ -1,6 +1,9 @@
 #include "solver/texture_solution.h"
 
+#include <mutex>
 #include <vector>
+
+#include "solver/texture_pager.h"
 
 namespace hrad {
 
@@ -9,13 +12,22 @@ namespace {
 class TextureSolution final : public Solution {
  public:
   TextureSolution(Hierarchy hierarchy, RadiosityTextures textures, std::vector<SimplifiedCluster> clusters,
-                  std::vector<uint32_t> polygon_cluster)
-      : hierarchy_(std::move(hierarchy)),
+                  std::vector<uint32_t> polygon_cluster, TexturePaging paging)
+      : store_(std::move(paging.store)),
+        hierarchy_(std::move(hierarchy)),
         textures_(std::move(textures)),
         clusters_(std::move(clusters)),
-        polygon_cluster_(std::move(polygon_cluster)) {}
+        polygon_cluster_(std::move(polygon_cluster)) {
+    textures_.set_hierarchy(hierarchy_);
+    textures_.ReleaseRootUnshot();
+    hierarchy_.ReleaseClusters();
+    hierarchy_.ReleaseSubdivision();
+    if (store_)
+      pager_ = std::make_unique<TexturePager>(textures_, store_->paged(), paging.cap_bytes, paging.mapped_bytes);
+  }
 
   glm::vec3 RadiosityAt(uint32_t polygon, float u, float v) const override {
+    std::lock_guard<std::recursive_mutex> lock(mutex_);
     if (const SimplifiedCluster* c = ClusterOf(polygon)) return c->radiosity;
     const bool quad = hierarchy_.scene().IsQuad(polygon);
     ElementNode place = hierarchy_.element(polygon);
@@ -33,6 +45,7 @@ class TextureSolution final : public Solution {
     return RadiosityAt(polygon, uv.x, uv.y);
   }
   void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const override {
+    std::lock_guard<std::recursive_mutex> lock(mutex_);
     const Scene& scene = hierarchy_.scene();
     std::vector<std::pair<TexelId, ElementNode>> stack;
     LeafPatch patch;
@@ -80,19 +93,24 @@ class TextureSolution final : public Solution {
     return &clusters_[polygon_cluster_[polygon]];
   }
 
+  // Destroyed in reverse: the pager leaves the textures before they and
+  // the store go.
+  std::unique_ptr<ScratchStore> store_;
   Hierarchy hierarchy_;
   RadiosityTextures textures_;
   std::vector<SimplifiedCluster> clusters_;
   std::vector<uint32_t> polygon_cluster_;
+  std::unique_ptr<TexturePager> pager_;
+  mutable std::recursive_mutex mutex_;
 };
 
 }  // namespace
 
 std::unique_ptr<Solution> MakeTextureSolution(Hierarchy hierarchy, RadiosityTextures textures,
                                               std::vector<SimplifiedCluster> clusters,
-                                              std::vector<uint32_t> polygon_cluster) {
+                                              std::vector<uint32_t> polygon_cluster, TexturePaging paging) {
   return std::make_unique<TextureSolution>(std::move(hierarchy), std::move(textures), std::move(clusters),
-                                           std::move(polygon_cluster));
+                                           std::move(polygon_cluster), std::move(paging));
 }
 
 }  // namespace hrad

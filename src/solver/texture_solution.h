@@ -11,11 +11,27 @@
 #include "hierarchy/hierarchy.h"
 #include "hierarchy/radiosity_texture.h"
 #include "hrad/solver.h"
+#include "solver/scratch_store.h"
 
 namespace hrad {
 
+// A budgeted solve's textures stay paged in its solution (read back a
+// chunk at a time as the output walks the polygons, evicted past the same
+// cap as in the solve): with every chunk read back at the end, the output
+// held all textures at once, on CH at --memory 64MiB 40 MB more than the
+// solve's own peak. `store` holds the chunks the textures list as stored.
+struct TexturePaging {
+  std::unique_ptr<ScratchStore> store;
+  uint64_t cap_bytes = 0, mapped_bytes = 0;
+};
+
+// The hierarchy's clusters and subdivision are freed (the textures hold
+// the leaves). With `paging.store`, reads bring chunks back from it: a
+// chunk that cannot be read throws TextureBackingError out of the read.
+// The solution's reads are serialised (a read may evict).
 std::unique_ptr<Solution> MakeTextureSolution(Hierarchy hierarchy, RadiosityTextures textures,
                                               std::vector<SimplifiedCluster> clusters = {},
-                                              std::vector<uint32_t> polygon_cluster = {});
+                                              std::vector<uint32_t> polygon_cluster = {},
+                                              TexturePaging paging = {});
 
 }  // namespace hrad

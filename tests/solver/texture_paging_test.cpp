@@ -8,17 +8,22 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <string>
 #include <memory>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "hrad/solver.h"
+#include "output/lit_scene_writer.h"
 #include "scene/procedural.h"
 #include "scene/scene_sink.h"
 #include "solution_bits.h"
 #include "solver/shooting_solver.h"
+#include "solver/scratch_store.h"
 #include "solver/texture_pager.h"
+#include "solver/texture_solution.h"
 #include "storage/fault_injecting_page_store.h"
 #include "storage/lmdb_page_store.h"
 #include "storage/memory_page_store.h"
@@ -55,10 +60,13 @@ class TexturePagingTest : public ::testing::Test {
     ShootingSolver in_core(*scene_, *visibility_, options_);
     for (int i = 0; i < kIterations; ++i) in_core.Iterate();
     expected_ = new std::vector<float>(RadiosityBits(in_core));
+    ASSERT_TRUE(in_core.FinishSolve().ok());
+    expected_solution_ = MakeTextureSolution(in_core.TakeHierarchy(), in_core.TakeTextures()).release();
   }
   static void TearDownTestSuite() {
     delete hall_;
     delete expected_;
+    delete expected_solution_;
     delete visibility_;
     delete scene_;
   }
@@ -92,6 +100,7 @@ class TexturePagingTest : public ::testing::Test {
   static Visibility* visibility_;
   static SolverOptions options_;
   static std::vector<float>* expected_;
+  static Solution* expected_solution_;  // of the in-core solve, for the leaves
 };
 
 Scene* TexturePagingTest::scene_ = nullptr;
@@ -99,6 +108,7 @@ Scene* TexturePagingTest::hall_ = nullptr;
 Visibility* TexturePagingTest::visibility_ = nullptr;
 SolverOptions TexturePagingTest::options_;
 std::vector<float>* TexturePagingTest::expected_ = nullptr;
+Solution* TexturePagingTest::expected_solution_ = nullptr;
 
 TEST_F(TexturePagingTest, PagedTexturesGiveTheInCoreRadiosity) {
   auto store = storage::NewMemoryPageStore();
@@ -123,6 +133,66 @@ TEST_F(TexturePagingTest, PagedTexturesGiveTheInCoreRadiosity) {
   // The chunks in memory stay within the cap, the one being made resident
   // and the one kept (Balance measures before it evicts).
   EXPECT_LE(peak, SmallCap() + 2 * LargestChunk(solver));
+}
+
+// Every leaf of a solution, as floats, in ForEachLeaf's order.
+std::vector<float> LeafBits(const Solution& solution) {
+  std::vector<float> bits;
+  solution.ForEachLeaf([&](const LeafPatch& leaf) {
+    bits.push_back(static_cast<float>(leaf.polygon));
+    for (int i = 0; i < 3; ++i) bits.insert(bits.end(), {leaf.radiosity[i], leaf.irradiance[i]});
+    bits.push_back(leaf.area);
+    for (const glm::vec3& c : leaf.corners) bits.insert(bits.end(), {c.x, c.y, c.z});
+  });
+  return bits;
+}
+
+// A paged solve's textures stay paged in its solution, for the output:
+// the leaves are the in-core solve's bit for bit, each walk over them
+// reads the chunks back from the store, and the cap holds (a second walk
+// reads them again: the first evicted them).
+TEST_F(TexturePagingTest, ASolutionKeepsItsTexturesPagedForTheOutput) {
+  const std::vector<float> expected = LeafBits(*expected_solution_);
+
+  std::unique_ptr<ScratchStore> store = ScratchStore::Make("hrad-test-textures-");
+  ASSERT_NE(store, nullptr);
+  ScratchStore* raw = store.get();
+  ShootingSolver solver(*scene_, *visibility_, options_);
+  solver.PageTextures(store->paged(), SmallCap(), 1 << 20);
+  for (int i = 0; i < kIterations; ++i) solver.Iterate();
+  const uint32_t chunks = solver.textures().chunk_count();
+  uint32_t stored = 0;
+  for (uint32_t c = 0; c < chunks; ++c) stored += solver.textures().IsResident(c) ? 0 : 1;
+  ASSERT_GT(stored, chunks / 2);
+  ASSERT_TRUE(solver.FinishSolve(ShootingSolver::Textures::kKeepPaged).ok());
+  const uint64_t reads_at_end = raw->paged().stats().pages_read;
+  auto solution = MakeTextureSolution(solver.TakeHierarchy(), solver.TakeTextures(), {}, {},
+                                      {std::move(store), SmallCap(), 1 << 20});
+  EXPECT_EQ(raw->paged().stats().pages_read, reads_at_end);  // nothing read until a walk
+  EXPECT_TRUE(SameBits(LeafBits(*solution), expected));
+  const uint64_t first_walk = raw->paged().stats().pages_read - reads_at_end;
+  EXPECT_GE(first_walk, stored);
+  EXPECT_TRUE(SameBits(LeafBits(*solution), expected));
+  const uint64_t second_walk = raw->paged().stats().pages_read - reads_at_end - first_walk;
+  EXPECT_GT(second_walk, chunks / 2);
+  EXPECT_EQ(solution->RadiosityAt(0, 0.25f, 0.25f), expected_solution_->RadiosityAt(0, 0.25f, 0.25f));
+
+  // Chunks that cannot be read back while the lit scene is written: an
+  // error naming the file and the chunk, and what the file held is kept.
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("hrad_paged_output_" + std::to_string(::getpid()) + ".glb")).string();
+  { std::ofstream(path) << "before"; }
+  ASSERT_TRUE(raw->paged().BeginWrite(0).ok());
+  for (uint32_t c = 0; c < chunks; ++c) ASSERT_TRUE(raw->paged().Erase(storage::PageKind::kChunk, c).ok());
+  ASSERT_TRUE(raw->paged().Commit().ok());
+  const Status written = WriteLitScene(*scene_, *solution, path);
+  EXPECT_FALSE(written.ok());
+  EXPECT_NE(written.message().find(path), std::string::npos) << written.message();
+  EXPECT_NE(written.message().find("is missing"), std::string::npos) << written.message();
+  std::string kept;
+  std::getline(std::ifstream(path), kept);
+  EXPECT_EQ(kept, "before");
+  std::filesystem::remove(path);
 }
 
 TEST_F(TexturePagingTest, LmdbStoreAndTheOtherPolicyGiveTheSameBits) {
