@@ -7,6 +7,7 @@
 // checks that every paged run gives the in-core radiosity bit for bit.
 // Not Google Benchmark (doc/storage.md, "Radiosity textures").
 //   texture_paging SCENE [--iterations N] [--caps MiB,MiB,...] [--shuffle SEED] [--spatial-order 0|1]
+//                  [--policies both|lru]
 // --shuffle: the polygons in a random order first (a scene whose polygon
 // ids say nothing of where the polygons lie); --spatial-order 1: then in
 // spatial order (scene/spatial_order.h), as hrad solve loads a scene.
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
   }
   const std::string path = argv[1];
   int iterations = 4;
+  bool lru_only = false;  // --policies lru: the default policy alone
   long shuffle_seed = -1;
   bool spatial_order = false;
   std::vector<double> caps_mib = {1, 4, 16};
@@ -58,6 +60,8 @@ int main(int argc, char** argv) {
       iterations = std::atoi(argv[i + 1]);
     } else if (std::strcmp(argv[i], "--spatial-order") == 0) {
       spatial_order = std::atoi(argv[i + 1]) != 0;
+    } else if (std::strcmp(argv[i], "--policies") == 0) {
+      lru_only = std::strcmp(argv[i + 1], "lru") == 0;
     } else if (std::strcmp(argv[i], "--shuffle") == 0) {
       shuffle_seed = std::atol(argv[i + 1]);
     } else if (std::strcmp(argv[i], "--caps") == 0) {
@@ -106,6 +110,7 @@ int main(int argc, char** argv) {
   int failures = 0;
   for (double cap_mib : caps_mib) {
     for (EvictionPolicy policy : {EvictionPolicy::kLeastRecentlyUsed, EvictionPolicy::kOldestLoaded}) {
+      if (lru_only && policy != EvictionPolicy::kLeastRecentlyUsed) continue;
       const std::string folder = (std::filesystem::temp_directory_path() / "hrad-texture-paging-bench").string();
       std::filesystem::remove_all(folder);
       storage::LmdbOptions lmdb;
