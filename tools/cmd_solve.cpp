@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "util/byte_size.h"
+#include "util/memory.h"
 #include "util/path.h"
 #include "hrad/solver.h"
 #include "output/direct_light.h"
@@ -403,6 +404,10 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
       return ReportError(st);
     stats_json["output_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats_json["output_direct_rays"] = direct ? direct->rays() : 0;
+    // peak_rss_bytes is the solve's (at its end); this one is the
+    // process's with the output written: more only where the output
+    // raised it.
+    stats_json["output_peak_rss_bytes"] = PeakRssBytes();
   }
   if (args.stats_path) {
     std::ofstream out(*args.stats_path);

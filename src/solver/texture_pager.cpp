@@ -17,9 +17,19 @@ TexturePagingPlan PlanTexturePaging(uint64_t polygons, uint64_t budget_bytes) {
   constexpr uint64_t kLeastChunks = 8;
   const uint64_t share = budget_bytes / 4;
   const uint64_t always = polygons * (RadiosityTextures::kBytesPerNode - RadiosityTextures::kChunkBytesPerRoot);
+  // The chunks' floor where the roots take the whole share: 16 chunks of
+  // roots with a node below each (a subdivided chunk is 2-3x its roots'
+  // bytes), at most a thirty-second of the budget taken from the links,
+  // and never less than kLeastChunks chunks' roots alone. Measured on MH
+  // (doc/storage.md, "The chunks' floor"): at the old floor of 8 chunks'
+  // roots (0.16 MiB, 2-3 real chunks) 1.32x the in-core time and 45 K
+  // chunks read back an iteration, at 0.5 MiB 1.04x, at 1 MiB 1.01x.
+  const uint64_t roots_only = kLeastChunks * RadiosityTextures::kPolygonsPerChunk * RadiosityTextures::kChunkBytesPerRoot;
+  const uint64_t floor = std::max<uint64_t>(
+      roots_only, std::min<uint64_t>(16 * RadiosityTextures::kPolygonsPerChunk * RadiosityTextures::kBytesPerNode,
+                                     budget_bytes / 32));
   TexturePagingPlan plan;
-  plan.cap_bytes = std::max<uint64_t>(share > always ? share - always : 0, kLeastChunks * RadiosityTextures::kPolygonsPerChunk *
-                                                                               RadiosityTextures::kChunkBytesPerRoot);
+  plan.cap_bytes = std::max<uint64_t>(share > always ? share - always : 0, floor);
   plan.mapped_bytes = plan.cap_bytes / 4 + (uint64_t{64} << 10);
   plan.page = budget_bytes > 0 && polygons > kLeastChunks * RadiosityTextures::kPolygonsPerChunk &&
               always + plan.cap_bytes + plan.mapped_bytes < polygons * RadiosityTextures::kBytesPerNode;

@@ -35,8 +35,10 @@ enum class EvictionPolicy : uint8_t {
 // Whether a budgeted solve of `polygons` pages its textures, and how. The
 // textures' share of the budget is a quarter: their roots' unshot values
 // (always in memory, 24 bytes a polygon) and chunks up to the rest, at
-// least kLeastChunks chunks' roots (the chunks in use at once are about
-// those of a room and of the emitters linked to it), and the store's pages
+// least a floor where the roots take it all (the chunks in use at once are
+// about those of a room and of the emitters linked to it: 16 chunks' worth
+// of roots and a node each, at most a thirty-second of the budget; the
+// budget counts the floor, so it comes from the links), and the store's pages
 // that stay mapped in the process until given back (a quarter of the cap:
 // a batch of evictions writes that much; and 64 KiB for its B-tree). Paged
 // where that is less than all textures in memory, with more than

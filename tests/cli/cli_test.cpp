@@ -130,6 +130,8 @@ TEST_F(CliTest, SolveWritesLitSceneImageAndStats) {
   // The lit scene's vertices gathered the direct light again (output/direct_light.h), by default only.
   EXPECT_GT(stats["output_direct_rays"].get<double>(), 0.0);
   EXPECT_GE(stats["output_s"].get<double>(), 0.0);
+  // The process's peak with the output written: never below the solve's.
+  EXPECT_GE(stats["output_peak_rss_bytes"].get<double>(), stats["peak_rss_bytes"].get<double>());
   r = Run("-q solve " + Path("c.glb") + " -o " + Path("mean.glb") + " --stats " + Path("s0.json") + " --direct-rays 0");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(ReadFile(Path("s0.json")))["output_direct_rays"].get<double>(), 0.0);
