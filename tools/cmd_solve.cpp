@@ -376,6 +376,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   std::unique_ptr<Visibility> output_visibility;
   std::unique_ptr<DirectLight> direct;
   if (args.direct_rays > 0 && (args.output_path || args.image_path)) {
+    ReturnFreeMemory();  // the solve's links and clusters, before Embree maps its build
     auto visibility = Visibility::Build(*scene);
     if (!visibility.ok()) return ReportError(visibility.status());
     output_visibility = std::move(*visibility);

@@ -1,5 +1,9 @@
 #include "util/memory.h"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <cstdio>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -20,6 +24,12 @@ uint64_t SharedResidentBytes() {
   std::fclose(f);
   if (n != 3) return 0;
   return static_cast<uint64_t>(shared) * static_cast<uint64_t>(sysconf(_SC_PAGESIZE));
+}
+
+void ReturnFreeMemory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
 }
 
 }  // namespace hrad

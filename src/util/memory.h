@@ -12,5 +12,10 @@ uint64_t PeakRssBytes();
 // "shared": the binary's libraries, and mapped files such as a page
 // store's); 0 where it cannot be read. Cheap: one small read.
 uint64_t SharedResidentBytes();
+// Gives the heap's free pages back to the operating system (glibc's
+// malloc_trim; nothing elsewhere). Freed memory otherwise stays resident,
+// and a phase that allocates through mmap instead of the heap (Embree's
+// BVH build) adds to it rather than reusing it.
+void ReturnFreeMemory();
 
 }  // namespace hrad
