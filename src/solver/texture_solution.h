@@ -18,8 +18,10 @@ namespace hrad {
 // A budgeted solve's textures stay paged in its solution (read back a
 // chunk at a time as the output walks the polygons, evicted past the same
 // cap as in the solve): with every chunk read back at the end, the output
-// held all textures at once, on CH at --memory 64MiB 40 MB more than the
-// solve's own peak. `store` holds the chunks the textures list as stored.
+// held all textures at once (MH at --memory 16MiB: the output raised the
+// process's peak 14.1 MB over the solve's, 5.1 MB with the textures paged
+// and the clusters freed). `store` holds the chunks the textures list as
+// stored.
 struct TexturePaging {
   std::unique_ptr<ScratchStore> store;
   uint64_t cap_bytes = 0, mapped_bytes = 0;
