@@ -28,6 +28,7 @@
 #include <glm/vec3.hpp>
 
 #include "hrad/scene.h"
+#include "util/block_vector.h"
 
 namespace hrad {
 
@@ -210,8 +211,10 @@ class Hierarchy {
       const size_t n = root_child_.size() + elements_.size();
       bool ok = root_child_.size() == scene_->polygon_count() && element_area_.size() == n;
       for (uint32_t first : root_child_) ok = ok && (first == kNoChild || first + 4 <= n);
-      for (const ElementNode& e : elements_)
+      for (size_t i = 0; i < elements_.size(); ++i) {
+        const ElementNode& e = elements_[i];
         ok = ok && e.polygon < root_child_.size() && (e.first_child == kNoChild || e.first_child + 4 <= n);
+      }
       for (uint32_t first : free_blocks_) ok = ok && first + 4 <= n;
       if (!ok) ar.Fail("the element hierarchy does not match the scene");
     }
@@ -244,8 +247,8 @@ class Hierarchy {
   ElementNode& subdivided(uint32_t element) { return elements_[element - root_child_.size()]; }
 
   std::vector<uint32_t> root_child_;  // per input polygon: its element's first child
-  std::vector<ElementNode> elements_;  // the elements past the input polygons (id - polygon_count())
-  std::vector<float> element_area_;  // area of each element (every id), cached (read in every gather)
+  BlockVector<ElementNode> elements_;  // the elements past the input polygons (id - polygon_count())
+  BlockVector<float> element_area_;  // area of each element (every id), cached (read in every gather)
   std::vector<uint32_t> free_blocks_;  // first ids of blocks of four freed by Collapse()
 };
 

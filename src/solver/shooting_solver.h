@@ -235,17 +235,17 @@ class ShootingSolver {
   LinkPool links_;
   TransferCache cache_;  // reciprocity across the traversal; its bytes are the budget's
   uint32_t root_link_ = kNoLink;
-  std::vector<uint8_t> visit_, kept_;      // per link slot, during an iteration
+  BlockVector<uint8_t> visit_, kept_;      // per link slot, during an iteration
   // Per link slot: what its transfer cost to find when it was last found
   // (point kernels + kRayCost x rays; a cache hit its class's cost); for
   // a link refined this iteration, its children's together: the cache
   // ranks by it. Encoded in a byte (EncodeCost in the .cpp).
-  std::vector<uint8_t> cost_;
+  BlockVector<uint8_t> cost_;
   // Per element slot past the input polygons (polygon p is element p and
   // texture node p): its texture node, and how many links name it.
   uint32_t polygons_ = 0;
-  std::vector<uint32_t> element_texture_;
-  std::vector<uint32_t> refs_;
+  BlockVector<uint32_t> element_texture_;
+  BlockVector<uint32_t> refs_;
   // Per cluster: unshot radiosity shot and gathered, and (with a
   // simplification view only) radiosity.
   std::vector<glm::vec3> cluster_b_, cluster_u_, cluster_next_u_;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "hierarchy/hierarchy.h"
+#include "util/block_vector.h"
 
 namespace hrad {
 
@@ -80,9 +81,10 @@ class LinkPool {
   }
 
  private:
-  std::vector<HierLink> links_;
-  std::vector<uint32_t> free_;
-  std::vector<uint8_t> free_flag_;
+  // In blocks (util/block_vector.h): the pool grows without a copy.
+  BlockVector<HierLink> links_;
+  BlockVector<uint32_t> free_;
+  BlockVector<uint8_t> free_flag_;
 };
 
 }  // namespace hrad

@@ -33,6 +33,17 @@ void StateReader::Get(void* data, size_t n) {
   if (!status_.ok()) std::memset(data, 0, n);
 }
 
+bool StateReader::VectorShape(size_t element_bytes, uint64_t& size, uint64_t& capacity) {
+  (*this)(size);
+  (*this)(capacity);
+  if (!status_.ok()) return false;
+  if (capacity < size || size > source_.remaining() / element_bytes || capacity > capacity_limit_ / element_bytes) {
+    Fail("a vector's size or capacity does not fit the stream");
+    return false;
+  }
+  return true;
+}
+
 void StateReader::Tag(uint32_t tag) {
   uint32_t seen = 0;
   (*this)(seen);

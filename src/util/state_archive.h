@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "hrad/status.h"
+#include "util/block_vector.h"
 
 namespace hrad {
 
@@ -92,6 +93,13 @@ class StateWriter {
     (*this)(static_cast<uint64_t>(v.capacity()));
     Put(v.data(), v.size() * sizeof(T));
   }
+  // The same bytes as a std::vector of the same elements and capacity.
+  template <typename T>
+  void Vector(const BlockVector<T>& v) {
+    (*this)(static_cast<uint64_t>(v.size()));
+    (*this)(static_cast<uint64_t>(v.capacity()));
+    v.ForEachRun([&](const T* data, size_t n) { Put(data, n * sizeof(T)); });
+  }
   // Only a vector's capacity (scratch whose contents do not outlive a call).
   template <typename T>
   void Capacity(const std::vector<T>& v) {
@@ -133,17 +141,21 @@ class StateReader {
   void Vector(std::vector<T>& v) {
     static_assert(std::is_trivially_copyable_v<T>);
     uint64_t size = 0, capacity = 0;
-    (*this)(size);
-    (*this)(capacity);
-    if (!status_.ok()) return;
-    if (capacity < size || size > source_.remaining() / sizeof(T) || capacity > capacity_limit_ / sizeof(T)) {
-      Fail("a vector's size or capacity does not fit the stream");
-      return;
-    }
+    if (!VectorShape(sizeof(T), size, capacity)) return;
     std::vector<T> fresh;
     fresh.reserve(capacity);
     fresh.resize(size);
     Get(fresh.data(), size * sizeof(T));
+    v = std::move(fresh);
+  }
+  template <typename T>
+  void Vector(BlockVector<T>& v) {
+    uint64_t size = 0, capacity = 0;
+    if (!VectorShape(sizeof(T), size, capacity)) return;
+    BlockVector<T> fresh;
+    fresh.reserve(capacity);
+    fresh.resize(size);
+    fresh.ForEachRun([&](T* data, size_t n) { Get(data, n * sizeof(T)); });
     v = std::move(fresh);
   }
   template <typename T>
@@ -165,6 +177,9 @@ class StateReader {
 
  private:
   void Get(void* data, size_t n);
+  // Reads a vector's size and capacity; false (and the failure recorded)
+  // where they do not fit the stream or the capacity limit.
+  bool VectorShape(size_t element_bytes, uint64_t& size, uint64_t& capacity);
 
   ByteSource& source_;
   uint64_t capacity_limit_;
