@@ -9,6 +9,7 @@
 #include "geometry/polygon.h"
 #include "solver/leaf_correction.h"
 #include "solver/solver_common.h"
+#include "util/block_vector.h"
 #include "util/check.h"
 #include "util/parallel.h"
 
@@ -109,6 +110,24 @@ void HrcSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
   }
 }
 
+namespace {
+
+// Moves `links` into `out` (empty) ordered by their first node, each node's
+// links in the order they were made: what a stable sort by NodeId::raw()
+// gives (elements, then clusters), by counting, in O(links + nodes), with
+// no buffer beside the two arrays but a count a node.
+void PlaceByFirstNode(BlockVector<Link>& links, size_t elements, size_t clusters, std::vector<Link>& out) {
+  auto slot = [elements](NodeId n) { return n.is_cluster() ? elements + n.index() : size_t{n.index()}; };
+  std::vector<uint32_t> next_slot(elements + clusters + 1, 0);
+  for (size_t i = 0; i < links.size(); ++i) ++next_slot[slot(links[i].a) + 1];
+  for (size_t k = 1; k < next_slot.size(); ++k) next_slot[k] += next_slot[k - 1];
+  out.resize(links.size());  // from empty: exactly this capacity
+  for (size_t i = 0; i < links.size(); ++i) out[next_slot[slot(links[i].a)]++] = links[i];
+  links = {};
+}
+
+}  // namespace
+
 uint64_t HrcSolver::Refine() {
   root_power_ = static_cast<double>(hierarchy_.cluster(0).area * MaxChannel(state_.cluster_radiosity[0]));
   // Breadth first: decide every candidate and subdivide (serial, cheap), then
@@ -128,7 +147,9 @@ uint64_t HrcSolver::Refine() {
   constexpr size_t kBlock = size_t{1} << 14;
   std::vector<std::vector<Candidate>> stack;
   std::vector<Candidate> work, pairs;
-  std::vector<Link> next;
+  // In blocks: growing it copies nothing, and what it reserves past its
+  // size is not resident (util/block_vector.h).
+  BlockVector<Link> next;
   next.reserve(links_.size() + links_.size() / 4);
   std::vector<NodeId> kids;
   uint64_t refined = 0;
@@ -193,11 +214,13 @@ uint64_t HrcSolver::Refine() {
                              (next.capacity() + links_.capacity()) * sizeof(Link);
     refine_peak_bytes_ = std::max(refine_peak_bytes_, transient);
   }
+  links_ = {};  // every old link was taken: gone before the sort's scratch
   // Links of one node together: the gather then writes its sums in one run.
-  if (refined > 0)
-    std::stable_sort(next.begin(), next.end(), [](const Link& x, const Link& y) { return x.a.raw() < y.a.raw(); });
-  next.shrink_to_fit();
-  links_ = std::move(next);
+  if (refined > 0) {
+    PlaceByFirstNode(next, hierarchy_.element_count(), hierarchy_.cluster_count(), links_);
+  } else {
+    next.MoveTo(links_);  // exactly sized, a block at a time
+  }
   return refined;
 }
 

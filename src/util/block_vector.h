@@ -121,6 +121,19 @@ class BlockVector {
     std::swap(capacity_, other.capacity_);
   }
 
+  // Appends every element to `out` (reserved to exactly its old size plus
+  // size()) and leaves this one empty, unmapping each block once it is
+  // copied: the peak is `out` and one block, not both arrays whole.
+  void MoveTo(std::vector<T>& out) {
+    out.reserve(out.size() + size_);
+    for (size_t b = 0; b < blocks_.size(); ++b) {
+      if (b * kPerBlock < size_) out.insert(out.end(), blocks_[b], blocks_[b] + std::min(kPerBlock, size_ - b * kPerBlock));
+      munmap(blocks_[b], kBlockBytes);
+    }
+    blocks_.clear();
+    size_ = capacity_ = 0;
+  }
+
   // Calls f(T* data, size_t count) for consecutive runs of the elements
   // [0, size()), in order: bulk reads and writes (checkpoints).
   template <typename F>
