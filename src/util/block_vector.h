@@ -17,6 +17,10 @@
 // that records the capacity restores the same accounting. The mapped bytes
 // are capacity rounded up to a whole block (at most kBlockBytes more).
 //
+// scene/block_array.h is the loader's append-only cousin: it maps one block
+// at a time, exactly, for an address-space cap (prlimit --as), where this one
+// maps what its vector-like capacity asks for.
+//
 // Indexing costs one more load than a vector (the block's address).
 // REQUIRES i < size() for operator[]; growing aborts (std::bad_alloc) if a
 // block cannot be mapped, as a vector would.
