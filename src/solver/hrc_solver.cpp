@@ -214,7 +214,7 @@ uint64_t HrcSolver::Refine() {
                              (next.capacity() + links_.capacity()) * sizeof(Link);
     refine_peak_bytes_ = std::max(refine_peak_bytes_, transient);
   }
-  links_ = {};  // every old link was taken: gone before the sort's scratch
+  links_ = {};  // every old link was taken: gone before the new ones are placed
   // Links of one node together: the gather then writes its sums in one run.
   if (refined > 0) {
     PlaceByFirstNode(next, hierarchy_.element_count(), hierarchy_.cluster_count(), links_);

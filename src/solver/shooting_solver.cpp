@@ -407,7 +407,7 @@ void ShootingSolver::Arrive(NodeId receiver, std::vector<Item>& work, std::vecto
     const size_t end = work.size();
     for (size_t i = begin; i < end; ++i) {
       const Item item = work[i];
-      const HierLink link = links_[item.link];  // a copy: allocation may move the pool
+      const HierLink link = links_[item.link];  // a copy: Expand below changes the pool
       HRAD_CHECK(link.receiver == receiver);
       if (item.depth >= demand_.size()) demand_.resize(item.depth + 1, 0);
       if (!IsEmpty(link) && (iteration_ == 1 || !IsSource(link.emitter))) ++demand_[item.depth];

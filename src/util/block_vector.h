@@ -131,7 +131,8 @@ class BlockVector {
   void MoveTo(std::vector<T>& out) {
     out.reserve(out.size() + size_);
     for (size_t b = 0; b < blocks_.size(); ++b) {
-      if (b * kPerBlock < size_) out.insert(out.end(), blocks_[b], blocks_[b] + std::min(kPerBlock, size_ - b * kPerBlock));
+      if (b * kPerBlock < size_)
+        out.insert(out.end(), blocks_[b], blocks_[b] + std::min(kPerBlock, size_ - b * kPerBlock));
       munmap(blocks_[b], kBlockBytes);
     }
     blocks_.clear();

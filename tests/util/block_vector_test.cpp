@@ -84,7 +84,10 @@ TEST(BlockVectorTest, CopyMoveShrinkAndAssign) {
 TEST(BlockVectorTest, ArchivesAsTheVectorItReplaces) {
   BlockVector<float> blocks;
   std::vector<float> plain;
-  for (int i = 0; i < 50000; ++i) blocks.push_back(0.25f * static_cast<float>(i)), plain.push_back(0.25f * static_cast<float>(i));
+  for (int i = 0; i < 50000; ++i) {
+    blocks.push_back(0.25f * static_cast<float>(i));
+    plain.push_back(0.25f * static_cast<float>(i));
+  }
   MemoryBytes a, b;
   StateWriter wa(a), wb(b);
   wa.Vector(blocks);
