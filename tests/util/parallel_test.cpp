@@ -1,5 +1,7 @@
 #include <atomic>
+#include <chrono>
 #include <numeric>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -27,6 +29,27 @@ TEST(ThreadPoolTest, ManyCallsInARowDoNotLoseWork) {
   for (int call = 0; call < 2000; ++call)
     pool.ParallelFor(50, 1, [&](size_t b, size_t e) { total.fetch_add(e - b); });
   EXPECT_EQ(total.load(), 2000u * 50u);
+}
+
+// Plain (not atomic) writes, read by the caller right after each call: the
+// pool must order the workers' writes before its return, whether the
+// workers were spinning for the call, asleep (the pause outlasts their
+// spin), or still inside a slow chunk when the caller ran out of chunks.
+TEST(ThreadPoolTest, WritesAreVisibleAfterEachCallWhetherWorkersSpunOrSlept) {
+  ThreadPool pool(3);
+  std::vector<uint32_t> out(64);
+  for (uint32_t call = 0; call < 3000; ++call) {
+    // Every seventh call: three chunks of 0.3, 0.6 and 0.9 ms, so that the
+    // caller often waits past its spin for a worker's chunk.
+    const bool slow = call % 7 == 0;
+    const size_t n = slow ? 3 : 2 + call % 63;
+    pool.ParallelFor(n, 1, [&](size_t b, size_t e) {
+      if (slow) std::this_thread::sleep_for(std::chrono::microseconds(300 * (b + 1)));
+      for (size_t i = b; i < e; ++i) out[i] = call * 100 + static_cast<uint32_t>(i);
+    });
+    for (size_t i = 0; i < n; ++i) ASSERT_EQ(out[i], call * 100 + i) << "call " << call;
+    if (call % 500 == 499) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
 }
 
 TEST(ThreadPoolTest, SingleThreadPoolRunsOnCaller) {
