@@ -91,6 +91,7 @@ size_t RadiosityTextures::node_count() const {
 }
 
 uint32_t RadiosityTextures::Split(TexelId t, const std::array<float, 4>& areas) {
+  Invalidate(t.chunk);
   Chunk& c = Change(t.chunk);
   HRAD_CHECK(c.first_child[c.Ix(t.node)] == kNone);
   const uint32_t node = t.node;
@@ -140,6 +141,7 @@ void RadiosityTextures::PruneIn(Chunk& c, uint32_t node) {
 }
 
 void RadiosityTextures::Prune(TexelId t) {
+  Invalidate(t.chunk);
   Chunk& c = Change(t.chunk);
   const size_t before = c.ArrayBytes();  // free_blocks may grow
   PruneIn(c, t.node);
@@ -203,6 +205,41 @@ void RadiosityTextures::Evict(uint32_t chunk) {
   c.nodes_in_use = nodes;
   c.last_use = last;
   ++chunks_evicted_;
+}
+
+void RadiosityTextures::set_shot_cache_entries(size_t entries) {
+  size_t n = 0;
+  uint32_t bits = 0;
+  while (entries >= (size_t{2} << bits)) ++bits;
+  if (entries > 0) n = size_t{1} << bits;
+  shot_cache_.assign(n, ShotEntry{});
+  shot_cache_.shrink_to_fit();
+  chunk_stamp_.assign(n > 0 ? chunks_.size() : 0, 0);
+  chunk_stamp_.shrink_to_fit();
+  shot_shift_ = 64 - bits;
+  stamp_ = shot_stamp_ = 1;
+}
+
+uint32_t RadiosityTextures::NextStamp() {
+  if (++stamp_ == 0) {  // wrapped: every entry goes
+    std::fill(shot_cache_.begin(), shot_cache_.end(), ShotEntry{});
+    std::fill(chunk_stamp_.begin(), chunk_stamp_.end(), 0);
+    stamp_ = 1;
+    shot_stamp_ = 1;
+  }
+  return stamp_;
+}
+
+glm::vec3 RadiosityTextures::CachedUnshot(TexelId t) const {
+  const uint64_t key = (uint64_t{t.chunk} << 32 | t.node) * 0x9E3779B97F4A7C15ull;
+  ShotEntry& e = shot_cache_[shot_shift_ >= 64 ? 0 : key >> shot_shift_];
+  if (e.chunk == t.chunk && e.node == t.node && e.stamp >= shot_stamp_ && e.stamp >= chunk_stamp_[t.chunk]) {
+    ++shot_cache_hits_;
+    return e.unshot;
+  }
+  const glm::vec3 u = Use(t.chunk).unshot[parity_][t.node - kPolygonsPerChunk];
+  e = {t.chunk, t.node, stamp_, u};
+  return u;
 }
 
 void RadiosityTextures::LoadAll() {

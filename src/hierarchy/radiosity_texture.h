@@ -123,8 +123,11 @@ class RadiosityTextures {
   }
   // A root's unshot radiosity is read without its chunk (see Chunk).
   glm::vec3& unshot(TexelId t) { return UnshotAt(t, parity_); }
+  // Of a node past the roots, through the shot cache when there is one.
   glm::vec3 unshot(TexelId t) const {
-    return IsRootNode(t) ? root_unshot_[parity_][PolygonOf(t)] : Use(t.chunk).unshot[parity_][t.node - kPolygonsPerChunk];
+    if (IsRootNode(t)) return root_unshot_[parity_][PolygonOf(t)];
+    if (shot_cache_.empty()) return Use(t.chunk).unshot[parity_][t.node - kPolygonsPerChunk];
+    return CachedUnshot(t);
   }
   glm::vec3& next_unshot(TexelId t) { return UnshotAt(t, parity_ ^ 1); }
 
@@ -133,7 +136,10 @@ class RadiosityTextures {
   void Reflect(TexelId t, glm::vec3 delta);
   // End of an iteration: what was gathered is what is shot next (every
   // chunk at once, resident or not: the arrays' roles swap).
-  void SwapUnshot() { parity_ ^= 1; }
+  void SwapUnshot() {
+    parity_ ^= 1;
+    shot_stamp_ = NextStamp();
+  }
 
   // Every node's radiosity, chunk by chunk in id order (free nodes too),
   // for tests that compare solves bit for bit.
@@ -143,11 +149,12 @@ class RadiosityTextures {
   // chunk table, with the pristine chunks counted as what they take once
   // made (they are made in the first traversal: a budget must count them
   // from the start).
-  size_t bytes() const {
-    return chunks_.capacity() * sizeof(Chunk) + resident_bytes_ + pristine_bytes_ + root_unshot_bytes();
+  size_t bytes() const { return fixed_bytes() + resident_bytes_ + pristine_bytes_; }
+  // What never leaves memory: the chunk table, the roots' unshot values
+  // and the shot cache.
+  size_t fixed_bytes() const {
+    return chunks_.capacity() * sizeof(Chunk) + root_unshot_bytes() + shot_cache_bytes();
   }
-  // What never leaves memory: the chunk table and the roots' unshot values.
-  size_t fixed_bytes() const { return chunks_.capacity() * sizeof(Chunk) + root_unshot_bytes(); }
   // The roots' unshot values.
   size_t root_unshot_bytes() const {
     return (root_unshot_[0].capacity() + root_unshot_[1].capacity()) * sizeof(glm::vec3);
@@ -169,6 +176,20 @@ class RadiosityTextures {
   // The backing that stored chunks are read from; null: every chunk stays
   // in memory (then nothing may be evicted).
   void set_backing(TextureBacking* backing) { backing_ = backing; }
+  // The shot cache: the unshot radiosity being shot this iteration of
+  // nodes past the roots, as emitters read it, `entries` of them (rounded
+  // down to a power of two; 0: none). An emitter's value is read wherever
+  // its receivers are, and without the cache every such read of a chunk
+  // out of memory brought the whole chunk back (SH at 6 MiB: 59% of the
+  // chunks read back; doc/storage.md, "The shot cache"). Direct-mapped;
+  // an entry holds while its chunk's nodes keep their values (no Split(),
+  // Prune() or write through unshot()) and until SwapUnshot().
+  void set_shot_cache_entries(size_t entries);
+  size_t shot_cache_bytes() const {
+    return shot_cache_.capacity() * sizeof(ShotEntry) + chunk_stamp_.capacity() * sizeof(uint32_t);
+  }
+  uint64_t shot_cache_hits() const { return shot_cache_hits_; }
+  static constexpr size_t kShotEntryBytes = 24;
   uint32_t chunk_count() const { return static_cast<uint32_t>(chunks_.size()); }
   bool IsResident(uint32_t chunk) const { return chunks_[chunk].state == State::kResident; }
   // Changed since it was last encoded (a stored copy is stale or absent).
@@ -239,8 +260,23 @@ class RadiosityTextures {
   static bool IsRootNode(TexelId t) { return t.node < kPolygonsPerChunk; }
   static uint32_t PolygonOf(TexelId t) { return t.chunk * kPolygonsPerChunk + t.node; }
   glm::vec3& UnshotAt(TexelId t, uint32_t which) {
-    return IsRootNode(t) ? root_unshot_[which][PolygonOf(t)] : Change(t.chunk).unshot[which][t.node - kPolygonsPerChunk];
+    if (IsRootNode(t)) return root_unshot_[which][PolygonOf(t)];
+    if (which == parity_) Invalidate(t.chunk);
+    return Change(t.chunk).unshot[which][t.node - kPolygonsPerChunk];
   }
+  // The shot cache's entries: valid while their stamp is at least both the
+  // stamp of the last SwapUnshot() and their chunk's (set when its nodes'
+  // values may have changed).
+  struct ShotEntry {
+    uint32_t chunk = kNone, node = 0, stamp = 0;
+    glm::vec3 unshot{0.f};
+  };
+  static_assert(sizeof(ShotEntry) == kShotEntryBytes);
+  glm::vec3 CachedUnshot(TexelId t) const;
+  void Invalidate(uint32_t chunk) {
+    if (!shot_cache_.empty()) chunk_stamp_[chunk] = NextStamp();
+  }
+  uint32_t NextStamp();
   void MakePristine(uint32_t chunk, Chunk& c) const;
   uint32_t PolygonsIn(uint32_t chunk) const;
   // Its roots and the subdivision nodes not freed.
@@ -266,6 +302,11 @@ class RadiosityTextures {
   TextureBacking* backing_ = nullptr;
   bool balancing_ = true;  // false: chunks made resident do not let others leave
   mutable std::vector<uint8_t> scratch_;
+  mutable std::vector<ShotEntry> shot_cache_;
+  std::vector<uint32_t> chunk_stamp_;  // per chunk (apart: Evict() remakes a chunk's entry)
+  uint32_t stamp_ = 1, shot_stamp_ = 1;
+  uint32_t shot_shift_ = 64;  // 64 - log2(shot_cache_.size())
+  mutable uint64_t shot_cache_hits_ = 0;
 };
 
 template <class Ar>
@@ -305,6 +346,7 @@ void RadiosityTextures::Archive(Ar& ar) {
       return;
     }
     parity_ = parity;
+    shot_stamp_ = NextStamp();  // every chunk's values are new
   }
   for (uint32_t i = 0; i < count && ar.status().ok(); ++i) {
     Chunk& c = chunks_[i];

@@ -71,8 +71,9 @@ void ShootingSolver::WritePagedTransfers(const std::vector<uint32_t>& todo, cons
 // ---- radiosity textures out of core (texture_pager.h) -------------------------
 
 void ShootingSolver::PageTextures(storage::PagedStore& store, uint64_t cap_bytes, uint64_t mapped_limit_bytes,
-                                  EvictionPolicy policy) {
-  texture_pager_ = std::make_unique<TexturePager>(textures_, store, cap_bytes, mapped_limit_bytes, policy);
+                                  EvictionPolicy policy, double shot_cache_share) {
+  texture_pager_ =
+      std::make_unique<TexturePager>(textures_, store, cap_bytes, mapped_limit_bytes, policy, shot_cache_share);
 }
 
 Status ShootingSolver::FinishSolve(Textures textures) {

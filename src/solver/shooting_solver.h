@@ -64,7 +64,8 @@ class ShootingSolver {
   // cap_bytes of them resident, the others in `store` (which must outlive
   // the solver). Call before LoadState() and CommittedBytes().
   void PageTextures(storage::PagedStore& store, uint64_t cap_bytes, uint64_t mapped_limit_bytes,
-                    EvictionPolicy policy = EvictionPolicy::kLeastRecentlyUsed);
+                    EvictionPolicy policy = EvictionPolicy::kLeastRecentlyUsed,
+                    double shot_cache_share = TexturePager::kShotCacheShare);
   const TexturePager* texture_pager() const { return texture_pager_.get(); }
   // The end of the solve: the links freed and the pager gone (before
   // TakeTextures()). kLoad: every texture chunk read back first (an error:

@@ -37,7 +37,7 @@ TexturePagingPlan PlanTexturePaging(uint64_t polygons, uint64_t budget_bytes) {
 }
 
 TexturePager::TexturePager(RadiosityTextures& textures, storage::PagedStore& store, uint64_t cap_bytes,
-                           uint64_t mapped_limit_bytes, EvictionPolicy policy)
+                           uint64_t mapped_limit_bytes, EvictionPolicy policy, double shot_cache_share)
     : textures_(textures),
       store_(store),
       cap_(cap_bytes),
@@ -46,9 +46,18 @@ TexturePager::TexturePager(RadiosityTextures& textures, storage::PagedStore& sto
       policy_(policy),
       loaded_at_(textures.chunk_count(), 0) {
   textures_.set_backing(this);
+  // The shot cache's bytes come out of the cap: the budget counts the same.
+  const size_t before = textures_.shot_cache_bytes();
+  textures_.set_shot_cache_entries(static_cast<size_t>(shot_cache_share * static_cast<double>(cap_bytes)) /
+                                   RadiosityTextures::kShotEntryBytes);
+  const size_t taken = textures_.shot_cache_bytes() - before;
+  cap_ = cap_bytes > taken ? cap_bytes - taken : 0;
 }
 
-TexturePager::~TexturePager() { textures_.set_backing(nullptr); }
+TexturePager::~TexturePager() {
+  textures_.set_shot_cache_entries(0);
+  textures_.set_backing(nullptr);
+}
 
 void TexturePager::Fail(const Status& status) {
   if (failure_.empty()) failure_ = "radiosity textures paging stopped: " + status.message() + " (the solve goes on in core)";

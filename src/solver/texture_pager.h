@@ -54,10 +54,19 @@ class TexturePager final : public TextureBacking {
   // `textures` and `store` must outlive the pager; the pager attaches
   // itself to `textures` and detaches when destroyed (what is stored then
   // is lost: RadiosityTextures::LoadAll() first to keep it). cap_bytes: the most
-  // resident chunk bytes after Balance(). mapped_limit_bytes: how much of
+  // resident chunk bytes after Balance(), the shot cache's share taken out. mapped_limit_bytes: how much of
   // the store may stay mapped in the process before it is given back.
+  // shot_cache_share: the part of the cap given to the textures' shot
+  // cache (RadiosityTextures::set_shot_cache_entries), the chunks getting
+  // the rest; 0 for a reader of radiosity alone (a solution's output).
   TexturePager(RadiosityTextures& textures, storage::PagedStore& store, uint64_t cap_bytes,
-               uint64_t mapped_limit_bytes, EvictionPolicy policy = EvictionPolicy::kLeastRecentlyUsed);
+               uint64_t mapped_limit_bytes, EvictionPolicy policy = EvictionPolicy::kLeastRecentlyUsed,
+               double shot_cache_share = kShotCacheShare);
+  // An eighth of the cap. Measured (doc/storage.md, "The shot cache"): SH
+  // under 6 MiB read back 50 K chunks without it, 26 K at an eighth, 29 K
+  // at a quarter and 37 K at half (the cache's hits are the same from an
+  // eighth on; what it takes from the chunks is read back instead).
+  static constexpr double kShotCacheShare = 0.125;
   ~TexturePager() override;
   TexturePager(const TexturePager&) = delete;
   TexturePager& operator=(const TexturePager&) = delete;

@@ -23,7 +23,8 @@ class TextureSolution final : public Solution {
     hierarchy_.ReleaseClusters();
     hierarchy_.ReleaseSubdivision();
     if (store_)
-      pager_ = std::make_unique<TexturePager>(textures_, store_->paged(), paging.cap_bytes, paging.mapped_bytes);
+      pager_ = std::make_unique<TexturePager>(textures_, store_->paged(), paging.cap_bytes, paging.mapped_bytes,
+                                              EvictionPolicy::kLeastRecentlyUsed, 0.0);
   }
 
   glm::vec3 RadiosityAt(uint32_t polygon, float u, float v) const override {

@@ -135,6 +135,35 @@ TEST_F(TexturePagingTest, PagedTexturesGiveTheInCoreRadiosity) {
   EXPECT_LE(peak, SmallCap() + 2 * LargestChunk(solver));
 }
 
+// The shot cache (the unshot values of emitters past their roots): the
+// same bits as in core, with the cache's hits in place of chunks read back
+// for an emitter's value; without it (share 0) more chunks come back.
+TEST_F(TexturePagingTest, TheShotCacheReadsFewerChunksBackForTheSameBits) {
+  uint64_t loaded[2] = {0, 0};
+  for (int with_cache = 0; with_cache < 2; ++with_cache) {
+    auto store = storage::NewMemoryPageStore();
+    storage::PagedStore paged(*store);
+    ShootingSolver solver(*scene_, *visibility_, options_);
+    const uint64_t cap = with_cache ? SmallCap() * 9 / 8 : SmallCap();  // the chunks get SmallCap() either way
+    solver.PageTextures(paged, cap, 1 << 20, EvictionPolicy::kLeastRecentlyUsed,
+                        with_cache ? TexturePager::kShotCacheShare : 0.0);
+    for (int i = 0; i < kIterations; ++i) solver.Iterate();
+    EXPECT_TRUE(solver.texture_pager()->failure().empty());
+    if (with_cache) {
+      EXPECT_GT(solver.textures().shot_cache_hits(), 1000u);
+      EXPECT_GT(solver.textures().shot_cache_bytes(), 0u);
+    } else {
+      EXPECT_EQ(solver.textures().shot_cache_hits(), 0u);
+    }
+    loaded[with_cache] = solver.textures().chunks_loaded();
+    ASSERT_TRUE(solver.FinishSolve().ok());
+    EXPECT_TRUE(SameBits(RadiosityBits(solver), *expected_)) << "shot cache " << with_cache;
+  }
+  std::printf("chunks read back: %llu without the shot cache, %llu with\n",
+              static_cast<unsigned long long>(loaded[0]), static_cast<unsigned long long>(loaded[1]));
+  EXPECT_LT(loaded[1], loaded[0]);
+}
+
 // Every leaf of a solution, as floats, in ForEachLeaf's order.
 std::vector<float> LeafBits(const Solution& solution) {
   std::vector<float> bits;
