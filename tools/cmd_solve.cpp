@@ -95,6 +95,7 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["paged_textures"] = s.paged_textures;
   j["texture_resident_peak_bytes"] = s.texture_resident_peak_bytes;
   j["texture_chunks_read"] = s.texture_chunks_read;
+  j["texture_shot_cache_hits"] = s.texture_shot_cache_hits;
   j["texture_chunks_written"] = s.texture_chunks_written;
   return j;
 }

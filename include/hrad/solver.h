@@ -227,10 +227,12 @@ struct SolveStats {
   uint64_t paged_transfers_read = 0, paged_branches_written = 0;
   // Radiosity textures out of core (SolverOptions::page_textures): whether
   // they were paged, the most of them in memory (bytes), and the chunks
-  // read back from and written to the store.
+  // read back from and written to the store, and the emitters' values
+  // found in the shot cache instead of their chunks (doc/storage.md).
   bool paged_textures = false;
   uint64_t texture_resident_peak_bytes = 0;
   uint64_t texture_chunks_read = 0, texture_chunks_written = 0;
+  uint64_t texture_shot_cache_hits = 0;
   std::string paging_failure;
 };
 

@@ -747,6 +747,7 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
     stats.paged_textures = true;
     stats.texture_resident_peak_bytes = texture_pager_->resident_peak_bytes();
     stats.texture_chunks_read = textures_.chunks_loaded();
+    stats.texture_shot_cache_hits = textures_.shot_cache_hits();
     stats.texture_chunks_written = texture_pager_->chunks_written();
     if (!texture_pager_->failure().empty() && stats.paging_failure.empty())
       stats.paging_failure = texture_pager_->failure();

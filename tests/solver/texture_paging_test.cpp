@@ -327,6 +327,7 @@ TEST_F(TexturePagingTest, SolveUnderABudgetPagesWhereInCoreCannot) {
   EXPECT_GT(last.store_raw_bytes_written, last.store_stored_bytes_written);
   EXPECT_GT(paged_stats.texture_chunks_written, 0u);
   EXPECT_GT(paged_stats.texture_chunks_read, 0u);
+  EXPECT_GT(paged_stats.texture_shot_cache_hits, 0u);
   EXPECT_GT(paged_stats.links, 0u);
   // The chunks in memory at their peak: less than a third of the textures.
   EXPECT_LT(paged_stats.texture_resident_peak_bytes,
