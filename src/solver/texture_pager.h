@@ -53,9 +53,10 @@ class TexturePager final : public TextureBacking {
  public:
   // `textures` and `store` must outlive the pager; the pager attaches
   // itself to `textures` and detaches when destroyed (what is stored then
-  // is lost: RadiosityTextures::LoadAll() first to keep it). cap_bytes: the most
-  // resident chunk bytes after Balance(), the shot cache's share taken out. mapped_limit_bytes: how much of
-  // the store may stay mapped in the process before it is given back.
+  // is lost: RadiosityTextures::LoadAll() first to keep it). cap_bytes: the
+  // most resident chunk bytes after Balance(), less the shot cache's share.
+  // mapped_limit_bytes: how much of the store may stay mapped in the process
+  // before it is given back.
   // shot_cache_share: the part of the cap given to the textures' shot
   // cache (RadiosityTextures::set_shot_cache_entries), the chunks getting
   // the rest; 0 for a reader of radiosity alone (a solution's output).
