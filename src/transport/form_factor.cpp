@@ -8,6 +8,8 @@
 #include <glm/geometric.hpp>
 
 #include "geometry/polygon.h"
+#include "transport/contour_form_factor.h"
+#include "transport/gauss_legendre.h"
 #include "util/angle.h"
 #include "util/check.h"
 #include "util/random.h"
@@ -87,42 +89,7 @@ double Kernel(const Emitter& e, const glm::dvec3& x, const glm::dvec3& n) {
   return std::isfinite(f) ? std::clamp(f, 0.0, 1.0) : 0.0;
 }
 
-// Gauss-Legendre nodes and weights on [0, 1], orders 1..kMaxOrder, by Newton
-// iteration on the Legendre polynomial from the Chebyshev guess.
-constexpr int kMaxOrder = 16;
-struct GaussRule {
-  std::array<double, kMaxOrder> t{}, w{};
-};
-
-const GaussRule& Gauss(int order) {
-  static const std::array<GaussRule, kMaxOrder + 1> rules = [] {
-    std::array<GaussRule, kMaxOrder + 1> r{};
-    for (int m = 1; m <= kMaxOrder; ++m) {
-      const double md = m;
-      for (int i = 0; i < m; ++i) {
-        double z = std::cos(std::numbers::pi * (i + 0.75) / (md + 0.5));
-        double dp = 1.0;
-        for (int iter = 0; iter < 100; ++iter) {
-          // P_m(z) and P_m'(z) by the three-term recurrence.
-          double p0 = 1.0, p1 = z;
-          for (int k = 2; k <= m; ++k) {
-            double p2 = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
-            p0 = p1;
-            p1 = p2;
-          }
-          dp = md * (z * p1 - p0) / (z * z - 1.0);
-          double dz = p1 / dp;
-          z -= dz;
-          if (std::abs(dz) < 1e-16) break;
-        }
-        r[m].t[i] = 0.5 * (1.0 - z);
-        r[m].w[i] = 1.0 / ((1.0 - z * z) * dp * dp);  // = (2 / ((1-z^2) P'^2)) / 2
-      }
-    }
-    return r;
-  }();
-  return rules[static_cast<size_t>(order)];
-}
+constexpr int kMaxOrder = kMaxGaussOrder;
 
 // Receiver: the bilinear map of the unit square onto its corners (a triangle
 // repeats its last corner), with the area element of the map.
@@ -425,8 +392,8 @@ class ReceiverPieces {
     emitter_diameter2_ = d * d;
   }
 
-  // Whether any piece needed the adaptive quadrature.
-  bool used_quadrature() const { return used_quadrature_; }
+  // Whether any piece needed the adaptive quadrature or the contour integral.
+  bool used_quadrature() const { return used_quadrature_ || used_contour_; }
 
   // REQUIRES: piece is convex and planar with 3 to 8 corners.
   double Integrate(std::span<const glm::vec3> piece, int depth, FormFactorResult& result) {
@@ -450,6 +417,16 @@ class ReceiverPieces {
         result.evaluations += order * order;
         return RuleFormFactor(p, emitter_, order);
       });
+    }
+    if (options_.contour_near_field) {
+      // Exact for the piece against E' (both face each other wholly), at any
+      // shape: no halving. Its edge integrals counted as point kernels (a
+      // point kernel is an edge term per corner of E', four for a quad).
+      used_contour_ = true;
+      const ContourFormFactorResult c = ContourFormFactor(piece, emitter_);
+      result.evaluations += (c.evaluations + 3) / 4;
+      result.error += c.error * area;
+      return c.value * area;
     }
     if (diameter2 > 4.0 * area && diameter2 > 4.0 * emitter_diameter2_ && depth < kMaxDepth && piece.size() < 8) {
       // Halve across the diameter, at its middle.
@@ -495,6 +472,7 @@ class ReceiverPieces {
   const FormFactorOptions& options_;
   double emitter_diameter2_ = 0.0;
   bool used_quadrature_ = false;
+  bool used_contour_ = false;
 };
 
 }  // namespace

@@ -61,6 +61,12 @@ struct FormFactorOptions {
   // only where E is closer than half of R's diameter or the two do not
   // wholly face each other; false: always the adaptive quadrature.
   bool graded_rules = true;
+  // Where FormFactor() finds no fixed rule near enough (the surfaces touch
+  // or nearly touch), it integrates the clipped pair by the double contour
+  // integral (transport/contour_form_factor.h: exact, ~50x cheaper); false:
+  // by the adaptive quadrature, to rel_tol. PolygonToPolygonFormFactor is
+  // always the quadrature.
+  bool contour_near_field = true;
 };
 
 struct FormFactorResult {
@@ -73,7 +79,9 @@ struct FormFactorResult {
   // tight rel_tol (box 1e-3 above a floor: 0.13% off, estimate 0.003%, until
   // rel_tol 1e-5). For the far field: value * (diameter / distance)^2.
   double error = 0.0;
-  int evaluations = 0;  // point-kernel evaluations (0 for the far field)
+  // Point-kernel evaluations (0 for the far field); the contour integral's
+  // closed-form edge integrals count a quarter each (the cost of one).
+  int evaluations = 0;
   bool far_field = false;
   // FormFactor's fixed rule: its order; -1 where the two do not face each
   // other at all (value exactly 0); 0 for the quadrature or the far field.

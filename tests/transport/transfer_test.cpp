@@ -43,11 +43,16 @@ TEST(TransferTest, ClusterKernelIsFiniteWhenCentresCoincide) {
   EXPECT_TRUE(std::isfinite(evaluator.Unoccluded(h.root(), NodeId::Element(1))));
 }
 
-// A link's near-field quadrature (LinkFormFactorOptions: rel_tol 3e-3)
-// against the adaptive quadrature alone run tight, on surfaces that touch
-// or nearly touch, both directions: each within 2%, all together within
+// A link's near field on surfaces that touch or nearly touch, both
+// directions, against the adaptive quadrature alone run tight over the
+// smaller surface (over a floor it steps over the layer along a face
+// standing on it) and carried over by reciprocity. By default it is the
+// contour integral: each within 1e-5, for under a tenth of the evaluations
+// of the quadrature. Where the quadrature is used (contour_near_field off;
+// FormFactor's fall-back for polygons of many corners) its link tolerance
+// (LinkFormFactorOptions: rel_tol 3e-3): each within 2%, all together within
 // 0.5% of the power, for at most 0.85x the evaluations of FormFactor's own
-// defaults (0.79 measured; bench/quadrature_accuracy measures it on
+// rel_tol (0.79 measured; bench/quadrature_accuracy measures both on
 // thousands of such pairs).
 TEST(TransferTest, ALinksNearFieldQuadratureIsCloseForLessWork) {
   using Quad = std::array<glm::vec3, 4>;
@@ -69,29 +74,37 @@ TEST(TransferTest, ALinksNearFieldQuadratureIsCloseForLessWork) {
   tight.abs_tol = 1e-14;
   tight.max_evaluations = 20000000;
   tight.graded_rules = false;  // the adaptive quadrature alone, over the whole receiver
-  const transport::FormFactorOptions link = TransferOptions{}.form_factor;
+  const transport::FormFactorOptions contour = TransferOptions{}.form_factor;
+  EXPECT_TRUE(contour.contour_near_field);
+  transport::FormFactorOptions link = contour, plain;
+  link.contour_near_field = plain.contour_near_field = false;
   EXPECT_EQ(link.rel_tol, LinkFormFactorOptions().rel_tol);
-  double link_evaluations = 0.0, default_evaluations = 0.0, power = 0.0, power_error = 0.0;
+  double link_evaluations = 0.0, default_evaluations = 0.0, contour_evaluations = 0.0, power = 0.0, power_error = 0.0;
   for (size_t k = 0; k < near.size(); ++k) {
     const Quad& face = near[k];
     for (int dir = 0; dir < 2; ++dir) {
       SCOPED_TRACE("pair " + std::to_string(k) + (dir == 0 ? ", floor receiving" : ", floor emitting"));
       const Quad& r = dir == 0 ? floor : face;
       const Quad& e = dir == 0 ? face : floor;
-      const double exact = transport::FormFactor(r, e, tight).value;
+      const double ar = geometry::Area(std::span<const glm::vec3>(r)), ae = geometry::Area(std::span<const glm::vec3>(e));
+      const double exact = ar <= ae ? transport::FormFactor(r, e, tight).value
+                                    : transport::FormFactor(e, r, tight).value * ae / ar;
+      const transport::FormFactorResult by_contour = transport::FormFactor(r, e, contour);
+      EXPECT_LT(std::abs(by_contour.value - exact), 1e-5 * exact) << by_contour.value << " against " << exact;
+      contour_evaluations += by_contour.evaluations;
       const transport::FormFactorResult got = transport::FormFactor(r, e, link);
       ASSERT_GT(exact, 0.0);
       EXPECT_EQ(got.rule_order, 0) << "not the quadrature";
       EXPECT_LT(std::abs(got.value - exact), 0.02 * exact) << got.value << " against " << exact;
       link_evaluations += got.evaluations;
-      default_evaluations += transport::FormFactor(r, e).evaluations;
-      const double area = geometry::Area(std::span<const glm::vec3>(r));
-      power += exact * area;
-      power_error += std::abs(got.value - exact) * area;
+      default_evaluations += transport::FormFactor(r, e, plain).evaluations;
+      power += exact * ar;
+      power_error += std::abs(got.value - exact) * ar;
     }
   }
-  std::printf("  link quadrature: %.3g of the default's evaluations, power error %.2e\n",
-              link_evaluations / default_evaluations, power_error / power);
+  std::printf("  link quadrature: %.3g of the default's evaluations, power error %.2e; contour: %.3g of them\n",
+              link_evaluations / default_evaluations, power_error / power, contour_evaluations / link_evaluations);
+  EXPECT_LT(contour_evaluations, 0.1 * link_evaluations);
   EXPECT_LT(link_evaluations, 0.85 * default_evaluations);
   EXPECT_LT(power_error, 0.005 * power);
 }
