@@ -120,9 +120,10 @@ int Main(int argc, char** argv) {
     int order;
     double rel_tol;
   };
-  std::vector<Setting> settings = {{true, 4, 3e-3}};
+  std::vector<Setting> settings;  // the quadrature's (the link's, 4 and 3e-3, second), then the contour's
   for (int order : {4, 3, 2})
     for (double rel_tol : {1e-3, 3e-3, 1e-2}) settings.push_back({false, order, rel_tol});
+  settings.push_back({true, 4, 3e-3});
   double default_evaluations = 0.0;
   for (const Setting& setting : settings) {
     transport::FormFactorOptions o = transport::FormFactorOptions{};

@@ -4,13 +4,17 @@
 // counter-clockwise seen from the front; the front normal is
 // geometry::Normal. Arithmetic is double inside, float at the interface.
 //
-// Two estimates of F_{R->E}, the fraction of the power leaving a Lambertian
-// receiver patch R that arrives at the emitter E (equivalently, the fraction
-// of E's radiosity that R gathers):
+// Three estimates of F_{R->E}, the fraction of the power leaving a
+// Lambertian receiver patch R that arrives at the emitter E (equivalently,
+// the fraction of E's radiosity that R gathers):
 //  - the exact kernel: Lambert's contour integral gives the differential-area-
-//    to-polygon form factor in closed form, and R is integrated by adaptive
-//    Gauss-Legendre quadrature that subdivides towards shared or touching
-//    edges, where the integrand is not smooth;
+//    to-polygon form factor in closed form, and R is integrated by Gauss-
+//    Legendre rules: one fixed rule where the kernel is smooth over R, or an
+//    adaptive quadrature that subdivides towards shared or touching edges,
+//    where it is not;
+//  - near, the double contour integral over both edges' loops
+//    (transport/contour_form_factor.h), exact where the two wholly face
+//    each other;
 //  - the far field: the classical point-to-disk approximation at the
 //    centroids, correct to O((size / distance)^2).
 // FormFactor() picks between them by distance over size.
@@ -123,10 +127,14 @@ int GradedRuleOrder(double gap);
 // The far field when the polygons are far apart for their size (see
 // FormFactorOptions::far_field_ratio), else the fixed rule of
 // GradedRuleOrder where there is one (FormFactorOptions::graded_rules; its
-// result has no error estimate: `error` 0), else PolygonToPolygonFormFactor's
-// quadrature, except that there, on pieces clipped to face each other, a
-// first cell far from E for its size takes GradedRuleOrder's rule too (no
-// children, no error estimate; doc/solver.md, "The near-field quadrature").
+// result has no error estimate: `error` 0), else the double contour
+// integral of the two clipped to face each other (contour_near_field;
+// doc/solver.md, "The near-field contour integral"), else
+// PolygonToPolygonFormFactor's quadrature, except that there, on pieces
+// clipped to face each other, a first cell far from E for its size takes
+// GradedRuleOrder's rule too (no children, no error estimate;
+// doc/solver.md, "The near-field quadrature"). Receivers of more than four
+// corners and emitters of eight or more always take the quadrature.
 FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
                             const FormFactorOptions& options = {});
 

@@ -11,10 +11,10 @@
 // orientation that it discards on the receiving side is restored when the
 // irradiance is pushed down, using each surface's own cosine.
 //
-// Surface-to-surface links use transport::FormFactor (the exact Lambert
-// contour kernel over each polygon clipped to the other's front: a fixed
-// Gauss rule graded by the gap, the adaptive quadrature where the patches
-// nearly touch, the point-to-disk estimate far away).
+// Surface-to-surface links use transport::FormFactor (each polygon clipped
+// to the other's front: the exact Lambert contour kernel under a fixed Gauss
+// rule graded by the gap, the double contour integral where the patches
+// touch or nearly touch, the point-to-disk estimate far away).
 #pragma once
 
 #include <array>
@@ -28,7 +28,9 @@
 namespace hrad {
 
 // The form factor a link takes: FormFactorOptions' own defaults but for the
-// adaptive quadrature's relative tolerance, 3e-3 instead of 1e-3. Why: the
+// adaptive quadrature's relative tolerance, 3e-3 instead of 1e-3 (since the
+// near field is the contour integral, only FormFactor's fall-back for
+// polygons of many corners uses it). Why, when it was the near field: the
 // quadrature of surfaces that touch or nearly touch was 94% of the kernel
 // evaluations of a default solve of the SH hall; at 3e-3 the solve took
 // 8% less time (26.2 -> 24.2 s) for the same error against the reference

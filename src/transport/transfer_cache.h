@@ -12,10 +12,11 @@
 // Direct-mapped: a slot per hash of the pair, so its memory is fixed (16
 // bytes a slot) and counted against the budget. On a collision the slot
 // keeps the dearer transfer (its cost class, log2 of what evaluating it
-// again costs, in the key's top bits): most of a hall's form-factor time is
-// a few pairs that touch (about 1,700 point kernels each against 4 to 36
-// for the rest), and a small cache that every cheap pair overwrote would
-// hold none of them by the next iteration. Transfers never go stale (keys
+// again costs, in the key's top bits): a transfer's cost runs from 4 point
+// kernels to the whole subtree of a link refined blind (and, before the
+// near field's contour integral, about 1,700 for a pair that touches), and
+// a small cache that every cheap pair overwrote would hold none of the
+// dear ones by the next iteration. Transfers never go stale (keys
 // name places, and a place's geometry and visibility seed do not change),
 // so a slot may keep its pair for the whole solve.
 // Keyed by a 64-bit hash of the two nodes' place keys (cluster ids,
