@@ -311,10 +311,18 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   const bool paging = pages_ != nullptr && pages_->enabled();
   std::vector<uint32_t>& todo_parent = scratch_todo_parent_;  // per todo link, its index in fresh
   todo_parent.clear();
+  std::vector<std::pair<uint64_t, uint64_t>>& keys = scratch_keys_;  // per fresh link, (receiver, emitter)
+  keys.resize(fresh.size());
+  for (size_t f = 0; f < fresh.size(); ++f) {
+    const HierLink& l = links_[fresh[f]];
+    keys[f] = {NodeKey(l.receiver), NodeKey(l.emitter)};
+    cache_.Prefetch(keys[f].first, keys[f].second);
+    cache_.Prefetch(keys[f].second, keys[f].first);
+  }
   for (size_t f = 0; f < fresh.size(); ++f) {
     const uint32_t id = fresh[f];
     HierLink& l = links_[id];
-    const uint64_t kr = NodeKey(l.receiver), ke = NodeKey(l.emitter);
+    const auto [kr, ke] = keys[f];
     if (auto same = cache_.Find(kr, ke)) {
       l.unoccluded = same->unoccluded;
       l.visibility = same->visibility;

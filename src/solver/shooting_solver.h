@@ -298,6 +298,7 @@ class ShootingSolver {
   std::vector<uint32_t> scratch_cost_;  // per todo link, what its evaluation cost (TransferCache::Store)
   std::vector<std::pair<uint32_t, uint32_t>> scratch_mirrored_;
   std::unordered_map<uint64_t, uint32_t> scratch_batch_;
+  std::vector<std::pair<uint64_t, uint64_t>> scratch_keys_;  // per fresh link, its two place keys
   size_t resident_peak_ = 0;
   RunProgress run_;
   TransferPages* pages_ = nullptr;

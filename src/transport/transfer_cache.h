@@ -46,6 +46,13 @@ class TransferCache {
   explicit TransferCache(size_t slots);
   // The transfer stored for (receiver, emitter) keys, if it is still here.
   std::optional<CachedTransfer> Find(uint64_t receiver_key, uint64_t emitter_key) const;
+  // Starts loading the slot that Find() and Store() of the pair read: a
+  // hall's cache is megabytes, so each Find() is a miss in the processor's
+  // caches (95% of its time on the slot's load, perf 2026-12-24), and a
+  // batch of fresh links prefetched first overlaps those misses.
+  void Prefetch(uint64_t receiver_key, uint64_t emitter_key) const {
+    if (!slots_.empty()) __builtin_prefetch(&slots_[Key(receiver_key, emitter_key) & mask_]);
+  }
   // `cost`: what evaluating it again would cost, in any one unit (the
   // solver's: point kernels plus rays); a slot holding a dearer transfer
   // (by cost class) keeps it.
