@@ -26,7 +26,7 @@ double HAtan(double v, double h) {
 // v ln(v^2 + h^2) with its limit 0 at v = h = 0.
 double VLog(double v, double r2) { return v == 0.0 ? 0.0 : v * std::log(r2); }
 
-// G(v) = integral of ln sqrt(v^2 + h^2) dv.
+// G(v) = integral of ln sqrt(v^2 + h^2) dv: the inner edge's closed form.
 double G(double v, double h) { return 0.5 * VLog(v, v * v + h * h) - v + HAtan(v, h); }
 
 // H(z) = integral of G(z) dz: the double integral's antiderivative for two
@@ -120,7 +120,7 @@ class SkewPair {
     const GaussRule& rule = Gauss(order);
     double sum = 0.0;
     for (int i = 0; i < order; ++i) sum += rule.w[i] * Inner(outer_.start + (lo + len * rule.t[i]) * outer_.dir);
-    *evaluations_ += order;
+    *evaluations_ += 2 * order;  // two G()s a point
     return sum * len;
   }
 
@@ -145,7 +145,7 @@ double EdgePairTerm(const Edge& e, const Edge& f, int* evaluations, bool* skew) 
     const glm::dvec3 w = e.start - f.start;
     const double z0 = glm::dot(w, e.dir);
     const double h = glm::length(glm::cross(w, e.dir));
-    *evaluations += 4;
+    *evaluations += 4;  // four H()s
     const double sum = H(z0 + e.length, h) - H(z0 + e.length - s * f.length, h) - H(z0, h) + H(z0 - s * f.length, h);
     return std::abs(c) * sum;
   }

@@ -33,7 +33,7 @@ namespace hrad::transport {
 struct ContourFormFactorResult {
   double value = 0.0;   // F_{R->E}, clamped to [0, 1]
   double error = 0.0;   // a bound on |value - F|: rounding, and the 1D rule's
-  int evaluations = 0;  // closed-form edge integrals (each a log and an angle)
+  int evaluations = 0;  // closed forms evaluated (G or H: each a log and an angle)
 };
 
 // REQUIRES: both convex and planar, 3 to 8 corners, counter-clockwise from
