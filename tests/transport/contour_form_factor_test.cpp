@@ -117,11 +117,14 @@ TEST(ContourFormFactorTest, IsTheNearFieldByDefaultAtAFractionOfTheQuadraturesCo
                 by_default.value, by_default.evaluations, adaptive.value, adaptive.evaluations, ref);
     EXPECT_LT(RelErr(by_default.value, ref), 1e-6);
     EXPECT_LT(RelErr(adaptive.value, ref), 1e-2);
-    EXPECT_LT(by_default.evaluations, 10);  // 16 closed forms at most, a quarter each
+    // Closed forms a quarter each (11 measured: the turned side's edges are
+    // skew to the floor's, and take the graded rule).
+    EXPECT_LT(by_default.evaluations, 20);
     // The quadrature over the floor needs its point kernels along the side's
     // foot (over the side, a few cells do).
     if (from_floor) {
       EXPECT_GT(adaptive.evaluations, 500);
+      EXPECT_LT(20 * by_default.evaluations, adaptive.evaluations);
     }
   }
 }
