@@ -154,10 +154,24 @@ class BlockVector {
  private:
   // libstdc++'s vector growth for `added` more elements past a full vector.
   void Grow(size_t added) { reserve(size_ + std::max(size_, added)); }
-  // Unmaps the blocks from index `keep` on.
+  // Unmaps the blocks from index `keep` on, each run of adjacent ones in
+  // one call: the kernel tends to place successive mappings side by side,
+  // and every munmap is a TLB shootdown on each core the process runs on
+  // (the standard solver's Refine freed its new links' blocks one by one:
+  // 22 K munmaps, 0.8 s of SH's solve, `strace -c`, 2026-12-24).
   void Unmap(size_t keep) {
-    for (size_t b = keep; b < blocks_.size(); ++b) munmap(blocks_[b], kBlockBytes);
-    if (keep < blocks_.size()) blocks_.resize(keep);
+    if (keep >= blocks_.size()) return;
+    std::vector<T*> gone(blocks_.begin() + static_cast<std::ptrdiff_t>(keep), blocks_.end());
+    std::sort(gone.begin(), gone.end());
+    size_t run = 0;  // first block of the current run in `gone`
+    for (size_t i = 1; i <= gone.size(); ++i) {
+      const bool adjacent = i < gone.size() && reinterpret_cast<std::byte*>(gone[i]) ==
+                                                   reinterpret_cast<std::byte*>(gone[i - 1]) + kBlockBytes;
+      if (adjacent) continue;
+      munmap(gone[run], (i - run) * kBlockBytes);
+      run = i;
+    }
+    blocks_.resize(keep);
   }
 
   std::vector<T*> blocks_;

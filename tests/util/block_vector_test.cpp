@@ -81,6 +81,25 @@ TEST(BlockVectorTest, CopyMoveShrinkAndAssign) {
 
 // A checkpoint holds a BlockVector as the bytes of the std::vector with the
 // same elements and capacity, and reads it back whole.
+// Shrinking unmaps the blocks past the size in runs of adjacent ones: the
+// blocks kept (the last of them partly used) must stay mapped and intact,
+// also when the run that was unmapped began right after them.
+TEST(BlockVectorTest, ShrinkingUnmapsOnlyTheBlocksPastTheSize) {
+  constexpr size_t kPer = BlockVector<Rec>::kPerBlock;
+  BlockVector<Rec> v;
+  for (uint32_t i = 0; i < 100 * kPer; ++i) v.push_back(Rec{i, i, 0.f, 0.f, i, i});
+  for (size_t keep : {size_t{75} * kPer / 2, size_t{10} * kPer, size_t{1}}) {
+    v.resize(keep);
+    v.shrink_to_fit();
+    ASSERT_EQ(v.capacity(), keep);
+    for (uint32_t i = 0; i < keep; ++i) ASSERT_EQ(v[i].e, i) << keep;
+    // Grows again into fresh blocks; the old ones still hold their values.
+    for (uint32_t i = static_cast<uint32_t>(keep); i < keep + 3 * kPer; ++i) v.push_back(Rec{i, i, 0.f, 0.f, i, i});
+    for (uint32_t i = 0; i < keep + 3 * kPer; ++i) ASSERT_EQ(v[i].e, i) << keep;
+    v.resize(keep);
+  }
+}
+
 TEST(BlockVectorTest, ArchivesAsTheVectorItReplaces) {
   BlockVector<float> blocks;
   std::vector<float> plain;
