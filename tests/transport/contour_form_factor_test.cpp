@@ -47,14 +47,14 @@ TEST(ContourFormFactorTest, MatchesHowellForOpposedAndPerpendicularRectangles) {
   for (auto [a, b, c] : std::vector<std::array<float, 3>>{{1, 1, 1}, {1, 2, 1}, {2, 1, 0.5f}, {1, 1, 0.1f}}) {
     const Quad r = Rect({0, 0, 0}, {a, 0, 0}, {0, b, 0});
     const Quad e = Rect({0, 0, c}, {0, b, 0}, {a, 0, 0});
-    EXPECT_LT(RelErr(ContourFormFactor(r, e).value, HowellParallel(a, b, c)), 1e-9) << a << " " << b << " " << c;
+    EXPECT_LT(RelErr(ContourFormFactor(r, e).value, HowellParallel(static_cast<double>(a), static_cast<double>(b), static_cast<double>(c))), 1e-9) << a << " " << b << " " << c;
   }
   // Sharing an edge of length l along x: r in the floor (width w along y),
   // e standing on it (height h along z), facing each other.
   for (auto [l, w, h] : std::vector<std::array<float, 3>>{{1, 1, 1}, {1, 0.3f, 2.5f}, {2, 0.05f, 1}, {0.01f, 3, 3}}) {
     const Quad r = Rect({0, 0, 0}, {l, 0, 0}, {0, w, 0});
     const Quad e = Rect({0, 0, 0}, {0, 0, h}, {l, 0, 0});
-    EXPECT_LT(RelErr(ContourFormFactor(r, e).value, HowellPerpendicular(l, w, h)), 1e-9) << l << " " << w << " " << h;
+    EXPECT_LT(RelErr(ContourFormFactor(r, e).value, HowellPerpendicular(static_cast<double>(l), static_cast<double>(w), static_cast<double>(h))), 1e-9) << l << " " << w << " " << h;
   }
 }
 

@@ -41,7 +41,7 @@ TEST(FormFactorTest, ParallelOpposedSquaresMatchHowell) {
     Quad e = Rect({0, 0, c}, {0, b, 0}, {a, 0, 0});
     // The adaptive quadrature, whose error estimate must bound its error ...
     FormFactorResult f = PolygonToPolygonFormFactor(r, e);
-    double ref = HowellParallel(a, b, c);
+    double ref = HowellParallel(static_cast<double>(a), static_cast<double>(b), static_cast<double>(c));
     std::printf("parallel %gx%g at %g: F = %.6f, Howell %.6f, rel err %.2e, est err %.1e, %d evaluations\n",
                 static_cast<double>(a), static_cast<double>(b), static_cast<double>(c), f.value, ref,
                 RelErr(f.value, ref), f.error, f.evaluations);
@@ -64,7 +64,8 @@ TEST(FormFactorTest, PerpendicularRectanglesSharingAnEdgeMatchHowell) {
     // Both ways: floor -> wall, and wall -> floor (Howell with w and h swapped).
     for (bool from_floor : {true, false}) {
       FormFactorResult f = from_floor ? FormFactor(floor, wall) : FormFactor(wall, floor);
-      double ref = from_floor ? HowellPerpendicular(l, w, h) : HowellPerpendicular(l, h, w);
+      const double dl = static_cast<double>(l), dw = static_cast<double>(w), dh = static_cast<double>(h);
+      double ref = from_floor ? HowellPerpendicular(dl, dw, dh) : HowellPerpendicular(dl, dh, dw);
       std::printf("perpendicular l=%g w=%g h=%g %s: F = %.6f, Howell %.6f, rel err %.2e, est err %.1e, "
                   "%d evaluations\n",
                   static_cast<double>(l), static_cast<double>(w), static_cast<double>(h),
@@ -85,8 +86,9 @@ TEST(FormFactorTest, FloorReachingBehindAWallCountsOnlyItsFrontPart) {
   for (auto [l, w, h, b] : std::vector<std::array<float, 4>>{{1, 1, 1, 1}, {1, 2, 0.5f, 0.3f}, {2, 0.5f, 1, 2}}) {
     Quad floor = Rect({0, -b, 0}, {l, 0, 0}, {0, w + b, 0});
     Quad wall = Rect({0, 0, 0}, {0, 0, h}, {l, 0, 0});  // faces +y
-    const double to_floor = HowellPerpendicular(l, h, w);
-    const double to_wall = HowellPerpendicular(l, w, h) * static_cast<double>(w / (w + b));
+    const double dl = static_cast<double>(l), dw = static_cast<double>(w), dh = static_cast<double>(h);
+    const double to_floor = HowellPerpendicular(dl, dh, dw);
+    const double to_wall = HowellPerpendicular(dl, dw, dh) * static_cast<double>(w / (w + b));
     FormFactorOptions adaptive;
     adaptive.graded_rules = false;
     const FormFactorResult f = FormFactor(wall, floor), g = FormFactor(floor, wall);
