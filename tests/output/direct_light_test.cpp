@@ -90,7 +90,7 @@ TEST(DirectLightTest, UnderALightItIsTheExactFormFactorTimesTheExitance) {
   auto vis = Build(r.scene);
   DirectLight d(r.scene, *vis);
   ASSERT_EQ(d.emitter_count(), 1u);
-  const double expected = double{kExitance} * CentredRectangleFormFactor(0.5, 0.5, 1.0);  // 2.3945
+  const double expected = static_cast<double>(kExitance) * CentredRectangleFormFactor(0.5, 0.5, 1.0);  // 2.3945
   const glm::vec3 h = GatherOne(d, r, {0, 0, 0});
   EXPECT_NEAR(h.x, expected, 1e-4 * expected);
   EXPECT_EQ(h.x, h.y);
@@ -156,7 +156,7 @@ TEST(DirectLightTest, SelectsTheStrongestEmittersThatCanReachTheReceiver) {
            std::span<glm::vec3>(&h1, 1));
   d.Gather(r.floor, std::span<const uint32_t>(&chosen[1], 1), std::span<const glm::vec3>(&centre, 1),
            std::span<glm::vec3>(&h2, 1));
-  EXPECT_NEAR(h1.x, double{kExitance} * CentredRectangleFormFactor(0.5, 0.5, 1.0), 1e-3);
+  EXPECT_NEAR(h1.x, static_cast<double>(kExitance) * CentredRectangleFormFactor(0.5, 0.5, 1.0), 1e-3);
   EXPECT_EQ(h2.x, 0.f);
   const glm::vec3 corner(2.f, 0.f, 2.f);
   d.Gather(r.floor, std::span<const uint32_t>(&chosen[1], 1), std::span<const glm::vec3>(&corner, 1),
