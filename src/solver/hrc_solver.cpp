@@ -112,7 +112,7 @@ void HrcSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
 
 namespace {
 
-// Moves `links` into `out` (empty) ordered by their first node, each node's
+// Moves `links` into `out` (empty; reserved by the caller) ordered by their first node, each node's
 // links in the order they were made: what a stable sort by NodeId::raw()
 // gives (elements, then clusters), by counting, in O(links + nodes), with
 // no buffer beside the two arrays but a count a node.
@@ -121,7 +121,7 @@ void PlaceByFirstNode(BlockVector<Link>& links, size_t elements, size_t clusters
   std::vector<uint32_t> next_slot(elements + clusters + 1, 0);
   for (size_t i = 0; i < links.size(); ++i) ++next_slot[slot(links[i].a) + 1];
   for (size_t k = 1; k < next_slot.size(); ++k) next_slot[k] += next_slot[k - 1];
-  out.resize(links.size());  // from empty: exactly this capacity
+  out.resize(links.size());  // from empty, within its capacity
   for (size_t i = 0; i < links.size(); ++i) out[next_slot[slot(links[i].a)]++] = links[i];
   links = {};
 }
@@ -214,12 +214,24 @@ uint64_t HrcSolver::Refine() {
                              (next.capacity() + links_.capacity()) * sizeof(Link);
     refine_peak_bytes_ = std::max(refine_peak_bytes_, transient);
   }
-  links_ = {};  // every old link was taken: gone before the new ones are placed
+  // Every old link was taken: their array takes the new ones where it has
+  // the room, else it goes before a larger one is made, with a quarter to
+  // spare. Why: a fresh array's pages are each a fault and a zeroing in the
+  // kernel when first written (SH's default solve: 380 K faults, a sixth of
+  // its main thread's samples), while the spare pages stay untouched, and
+  // not resident, until links fill them; the next Refine then places its
+  // links in pages already mapped. (The spare capacity is counted in
+  // links_bytes(), as reserved memory.)
+  links_.clear();
+  if (links_.capacity() < next.size()) {
+    links_ = {};
+    links_.reserve(next.size() + next.size() / 4);
+  }
   // Links of one node together: the gather then writes its sums in one run.
   if (refined > 0) {
     PlaceByFirstNode(next, hierarchy_.element_count(), hierarchy_.cluster_count(), links_);
   } else {
-    next.MoveTo(links_);  // exactly sized, a block at a time
+    next.MoveTo(links_);  // a block at a time
   }
   return refined;
 }
