@@ -112,10 +112,10 @@ void HrcSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
 
 namespace {
 
-// Moves `links` into `out` (empty; reserved by the caller) ordered by their first node, each node's
-// links in the order they were made: what a stable sort by NodeId::raw()
-// gives (elements, then clusters), by counting, in O(links + nodes), with
-// no buffer beside the two arrays but a count a node.
+// Moves `links` into `out` (empty; reserved by the caller) ordered by their
+// first node, each node's links in the order they were made: what a stable
+// sort by NodeId::raw() gives (elements, then clusters), by counting, in
+// O(links + nodes), with no buffer beside the two arrays but a count a node.
 void PlaceByFirstNode(BlockVector<Link>& links, size_t elements, size_t clusters, std::vector<Link>& out) {
   auto slot = [elements](NodeId n) { return n.is_cluster() ? elements + n.index() : size_t{n.index()}; };
   std::vector<uint32_t> next_slot(elements + clusters + 1, 0);
