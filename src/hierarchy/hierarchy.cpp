@@ -18,8 +18,7 @@ namespace {
 
 // A cluster sample's parameters on its polygon (drawn after the polygon's
 // draw, one UniformDouble): a point well inside the polygon (away from
-// edges, where rays graze). The build and the on-demand reads both draw
-// here, so that they make the same floats.
+// edges, where rays graze).
 glm::vec2 DrawSampleParams(Rng& rng, bool quad) {
   float a = 0.15f + 0.7f * rng.Uniform(), b = 0.15f + 0.7f * rng.Uniform();
   if (!quad && a + b > 0.9f) a *= 0.45f, b *= 0.45f;
@@ -27,6 +26,7 @@ glm::vec2 DrawSampleParams(Rng& rng, bool quad) {
 }
 
 // Draws per sample: the polygon's (UniformDouble) and DrawSampleParams' two.
+// (Rng::UniformDouble and Uniform take one Next() each.)
 constexpr uint32_t kDrawsPerSample = 3;
 
 }  // namespace
@@ -52,7 +52,6 @@ Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options)
   HRAD_CHECK(root == 0);
   clusters_.shrink_to_fit();
   cluster_children_.shrink_to_fit();
-  sample_polygons_.shrink_to_fit();
 }
 
 // Builds the cluster for `polygons` (a range of the permuted polygon order)
@@ -80,28 +79,6 @@ uint32_t Hierarchy::BuildClusters(std::span<uint32_t> polygons, const std::vecto
     node.rho_area += scene.MaterialOf(p).reflectance * element_area_[p];
   }
   if (polygons.empty()) node.lo = node.hi = glm::vec3(0.f);
-
-  // Representative points: polygons drawn by area, a stratified point on each.
-  // Pre-order: this cluster's samples start at self x samples_per_cluster
-  // (an empty cluster's places are filled with polygon 0, never read).
-  HRAD_CHECK(sample_polygons_.size() == size_t{self} * options.samples_per_cluster);
-  const uint32_t samples = polygons.empty() ? 0 : options.samples_per_cluster;
-  if (samples == 0) sample_polygons_.resize(sample_polygons_.size() + options.samples_per_cluster, 0);
-  if (samples > 0) {
-    std::vector<double> prefix(polygons.size());
-    double sum = 0.0;
-    for (size_t i = 0; i < polygons.size(); ++i) prefix[i] = sum += static_cast<double>(element_area_[polygons[i]]);
-    // The stream SamplePlaceOf() draws again (seed, cluster index).
-    Rng rng(sample_seed_, self);
-    for (uint32_t k = 0; k < samples; ++k) {
-      double target = (k + rng.UniformDouble()) / samples * sum;
-      size_t i = static_cast<size_t>(std::lower_bound(prefix.begin(), prefix.end(), target) - prefix.begin());
-      i = std::min(i, polygons.size() - 1);
-      // Only the polygon is kept; the parameters are drawn again on demand.
-      DrawSampleParams(rng, scene.IsQuad(polygons[i]));
-      sample_polygons_.push_back(polygons[i]);
-    }
-  }
 
   if (polygons.size() <= options.max_polygons_per_leaf_cluster) {
     node.first_child = static_cast<uint32_t>(cluster_children_.size());
@@ -151,14 +128,46 @@ uint32_t Hierarchy::CommonCluster(NodeId a, NodeId b) const {
   }
 }
 
+uint32_t Hierarchy::PolygonAtArea(uint32_t cluster, double target) const {
+  for (;;) {
+    const ClusterNode& node = clusters_[cluster];
+    const std::span<const NodeId> kids = children(node);
+    HRAD_CHECK(!kids.empty());
+    if (!kids[0].is_cluster()) {
+      // A leaf cluster: its polygons in order (the last takes what rounding
+      // leaves past the sum of their areas).
+      for (size_t i = 0; i + 1 < kids.size(); ++i) {
+        const double a = static_cast<double>(element_area_[kids[i].index()]);
+        if (target < a) return kids[i].index();
+        target -= a;
+      }
+      return kids.back().index();
+    }
+    // An inner cluster: two clusters, neither empty (median splits of more
+    // than max_polygons_per_leaf_cluster polygons).
+    const double left = static_cast<double>(clusters_[kids[0].index()].area);
+    if (target < left) {
+      cluster = kids[0].index();
+    } else {
+      target -= left;
+      cluster = kids[1].index();
+    }
+  }
+}
+
+SamplePlace Hierarchy::DrawSample(uint32_t cluster, uint32_t k, Rng& rng) const {
+  const double area = static_cast<double>(clusters_[cluster].area);
+  const double target = (k + rng.UniformDouble()) / samples_per_cluster_ * area;
+  const uint32_t polygon = PolygonAtArea(cluster, target);
+  const glm::vec2 ab = DrawSampleParams(rng, scene_->IsQuad(polygon));
+  return {polygon, ab.x, ab.y};
+}
+
 SamplePlace Hierarchy::SamplePlaceOf(uint32_t cluster, uint32_t k) const {
   HRAD_CHECK(k < sample_count(cluster));
   Rng rng(sample_seed_, cluster);
   for (uint32_t d = 0; d < kDrawsPerSample * k; ++d) rng.Next();
-  const uint32_t polygon = sample_polygons(cluster)[k];
-  rng.UniformDouble();  // the polygon's draw
-  const glm::vec2 ab = DrawSampleParams(rng, scene_->IsQuad(polygon));
-  return {polygon, ab.x, ab.y};
+  return DrawSample(cluster, k, rng);
 }
 
 ClusterSample Hierarchy::Sample(uint32_t cluster, uint32_t k) const {
@@ -167,14 +176,11 @@ ClusterSample Hierarchy::Sample(uint32_t cluster, uint32_t k) const {
 }
 
 uint32_t Hierarchy::Samples(uint32_t cluster, std::span<ClusterSample> out) const {
-  const std::span<const uint32_t> polygons = sample_polygons(cluster);
-  const auto n = static_cast<uint32_t>(std::min<size_t>(polygons.size(), out.size()));
+  const auto n = static_cast<uint32_t>(std::min<size_t>(sample_count(cluster), out.size()));
   Rng rng(sample_seed_, cluster);
   for (uint32_t k = 0; k < n; ++k) {
-    const uint32_t polygon = polygons[k];
-    rng.UniformDouble();  // the polygon's draw
-    const glm::vec2 ab = DrawSampleParams(rng, scene_->IsQuad(polygon));
-    out[k] = {PointOnPolygon(polygon, ab.x, ab.y), Normal(polygon)};
+    const SamplePlace s = DrawSample(cluster, k, rng);
+    out[k] = {PointOnPolygon(s.polygon, s.a, s.b), Normal(s.polygon)};
   }
   return n;
 }
@@ -395,7 +401,6 @@ size_t Hierarchy::SubdivideGrowthBytes() const {
 void Hierarchy::ReleaseClusters() {
   clusters_ = {};
   cluster_children_ = {};
-  sample_polygons_ = {};
   polygon_cluster_ = {};
 }
 
@@ -409,7 +414,7 @@ void Hierarchy::ReleaseSubdivision() {
 
 size_t Hierarchy::cluster_bytes() const {
   return clusters_.capacity() * sizeof(ClusterNode) + cluster_children_.capacity() * sizeof(NodeId) +
-         sample_polygons_.capacity() * sizeof(uint32_t) + polygon_cluster_.capacity() * sizeof(uint32_t);
+         polygon_cluster_.capacity() * sizeof(uint32_t);
 }
 
 size_t Hierarchy::element_bytes() const {

@@ -29,6 +29,7 @@
 
 #include "hrad/scene.h"
 #include "util/block_vector.h"
+#include "util/random.h"
 
 namespace hrad {
 
@@ -57,9 +58,8 @@ struct ClusterNode {
   float area;                // total area of contained polygons
   uint32_t first_child;      // into Hierarchy::cluster_children()
   uint32_t child_count;      // 0: an empty cluster (no polygons, no samples)
-  // Its samples are Hierarchy::sample_polygons(index): every cluster but an
-  // empty one has samples_per_cluster of them, at index x that count (8
-  // bytes a cluster that a first sample and a count would take).
+  // Its samples are drawn on demand (Hierarchy::Samples): every cluster but
+  // an empty one has samples_per_cluster of them.
 };
 
 // Where a cluster's representative point lies: on `polygon`, at parameter
@@ -115,15 +115,14 @@ class Hierarchy {
     return {cluster_children_.data() + c.first_child, c.child_count};
   }
   // A cluster's representative points (HierarchyOptions::samples_per_cluster
-  // of them) are stored as their polygons alone, 4 bytes each: the
-  // parameters on the polygon are drawn again from the cluster's random
-  // stream, by the same code and draws as the build, and the point and
-  // normal made from them by PointOnPolygon() and Normal(), so that they
-  // are the same floats the build would have stored (a hall has 0.25 to 0.4
-  // clusters a polygon: 24 bytes a sample were 48 to 75 bytes a polygon).
-  std::span<const uint32_t> sample_polygons(uint32_t cluster) const {
-    return {sample_polygons_.data() + size_t{cluster} * samples_per_cluster_, sample_count(cluster)};
-  }
+  // of them) are not stored: sample k is the polygon at (k + u) / n of the
+  // cluster's area, its polygons taken in the tree's order (a stratified
+  // draw by area, found by descending the tree on the children's areas),
+  // at parameters drawn on it; u and the parameters come from the
+  // cluster's own random stream (seed, cluster index), so that every read
+  // makes the same floats. Storing the drawn polygons took 32 bytes a
+  // cluster, 13 bytes an input polygon in the halls (0.4 clusters a
+  // polygon); the descent costs one step a level of the tree.
   uint32_t sample_count(uint32_t cluster) const {
     return clusters_[cluster].child_count > 0 ? samples_per_cluster_ : 0;
   }
@@ -235,11 +234,16 @@ class Hierarchy {
  private:
   uint32_t BuildClusters(std::span<uint32_t> polygons, const std::vector<glm::vec3>& centroids,
                          const HierarchyOptions& options);
+  // The polygon below `cluster` at `target` of its area (0 <= target; past
+  // the area, the last polygon), its polygons in the tree's order.
+  uint32_t PolygonAtArea(uint32_t cluster, double target) const;
+  // Sample k of `cluster`, drawn from `rng` at sample k's place in the
+  // cluster's stream (kDrawsPerSample draws).
+  SamplePlace DrawSample(uint32_t cluster, uint32_t k, Rng& rng) const;
 
   const Scene* scene_;
   std::vector<ClusterNode> clusters_;
   std::vector<NodeId> cluster_children_;
-  std::vector<uint32_t> sample_polygons_;  // per cluster sample: its polygon
   std::vector<uint32_t> polygon_cluster_;  // per input polygon: the leaf cluster holding it
   uint64_t sample_seed_ = 0;               // HierarchyOptions::seed, for the samples' draws
   uint32_t samples_per_cluster_ = 0;       // HierarchyOptions::samples_per_cluster

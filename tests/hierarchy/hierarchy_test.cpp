@@ -1,4 +1,5 @@
 #include <array>
+#include <map>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -164,16 +165,17 @@ TEST(HierarchyTest, PoolBytesMatchAnIndependentCount) {
   const size_t elements_lower_bound = s.polygon_count() * 8u + subdivided * (sizeof(ElementNode) + sizeof(float));
   EXPECT_GE(h.element_bytes(), elements_lower_bound);
   EXPECT_LE(h.element_bytes(), elements_lower_bound + 64 * (sizeof(ElementNode) + sizeof(float)));
-  size_t children = 0, samples = 0;
-  for (uint32_t c = 0; c < h.cluster_count(); ++c) children += h.cluster(c).child_count, samples += h.sample_count(c);
-  // And each polygon's leaf cluster (CommonCluster).
+  size_t children = 0;
+  for (uint32_t c = 0; c < h.cluster_count(); ++c) children += h.cluster(c).child_count;
+  // And each polygon's leaf cluster (CommonCluster); the samples take
+  // nothing (drawn on demand).
   EXPECT_EQ(h.cluster_bytes(), h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) +
-                                   samples * sizeof(uint32_t) + s.polygon_count() * sizeof(uint32_t));
+                                   s.polygon_count() * sizeof(uint32_t));
 }
 
-// A cluster sample is kept as its polygon (4 bytes) and made on demand: a
-// point inside the named polygon, which lies below the cluster, with that
-// polygon's normal; the one-by-one and the all-at-once reads agree exactly.
+// A cluster sample is made on demand: a point inside a polygon that lies
+// below the cluster, with that polygon's normal; the one-by-one and the
+// all-at-once reads agree exactly.
 TEST(HierarchyTest, CompactClusterSamplesLieOnTheirPolygons) {
   Scene s = Grid(6);
   Hierarchy h(s, {.samples_per_cluster = 5});
@@ -182,7 +184,6 @@ TEST(HierarchyTest, CompactClusterSamplesLieOnTheirPolygons) {
     const ClusterNode& cl = h.cluster(c);
     children += cl.child_count, samples += h.sample_count(c);
     ASSERT_EQ(h.sample_count(c), 5u);
-    ASSERT_EQ(h.sample_polygons(c).size(), 5u);
     std::multiset<uint32_t> below;
     CollectPolygons(h, NodeId::Cluster(c), below);
     std::array<ClusterSample, 8> all;
@@ -191,7 +192,6 @@ TEST(HierarchyTest, CompactClusterSamplesLieOnTheirPolygons) {
     ASSERT_EQ(h.Samples(c, first_two), 2u);
     for (uint32_t k = 0; k < h.sample_count(c); ++k) {
       const SamplePlace place = h.SamplePlaceOf(c, k);
-      EXPECT_EQ(place.polygon, h.sample_polygons(c)[k]);
       EXPECT_TRUE(below.contains(place.polygon));
       // Well inside the parameter domain (a quad's square, a triangle's corner).
       EXPECT_GE(place.a, 0.f);
@@ -217,8 +217,9 @@ TEST(HierarchyTest, CompactClusterSamplesLieOnTheirPolygons) {
       EXPECT_NEAR(uv.y, place.b, 1e-4f);
     }
   }
-  EXPECT_EQ(h.cluster_bytes(),
-            h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + samples * 4u + s.polygon_count() * 4u);
+  // Made on demand, the samples take no bytes.
+  EXPECT_EQ(samples, 5u * h.cluster_count());
+  EXPECT_EQ(h.cluster_bytes(), h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + s.polygon_count() * 4u);
 }
 
 }  // namespace
@@ -263,4 +264,31 @@ TEST(HierarchyTest, CommonClusterIsTheSmallestClusterHoldingBoth) {
 }
 
 }  // namespace
+// The samples are a stratified draw by area over the cluster's polygons:
+// with n samples, a polygon of area A_p in a cluster of area A gets n A_p / A
+// of them, give or take one (Grid's quads are twice its triangles' area, so
+// a draw by polygon count would give both the same).
+TEST(HierarchyTest, ClusterSamplesAreDrawnInProportionToArea) {
+  Scene s = Grid(10);
+  constexpr uint32_t kSamples = 3000;
+  Hierarchy h(s, {.samples_per_cluster = kSamples});
+  for (uint32_t c : {0u, 1u, 2u}) {
+    std::multiset<uint32_t> below;
+    CollectPolygons(h, NodeId::Cluster(c), below);
+    std::vector<ClusterSample> all(kSamples);
+    ASSERT_EQ(h.Samples(c, all), kSamples);
+    std::map<uint32_t, int> count;
+    for (uint32_t k = 0; k < kSamples; ++k) {
+      const SamplePlace place = h.SamplePlaceOf(c, k);
+      ASSERT_TRUE(below.contains(place.polygon));
+      ++count[place.polygon];
+    }
+    const double area = static_cast<double>(h.cluster(c).area);
+    for (uint32_t p : below) {
+      const double expected = kSamples * static_cast<double>(h.Area(p)) / area;
+      EXPECT_NEAR(count[p], expected, 1.01) << "cluster " << c << ", polygon " << p;
+    }
+  }
+}
+
 }  // namespace hrad
