@@ -46,6 +46,15 @@ double PointSpread(std::span<const glm::vec3> receiver, std::span<const glm::vec
 
 void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out) const {
   const glm::vec3 toward = hierarchy_.Center(other);
+  // Each point leaves its surface by the visibility offset along its normal
+  // (to the side that faces `other`), not only along the segment as
+  // Visibility does: a segment between two points of one plane (the
+  // ceilings or back walls of boxes in a row, the floors of rooms in a
+  // hall) otherwise runs in that plane and slips past the edges of the
+  // walls that stand on it. Measured: four closed boxes side by side, 67 of
+  // their cluster pairs saw each other (visibility 0.25 to 0.75), and dark
+  // boxes were lit at 1.7e-5 of the lit one.
+  const float lift = visibility_ != nullptr ? visibility_->offset() : 0.f;
   if (node.is_cluster()) {
     // The cluster's representative points on surfaces that face `toward`:
     // a back-facing surface receives nothing by its cosine already, and
@@ -60,7 +69,7 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
     uint32_t n_facing = 0;
     for (uint32_t i = 0; i < count && n_facing < facing.size(); ++i) {
       const ClusterSample s = i < made ? samples[i] : hierarchy_.Sample(node.index(), i);
-      if (glm::dot(s.normal, toward - s.point) > 0.f) facing[n_facing++] = s.point;
+      if (glm::dot(s.normal, toward - s.point) > 0.f) facing[n_facing++] = s.point + lift * s.normal;
     }
     if (n_facing == 0) {
       std::fill(out.begin(), out.end(), hierarchy_.Center(node));
@@ -88,9 +97,11 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
     for (size_t i = 0; i < out.size(); ++i)
       for (uint64_t attempt = 1; attempt <= 8 && !(glm::dot(on, out[i] - oc[0]) > 0.f); ++attempt)
         transport::StratifiedPoints(Span(c, n), seed + 0x9E3779B97F4A7C15ull * (i * 8 + attempt), out.subspan(i, 1));
-    return;
+  } else {
+    transport::StratifiedPoints(Span(c, n), seed, out);
   }
-  transport::StratifiedPoints(Span(c, n), seed, out);
+  const glm::vec3 lifted = lift * hierarchy_.Normal(node.index());
+  for (glm::vec3& p : out) p += lifted;
 }
 
 float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const {

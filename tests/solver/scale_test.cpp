@@ -12,8 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
 #include "scene/procedural.h"
+#include "transport/transfer.h"
+#include "visibility/visibility.h"
 
 namespace hrad {
 namespace {
@@ -127,6 +130,45 @@ TEST_P(ScaleTest, ALoneBoxKeepsTheFloorOfItsBounds) {
   EXPECT_NEAR(static_cast<double>(now.leaves[0]) / static_cast<double>(before.leaves[0]), 1.0, 0.01)
       << now.leaves[0] << " leaves, " << before.leaves[0] << " on the old rule";
   EXPECT_NEAR(now.mean[0] / before.mean[0], 1.0, 1e-3);
+}
+
+// The boxes exchange no light, at any level: no transfer between a node of
+// one box and a node of another (clusters of each box, and its polygons)
+// passes any light. Segments between points of one plane (two boxes'
+// ceilings or back walls) ran in that plane past the side walls' edges
+// before each end was lifted off its surface: 67 of these pairs saw each
+// other, at visibility 0.25 to 0.75, and a solve lit the dark boxes.
+TEST(ScaleTest, BoxesSideBySideSeeNoneOfEachOther) {
+  const Scene scene = Boxes(1);
+  const Hierarchy h(scene);
+  auto visibility = Visibility::Build(scene);
+  ASSERT_TRUE(visibility.ok());
+  const TransferEvaluator transfer(h, visibility->get(), TransferOptions{});
+  // The box a node lies in (boxes 20 m apart, each under 1 m), -1: several.
+  auto box_of = [&](NodeId n) {
+    if (h.Radius(n) > 2.f) return -1;
+    return static_cast<int>(std::floor((h.Center(n).x + 5.f) / 20.f));
+  };
+  std::vector<NodeId> nodes;
+  for (uint32_t c = 0; c < h.cluster_count(); ++c) nodes.push_back(NodeId::Cluster(c));
+  for (uint32_t p = 0; p < scene.polygon_count(); ++p) nodes.push_back(NodeId::Element(p));
+  size_t pairs = 0, cluster_pairs = 0;
+  for (NodeId a : nodes)
+    for (NodeId b : nodes) {
+      const int box_a = box_of(a), box_b = box_of(b);
+      if (box_a < 0 || box_b < 0 || box_a == box_b) continue;
+      const Transfer t = transfer.Evaluate(a, b);
+      ++pairs;
+      if (a.is_cluster() && b.is_cluster() && t.unoccluded > 0.f) ++cluster_pairs;
+      EXPECT_EQ(t.coefficient, 0.f) << (a.is_cluster() ? "cluster " : "polygon ") << a.index() << " <- "
+                                    << (b.is_cluster() ? "cluster " : "polygon ") << b.index() << ": visibility "
+                                    << t.visibility;
+    }
+  EXPECT_GT(pairs, 3000u);
+  EXPECT_GT(cluster_pairs, 100u);  // pairs the isotropic kernel couples, so that visibility alone must stop them
+  // And a solve leaves the dark boxes dark.
+  const BoxSolve one = SolveBoxes(1, Algorithm::kHrc, true);
+  for (size_t k = 1; k < 4; ++k) EXPECT_EQ(one.mean[k], 0.0) << k;
 }
 
 INSTANTIATE_TEST_SUITE_P(BothSolvers, ScaleTest, ::testing::Values(Algorithm::kHrc, Algorithm::kShoot),
