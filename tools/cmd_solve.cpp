@@ -54,6 +54,7 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["mem_polygons_bytes"] = s.mem_polygons_bytes;
   j["mem_links_bytes"] = s.mem_links_bytes;
   j["mem_visibility_bytes"] = s.mem_visibility_bytes;
+  j["mem_visibility_shared_bytes"] = s.mem_visibility_shared_bytes;
   j["time_s"] = s.time_s;
   j["mem_total_bytes"] = s.mem_total_bytes;
   j["texture_nodes"] = s.texture_nodes;
@@ -349,7 +350,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     // cannot be held, and the textures it starves cost accuracy (SH at
     // 6 MiB: 1.18x the budget, RMS 0.542 against 0.443 at 8 MiB).
     std::fprintf(stderr,
-                 "hrad: warning: --memory %s was exceeded: links + hierarchy reached %s (%.0f%% over), "
+                 "hrad: warning: --memory %s was exceeded: links, hierarchy and clusters reached %s (%.0f%% over), "
                  "and the subdivision it starved may cost accuracy; the input polygons' records alone are %s\n",
                  MemorySize(stats.mem_budget_bytes).c_str(), MemorySize(stats.mem_resident_peak_bytes).c_str(),
                  100.0 * (static_cast<double>(stats.mem_resident_peak_bytes) /
@@ -360,15 +361,15 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (stats.mem_budget_bytes > 0) {
     // What --memory does not cover: said, so that a run sized by its budget
     // is not surprised by its peak (doc/storage.md, "What the budget covers").
-    const uint64_t outside = stats.mem_init_bytes + stats.mem_clusters_bytes + stats.mem_visibility_bytes;
+    const uint64_t outside = stats.mem_visibility_bytes + stats.mem_visibility_shared_bytes;
     if (4 * outside > stats.mem_budget_bytes) {
       std::fprintf(stderr,
-                   "hrad: note: --memory %s caps the links, elements and textures; the input geometry (%s), the "
-                   "clusters (%s) and the visibility structure (%s) are outside it and stay in memory, %s more; peak "
+                   "hrad: note: --memory %s caps everything resident but the visibility structure: Embree's "
+                   "BVH (%s) and the scene's positions and indices that it reads in place (%s), %s more; peak "
                    "RSS %s\n",
-                   MemorySize(stats.mem_budget_bytes).c_str(), MemorySize(stats.mem_init_bytes).c_str(),
-                   MemorySize(stats.mem_clusters_bytes).c_str(), MemorySize(stats.mem_visibility_bytes).c_str(),
-                   MemorySize(outside).c_str(), MemorySize(stats.peak_rss_bytes).c_str());
+                   MemorySize(stats.mem_budget_bytes).c_str(), MemorySize(stats.mem_visibility_bytes).c_str(),
+                   MemorySize(stats.mem_visibility_shared_bytes).c_str(), MemorySize(outside).c_str(),
+                   MemorySize(stats.peak_rss_bytes).c_str());
     }
   }
 

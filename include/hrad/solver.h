@@ -164,6 +164,10 @@ struct SolveStats {
   uint64_t mem_polygons_bytes = 0;
   uint64_t mem_links_bytes = 0;
   uint64_t mem_visibility_bytes = 0; // Embree BVH and buffers
+  // The scene's positions and indices that Embree reads in place (shared
+  // buffers, in mem_init_bytes): with mem_visibility_bytes, the visibility
+  // structure, the one part of a shooting solve that --memory does not cap.
+  uint64_t mem_visibility_shared_bytes = 0;
   uint64_t mem_total_bytes = 0;      // all of the above
   // Largest transient memory of a refinement pass (its work lists, the links
   // being built and the previous ones): not resident between passes, so not

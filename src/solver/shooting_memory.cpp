@@ -11,6 +11,11 @@ namespace hrad {
 
 size_t ShootingSolver::ResidentBytes() const { return links_bytes() + hierarchy_bytes(); }
 
+size_t ShootingSolver::FixedBytes() const {
+  return hierarchy_.cluster_bytes() + cluster_state_bytes() + scene_.polygon_material.capacity() * sizeof(uint32_t) +
+         scene_.materials.capacity() * sizeof(Material);
+}
+
 void ShootingSolver::NoteResident() { resident_peak_ = std::max(resident_peak_, ResidentBytes()); }
 
 size_t ShootingSolver::links_bytes() const {
@@ -33,12 +38,12 @@ size_t ShootingSolver::LiveBytes() const {
 
 size_t ShootingSolver::OnTheFlyReserve() const {
   const size_t measured = transient_links_ * kLinkBytes;
-  return std::max(options_.memory_budget_bytes / 10, measured + measured / 8);
+  return std::max(budget_bytes_ / 10, measured + measured / 8);
 }
 
 void ShootingSolver::EstimateCutoff() {
   cutoff_ = UINT32_MAX;
-  if (options_.memory_budget_bytes == 0 || last_demand_.empty()) return;
+  if (budget_bytes_ == 0 || last_demand_.empty()) return;
   // The deepest level whose links, with all the levels above, fit in what
   // the budget leaves after the hierarchy, the cache and the links the
   // last traversal used on the fly (the most alive at once beyond those it
@@ -46,7 +51,7 @@ void ShootingSolver::EstimateCutoff() {
   // the budget), from the demand measured last time.
   const size_t hierarchy = hierarchy_bytes();
   const double fixed = static_cast<double>(cache_.bytes());
-  const double room = static_cast<double>(options_.memory_budget_bytes) - static_cast<double>(OnTheFlyReserve()) -
+  const double room = static_cast<double>(budget_bytes_) - static_cast<double>(OnTheFlyReserve()) -
                       static_cast<double>(hierarchy) - fixed;
   double used = 0.0;
   cutoff_ = 0;

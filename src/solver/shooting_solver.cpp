@@ -42,8 +42,7 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
       hierarchy_(scene, HierarchyOptions{.seed = options.seed}),
       transfer_(hierarchy_, &visibility, MakeTransferOptions(options)),
       textures_(hierarchy_),
-      cache_(options.memory_budget_bytes > 0 ? options.memory_budget_bytes / 8 / kCacheSlotBytes
-                                             : size_t{1} << 20) {
+      cache_(options.memory_budget_bytes > 0 ? 0 : size_t{1} << 20) {
   if (options.threads > 0) own_pool_ = std::make_unique<ThreadPool>(options.threads);
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
   emitted_power_ = EmittedPower(scene);
@@ -70,6 +69,15 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   if (options.simplify_view) cluster_b_ = cluster_u_;
   self_transfer_.assign(nc, SelfTransfer{});
   if (options.simplify_view) simplified_.assign(nc, 0);
+  // The budget caps everything resident but the visibility structure: what
+  // the clusters and the scene's materials take (fixed for the solve) is
+  // taken off it first, and the pools' decisions see the rest. A budget
+  // below the fixed part leaves a byte, so that Solve() refuses it.
+  fixed_bytes_ = FixedBytes();
+  if (options.memory_budget_bytes > 0) {
+    budget_bytes_ = options.memory_budget_bytes > fixed_bytes_ ? options.memory_budget_bytes - fixed_bytes_ : 1;
+    cache_ = TransferCache(budget_bytes_ / 8 / kCacheSlotBytes);
+  }
   HierLink root;
   root.receiver = root.emitter = hierarchy_.root();
   root.set_must_refine(true);  // its coefficient is known once its children were seen
@@ -110,7 +118,7 @@ bool ShootingSolver::Splittable(NodeId node, uint32_t common) const {
   // budget in the first shot and reached 1.105x in the second. Leaving the
   // whole measured reserve (OnTheFlyReserve) in every shot starved SH at
   // 8 MiB instead (RMS 0.439 -> 0.479).
-  const size_t budget = options_.memory_budget_bytes;
+  const size_t budget = budget_bytes_;
   const size_t resident = ResidentBytes();
   const size_t reserve = iteration_ <= 1 ? budget / 10 : 0;
   if (budget > 0 && std::max(LiveBytes() + reserve, resident > budget / 20 ? resident - budget / 20 : 0) +
@@ -459,7 +467,7 @@ bool ShootingSolver::Creatable(const HierLink& l, uint32_t depth) const {
   // on the fly stays after they are freed, and its free slots are reused.
   // What is stored must leave the room that the links used on the fly
   // took last time.
-  return options_.memory_budget_bytes == 0 || LiveBytes() + OnTheFlyReserve() <= options_.memory_budget_bytes;
+  return budget_bytes_ == 0 || LiveBytes() + OnTheFlyReserve() <= budget_bytes_;
 }
 
 void ShootingSolver::Finalize(const std::vector<Item>& work) {
@@ -747,7 +755,7 @@ Status ShootingSolver::Run(SolveStats& stats, const SolveCallbacks& callbacks, C
   stats.texture_nodes = textures_.node_count();
   stats.epsilon = options_.epsilon;
   stats.mem_budget_bytes = options_.memory_budget_bytes;
-  stats.mem_resident_peak_bytes = resident_peak_;
+  stats.mem_resident_peak_bytes = resident_peak_ + fixed_bytes_;
   stats.simplified_clusters = simplified_clusters();
   stats.simplified_polygons = simplified_polygons_;
   stats.cutoff_depth = min_cutoff_ == UINT32_MAX ? -1 : static_cast<int>(min_cutoff_);

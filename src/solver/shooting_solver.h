@@ -103,10 +103,20 @@ class ShootingSolver {
   size_t links_bytes() const;
   size_t hierarchy_bytes() const;
   // The least of the budget that is taken before any link is stored: the
-  // hierarchy as built (every input polygon's element and texture root),
-  // the transfer cache and the least reserve for links used on the fly (a
-  // tenth of the budget). Solve() refuses a budget below it.
-  size_t CommittedBytes() const { return hierarchy_bytes() + cache_.bytes() + options_.memory_budget_bytes / 10; }
+  // fixed part (FixedBytes), the hierarchy as built (every input polygon's
+  // element and texture root), the transfer cache and the least reserve for
+  // links used on the fly (a tenth of the rest). Solve() refuses a budget
+  // below it.
+  size_t CommittedBytes() const { return fixed_bytes_ + hierarchy_bytes() + cache_.bytes() + budget_bytes_ / 10; }
+  // What stays resident for the whole solve and is not the visibility
+  // structure's: the clusters, their state and the scene's materials (the
+  // scene's positions and indices are Embree's vertex and index buffers,
+  // shared: Visibility::bytes() does not count them). SolverOptions::
+  // memory_budget_bytes covers it; the pools get the rest, budget_bytes().
+  size_t FixedBytes() const;
+  // The pools' budget: SolverOptions::memory_budget_bytes less FixedBytes()
+  // (0: no budget; 1 where the fixed part alone is past it).
+  size_t budget_bytes() const { return budget_bytes_; }
   size_t texture_bytes() const { return textures_.bytes(); }
   // The textures as the budget counts them: with a pager, what never
   // leaves memory, the chunks' cap and what of the store may stay mapped
@@ -123,8 +133,9 @@ class ShootingSolver {
            outermost_simplified_.capacity() * sizeof(uint32_t) +
            self_transfer_.capacity() * sizeof(SelfTransfer);
   }
-  // What the budget holds: the bytes allocated for links (with the cache),
-  // elements and textures, i.e. links_bytes() + hierarchy_bytes().
+  // What the pools' budget holds: the bytes allocated for links (with the
+  // cache), elements and textures, i.e. links_bytes() + hierarchy_bytes();
+  // with FixedBytes(), what SolverOptions::memory_budget_bytes holds.
   size_t ResidentBytes() const;
   size_t resident_peak_bytes() const { return resident_peak_; }
 
@@ -300,6 +311,8 @@ class ShootingSolver {
   std::unordered_map<uint64_t, uint32_t> scratch_batch_;
   std::vector<std::pair<uint64_t, uint64_t>> scratch_keys_;  // per fresh link, its two place keys
   size_t resident_peak_ = 0;
+  size_t fixed_bytes_ = 0;   // FixedBytes() once the clusters' state is made
+  size_t budget_bytes_ = 0;  // budget_bytes()
   RunProgress run_;
   TransferPages* pages_ = nullptr;
   std::unique_ptr<TexturePager> texture_pager_;

@@ -160,6 +160,8 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   stats.input_polygons = scene.polygon_count();
   stats.mem_init_bytes = scene.GeometryBytes() + scene.materials.capacity() * sizeof(Material);
   stats.mem_visibility_bytes = (*visibility)->bytes();
+  stats.mem_visibility_shared_bytes = scene.polygons.capacity() * sizeof(PolygonIndices) +
+                                      ((*visibility)->shares_positions() ? scene.positions.capacity() * sizeof(glm::vec3) : 0);
   std::unique_ptr<Solution> solution;
   double resumed_elapsed_s = 0.0;  // what the runs before this one spent on it
   if (options.algorithm == Algorithm::kShoot) {
@@ -167,7 +169,8 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     // until it is destroyed).
     std::unique_ptr<ScratchStore> texture_store;
     ShootingSolver solver(scene, **visibility, options);
-    const TexturePagingPlan plan = PlanTexturePaging(scene.polygon_count(), options.memory_budget_bytes);
+    // The textures' share is of the pools' budget (what the fixed part leaves).
+    const TexturePagingPlan plan = PlanTexturePaging(scene.polygon_count(), solver.budget_bytes());
     if (options.page_textures && plan.page) {
       // Scratch for this run only (a checkpoint holds every chunk): in the
       // temporary folder ($TMPDIR), also beside a --store, whose folder must
@@ -180,11 +183,11 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
       }
     }
     if (options.memory_budget_bytes > 0 && solver.CommittedBytes() > options.memory_budget_bytes) {
-      char text[320];
+      char text[400];
       std::snprintf(text, sizeof text,
                     "a memory budget of %llu bytes is below what this scene takes before any link: %llu bytes, "
-                    "%.2f MiB (every input polygon's element and texture root, the transfer cache, a tenth of "
-                    "the budget for links used on the fly)",
+                    "%.2f MiB (the clusters and materials, every input polygon's element and texture root, the "
+                    "transfer cache, a tenth of the rest for links used on the fly)",
                     static_cast<unsigned long long>(options.memory_budget_bytes),
                     static_cast<unsigned long long>(solver.CommittedBytes()),
                     static_cast<double>(solver.CommittedBytes()) / 1048576.0);
@@ -201,7 +204,7 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
       branches = *store ? ScratchStore::InRun(checkpoint.store, "branches") : ScratchStore::Make("hrad-pages-");
       if (branches) {
         // A sixteenth of the budget, at least 2 MiB, may stay mapped.
-        const uint64_t mapped = std::max<uint64_t>(options.memory_budget_bytes / 16, uint64_t{2} << 20);
+        const uint64_t mapped = std::max<uint64_t>(solver.budget_bytes() / 16, uint64_t{2} << 20);
         pages = std::make_unique<TransferPages>(branches->paged(), mapped);
       } else {
         stats.paging_failure = "no store for link branches could be made: the solve runs in core";

@@ -328,10 +328,11 @@ TEST_F(CliTest, ShootingSolverWithMemoryBudget) {
   EXPECT_GT(s["texture_nodes"].get<uint64_t>(), s["input_polygons"].get<uint64_t>());
   EXPECT_TRUE(s["converged"].get<bool>());
   EXPECT_GT(std::filesystem::file_size(Path("lit.glb")), 1000u);
-  // The part outside the budget is named when it passes a quarter of it:
-  // not at 200 KiB (the box's few polygons), but at 4 KB below.
-  const uint64_t outside = s["mem_init_bytes"].get<uint64_t>() + s["mem_clusters_bytes"].get<uint64_t>() +
-                           s["mem_visibility_bytes"].get<uint64_t>();
+  // The part outside the budget (the visibility structure: Embree's BVH and
+  // the scene's buffers it reads in place) is named when it passes a
+  // quarter of it: not at 200 KiB (the box's few polygons), but at 4 KB below.
+  const uint64_t outside = s["mem_visibility_bytes"].get<uint64_t>() + s["mem_visibility_shared_bytes"].get<uint64_t>();
+  EXPECT_GE(s["mem_visibility_shared_bytes"].get<uint64_t>(), 17u * 16u);  // the 17 polygons' indices at least
   ASSERT_LT(4 * outside, 204800u);
   ASSERT_GT(4 * outside, 4000u);
   EXPECT_EQ(r.err.find("note: --memory"), std::string::npos) << r.err;
@@ -350,7 +351,7 @@ TEST_F(CliTest, ShootingSolverWithMemoryBudget) {
   r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 4KB");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("warning: --memory 3.9 KiB was exceeded"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("note: --memory 3.9 KiB caps the links, elements and textures; the input geometry"),
+  EXPECT_NE(r.err.find("note: --memory 3.9 KiB caps everything resident but the visibility structure: Embree's BVH"),
             std::string::npos)
       << r.err;
   r = Run("solve " + Path("c.glb") + " --algorithm shoot --memory 400KB");

@@ -275,6 +275,75 @@ TEST(ShootingTest, ResidentMemoryStaysWithinTheBudget) {
   }
 }
 
+// A closed 4 m room whose six faces are each an n x n grid of quads facing
+// in, with a 1 m light in the ceiling's middle: many polygons, so that the
+// clusters are a large part of a small budget.
+Scene MakeGriddedRoom(int n) {
+  Scene s;
+  const uint32_t white = s.AddMaterial({"white", glm::vec3(0.6f), glm::vec3(0.f)});
+  const uint32_t light = s.AddMaterial({"light", glm::vec3(0.f), glm::vec3(20.f)});
+  const glm::vec3 centre(2.f);
+  // Face: origin o, edges u and v (4 m each), split n x n.
+  auto face = [&](glm::vec3 o, glm::vec3 u, glm::vec3 v) {
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const float a0 = static_cast<float>(i) / static_cast<float>(n), a1 = static_cast<float>(i + 1) / static_cast<float>(n);
+        const float b0 = static_cast<float>(j) / static_cast<float>(n), b1 = static_cast<float>(j + 1) / static_cast<float>(n);
+        glm::vec3 p0 = o + a0 * u + b0 * v, p1 = o + a1 * u + b0 * v, p2 = o + a1 * u + b1 * v, p3 = o + a0 * u + b1 * v;
+        if (glm::dot(glm::cross(p1 - p0, p2 - p0), centre - p0) < 0.f) std::swap(p1, p3);
+        s.AddQuad(s.AddVertex(p0), s.AddVertex(p1), s.AddVertex(p2), s.AddVertex(p3), white);
+      }
+  };
+  const glm::vec3 x(4.f, 0.f, 0.f), y(0.f, 4.f, 0.f), z(0.f, 0.f, 4.f);
+  face(glm::vec3(0.f), x, z);  // floor
+  face(y, x, z);               // ceiling
+  face(glm::vec3(0.f), x, y);
+  face(z, x, y);
+  face(glm::vec3(0.f), z, y);
+  face(x, z, y);
+  // The light just below the ceiling, facing down.
+  s.AddQuad(s.AddVertex({1.5f, 3.99f, 1.5f}), s.AddVertex({2.5f, 3.99f, 1.5f}), s.AddVertex({2.5f, 3.99f, 2.5f}),
+            s.AddVertex({1.5f, 3.99f, 2.5f}), light);
+  return s;
+}
+
+// --memory caps the clusters too: where they are a sixth of the budget, the
+// links, elements and textures get what they leave, and the whole resident
+// peak (clusters included) stays within 1.1x the budget (1.08x when
+// written). Counting the clusters beside the budget instead would let the
+// pools fill it, and the peak would reach about 1.25x.
+TEST(ShootingTest, TheBudgetHoldsTheClustersToo) {
+  Scene scene = MakeGriddedRoom(24);  // 3,457 polygons
+  ASSERT_TRUE(ValidateScene(scene, "gridded room").ok());
+  SolveStats free_run;
+  SolverOptions o = Shoot();
+  o.max_iterations = 4;
+  ASSERT_TRUE(Solve(scene, o, &free_run).ok());
+  const uint64_t clusters = free_run.mem_clusters_bytes;
+  ASSERT_GT(clusters, 3457u * 16u);
+  o.memory_budget_bytes = 6 * clusters;
+  SolveStats s;
+  auto solution = Solve(scene, o, &s);
+  ASSERT_TRUE(solution.ok()) << solution.status().message();
+  std::printf("clusters %llu bytes, budget %llu, resident peak %llu (%.2f of it), unbudgeted links %llu, budgeted %llu\n",
+              static_cast<unsigned long long>(clusters), static_cast<unsigned long long>(o.memory_budget_bytes),
+              static_cast<unsigned long long>(s.mem_resident_peak_bytes),
+              static_cast<double>(s.mem_resident_peak_bytes) / static_cast<double>(o.memory_budget_bytes),
+              static_cast<unsigned long long>(free_run.links), static_cast<unsigned long long>(s.links));
+  EXPECT_EQ(s.mem_clusters_bytes, clusters);
+  EXPECT_GE(s.mem_resident_peak_bytes, clusters);
+  EXPECT_LE(static_cast<double>(s.mem_resident_peak_bytes), 1.1 * static_cast<double>(o.memory_budget_bytes));
+  // The budget bound: the unbudgeted solve's pools alone are past what the
+  // clusters leave of it.
+  EXPECT_GT(free_run.mem_links_bytes + free_run.mem_hierarchy_bytes, o.memory_budget_bytes - clusters);
+  // The solver's own view: the pools get the budget less the fixed part.
+  Expected<std::unique_ptr<Visibility>> vis = Visibility::Build(scene);
+  ASSERT_TRUE(vis.ok());
+  ShootingSolver solver(scene, **vis, o);
+  EXPECT_GE(solver.FixedBytes(), clusters);
+  EXPECT_EQ(solver.budget_bytes(), o.memory_budget_bytes - solver.FixedBytes());
+}
+
 // A long room (8 x 3 x 8 m) lit from the ceiling, with a 4 x 4 grid of
 // 0.3 m cubes on its floor and a camera at one end looking down it: the far
 // cubes are a few hundred pixels, the near ones tens of thousands.

@@ -91,7 +91,8 @@ class TexturePagingTest : public ::testing::Test {
   static SolverOptions HallOptions() {
     SolverOptions options = options_;
     options.max_iterations = 2;
-    options.memory_budget_bytes = 2 << 20;  // the textures' quarter: 0.5 MiB of their 1.4 MB
+    // The textures' quarter of what the clusters (1.06 MB) leave: 0.5 MiB of their 1.4 MB.
+    options.memory_budget_bytes = 3 << 20;
     return options;
   }
 
@@ -337,8 +338,9 @@ TEST_F(TexturePagingTest, SolveUnderABudgetPagesWhereInCoreCannot) {
   ASSERT_FALSE(in_core.ok());
   EXPECT_NE(in_core.status().message().find("is below what this scene takes before any link"), std::string::npos)
       << in_core.status().message();
-  std::printf("budget 2 MiB: paged %llu links, %llu chunks read back, at most %llu bytes of chunks in memory\n",
-              static_cast<unsigned long long>(paged_stats.links),
+  std::printf("budget 3 MiB, clusters %llu bytes: paged %llu links, %llu chunks read back, at most %llu bytes of chunks "
+              "in memory\n",
+              static_cast<unsigned long long>(paged_stats.mem_clusters_bytes), static_cast<unsigned long long>(paged_stats.links),
               static_cast<unsigned long long>(paged_stats.texture_chunks_read),
               static_cast<unsigned long long>(paged_stats.texture_resident_peak_bytes));
 }
