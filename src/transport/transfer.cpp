@@ -15,6 +15,19 @@ namespace {
 
 constexpr int kMaxVisibilitySamples = 64;
 
+// The centre-to-centre kernel of a link with a cluster at either end is
+// trusted only where the centres are at least this many times the sum of
+// the two bounding radii apart; nearer, the link must be refined. The
+// kernel takes 1/d^2 at the centres for the mean of 1/r^2 over the two
+// nodes' contents, which is larger (the mean of a convex function), and so
+// coarse links between neighbouring clusters take less light than passes:
+// at 1 (bounding spheres merely apart) the closed SH hall absorbed 0.943 of
+// the emitted light at the defaults and MH 0.890. At 1.5: SH 0.960, MH's
+// mean error -13.9% -> -10.0% and RMS 0.273 -> 0.255 in 1.27x the time,
+// where epsilon 1.2e-4 in the same time gave -12.0% and 0.261; at 2, -7.2%
+// and 0.249 in 1.70x (doc/solver.md, "Near clusters").
+constexpr float kClusterSeparation = 1.5f;
+
 std::span<const glm::vec3> Span(const std::array<glm::vec3, 4>& c, int n) {
   return {c.data(), static_cast<size_t>(n)};
 }
@@ -156,7 +169,7 @@ float TransferEvaluator::ClusterKernel(NodeId receiver, NodeId emitter, bool* mu
   const glm::vec3 d = ce - cr;
   const float dist2 = glm::dot(d, d);
   const float dist = std::sqrt(dist2);
-  if (dist <= rr + re) *must_refine = true;  // the centre-to-centre model does not hold
+  if (dist <= kClusterSeparation * (rr + re)) *must_refine = true;  // the centre-to-centre model does not hold
   const glm::vec3 w = dist > 0.f ? d / dist : glm::vec3(0.f, 0.f, 1.f);
 
   float projected_emitter = 0.f;

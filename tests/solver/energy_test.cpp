@@ -9,6 +9,7 @@
 #include "geometry/polygon.h"
 #include "hrad/solver.h"
 #include "scene/procedural.h"
+#include "scene/scene_sink.h"
 #include "solver/hrc_solver.h"
 #include "transport/form_factor.h"
 #include "util/random.h"
@@ -378,6 +379,7 @@ TEST(StatsTest, ShootingPolygonRecordsArePartOfItsHierarchy) {
   EXPECT_GT(s.texture_nodes, scene.polygon_count());
 }
 
+
 }  // namespace
 }  // namespace hrad
 
@@ -439,6 +441,37 @@ TEST(EnergyTest, TwoSidedSurfacesGiveTheOneSidedRadiosity) {
                 "twins hold %.4f of the front faces' power\n",
                 algorithm == Algorithm::kHrc ? "hrc" : "shoot", static_cast<unsigned long long>(s1.links),
                 static_cast<unsigned long long>(s2.links), worst, twins / front);
+  }
+}
+
+// Two furnished rooms of the halls, closed but for the door between them:
+// what they absorb against what their lamps emit, at the defaults. The
+// clusters' centre-to-centre kernel takes less light than passes between
+// neighbouring clusters (the mean of 1/r^2 over their contents is larger
+// than 1/d^2 at their centres). Trusted down to bounding spheres merely
+// apart, the rooms absorbed 0.955 (standard) and 0.946 (shooting) of the
+// emitted light (green); refined below 1.5 times the radii's sum, 0.961 and
+// 0.955. What is still lost (4%) is issue 15's: the halls lose more.
+TEST(EnergyTest, FurnishedRoomsAbsorbWhatTheirLampsEmit) {
+  SceneCollector collector;
+  HallParams params;
+  params.rooms_x = 2;
+  params.rooms_z = 1;
+  ASSERT_TRUE(GenerateHall(params, collector).ok());
+  Scene scene = collector.scene();
+  ASSERT_TRUE(ValidateScene(scene, "rooms").ok());
+  for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
+    SolverOptions o;
+    o.algorithm = algorithm;
+    SolveStats stats;
+    auto solution = Solve(scene, o, &stats);
+    ASSERT_TRUE(solution.ok());
+    const Power p = Balance(scene, **solution);
+    std::printf("%s: absorbed / emitted %.4f %.4f %.4f, %llu links\n", algorithm == Algorithm::kHrc ? "standard" : "shooting",
+                p.absorbed[0] / p.emitted[0], p.absorbed[1] / p.emitted[1], p.absorbed[2] / p.emitted[2],
+                static_cast<unsigned long long>(stats.links));
+    EXPECT_GT(p.absorbed[1] / p.emitted[1], algorithm == Algorithm::kHrc ? 0.958 : 0.950);
+    EXPECT_LT(p.absorbed[1] / p.emitted[1], 1.005);
   }
 }
 
