@@ -262,6 +262,16 @@ TEST(EnergyTest, JacobiAndGaussSeidelAgree) {
       EXPECT_NEAR((*a)->RadiosityAt(p, u, 0.25f).x, (*b)->RadiosityAt(p, u, 0.25f).x, 0.02f * b_max) << p;
 }
 
+// `scene` solved by `algorithm` at the defaults (nullptr, with a failure,
+// where it does not solve).
+std::unique_ptr<Solution> SolveAtTheDefaults(const Scene& scene, Algorithm algorithm, SolveStats& stats) {
+  SolverOptions options;
+  options.algorithm = algorithm;
+  auto solution = Solve(scene, options, &stats);
+  EXPECT_TRUE(solution.ok()) << solution.status().message();
+  return solution.ok() ? std::move(*solution) : nullptr;
+}
+
 // Each hard case (open, one light), both solvers at the defaults: finite
 // and non-negative, absorbed at most what is emitted, under the power bound
 // (SolveStats::energy_gain), converged.
@@ -271,13 +281,11 @@ TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
     Scene scene = MakeHardCase(which);
     ASSERT_TRUE(ValidateScene(scene, "hard case").ok());
     for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
-      SolverOptions options;
-      options.algorithm = algorithm;
       SolveStats stats;
-      auto solution = Solve(scene, options, &stats);
-      ASSERT_TRUE(solution.ok()) << solution.status().message();
-      ExpectSane(**solution);
-      const Power p = Balance(scene, **solution);
+      const std::unique_ptr<Solution> solution = SolveAtTheDefaults(scene, algorithm, stats);
+      ASSERT_NE(solution, nullptr);
+      ExpectSane(*solution);
+      const Power p = Balance(scene, *solution);
       for (int c = 0; c < 3; ++c)
         if (p.emitted[c] > 0.0) {
           EXPECT_LE(p.absorbed[c], 1.01 * p.emitted[c]) << static_cast<int>(which) << " " << static_cast<int>(algorithm);
@@ -293,7 +301,7 @@ TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
       // 0.996. The two-sided Cornell box (0.993 / 0.988) is left to
       // OpenCornellBoxBalancesAbsorbedAndEscapedPower: the one-sided box
       // is 0.995 there, at epsilon 1e-5.
-      const Leaving l = LeavingPower(scene, **solution, 512);
+      const Leaving l = LeavingPower(scene, *solution, 512);
       std::printf("case %d, algorithm %d: balance %.4f, escaped %.4f, on backs %.4f (green)\n", static_cast<int>(which),
                   static_cast<int>(algorithm), (p.absorbed[1] + l.escaped[1] + l.on_backs[1]) / p.emitted[1],
                   l.escaped[1] / p.emitted[1], l.on_backs[1] / p.emitted[1]);
@@ -461,12 +469,10 @@ TEST(EnergyTest, FurnishedRoomsAbsorbWhatTheirLampsEmit) {
   Scene scene = collector.scene();
   ASSERT_TRUE(ValidateScene(scene, "rooms").ok());
   for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
-    SolverOptions o;
-    o.algorithm = algorithm;
     SolveStats stats;
-    auto solution = Solve(scene, o, &stats);
-    ASSERT_TRUE(solution.ok());
-    const Power p = Balance(scene, **solution);
+    const std::unique_ptr<Solution> solution = SolveAtTheDefaults(scene, algorithm, stats);
+    ASSERT_NE(solution, nullptr);
+    const Power p = Balance(scene, *solution);
     std::printf("%s: absorbed / emitted %.4f %.4f %.4f, %llu links\n", algorithm == Algorithm::kHrc ? "standard" : "shooting",
                 p.absorbed[0] / p.emitted[0], p.absorbed[1] / p.emitted[1], p.absorbed[2] / p.emitted[2],
                 static_cast<unsigned long long>(stats.links));
