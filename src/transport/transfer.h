@@ -75,7 +75,8 @@ struct Transfer {
   float coupling_area = 0.f;
   // See Link::variation (visibility included).
   float variation = 0.f;
-  // The model is not valid at this distance (bounding spheres overlap or a
+  // The model is not valid at this distance (the centres nearer than 1.5x
+  // the sum of the bounding radii: kClusterSeparation in transfer.cpp; or a
   // cluster straddles a surface's plane): the link must be refined.
   bool must_refine = false;
   uint32_t rays = 0;                // occlusion rays cast
