@@ -74,6 +74,7 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["converged"] = s.converged;
   j["diverged"] = s.diverged;
   j["energy_gain"] = s.energy_gain;
+  j["absorbed_fraction"] = s.absorbed_fraction;
   j["least_delivery_scale"] = s.least_delivery_scale;
   j["checkpoints"] = s.checkpoints;
   j["resumed_from_iteration"] = s.resumed_from_iteration;

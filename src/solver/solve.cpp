@@ -267,7 +267,9 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     solution.reset(new HierarchySolution(solver.TakeHierarchy(), solver.TakeState()));
   }
   try {  // a paged solution reads its chunks back (TextureSolution)
-    stats.energy_gain = EnergyBoundExcess(scene, *solution);
+    const EnergyFigures energy = MeasureEnergy(scene, *solution);
+    stats.energy_gain = energy.bound_excess;
+    stats.absorbed_fraction = energy.absorbed_fraction;
   } catch (const TextureBackingError& e) {
     return Status::IoError(e.what());
   }

@@ -82,20 +82,29 @@ double EnergyBoundPower(const Scene& scene) {
 }
 
 double EnergyBoundExcess(const Scene& scene, const Solution& solution) {
-  glm::dvec3 emitted(0.0), rho_max(0.0), held(0.0);
+  return MeasureEnergy(scene, solution).bound_excess;
+}
+
+EnergyFigures MeasureEnergy(const Scene& scene, const Solution& solution) {
+  glm::dvec3 emitted(0.0), rho_max(0.0), held(0.0), absorbed(0.0);
   for (size_t p = 0; p < scene.polygon_count(); ++p) {
     const Material& m = scene.MaterialOf(p);
     rho_max = glm::max(rho_max, glm::dvec3(m.reflectance));
   }
   solution.ForEachLeaf([&](const LeafPatch& leaf) {
     const double a = static_cast<double>(leaf.area);
-    emitted += a * glm::dvec3(scene.MaterialOf(leaf.polygon).emission);
+    const Material& m = scene.MaterialOf(leaf.polygon);
+    emitted += a * glm::dvec3(m.emission);
     held += a * glm::dvec3(leaf.radiosity);
+    absorbed += a * (glm::dvec3(1.0) - glm::dvec3(m.reflectance)) * glm::dvec3(leaf.irradiance);
   });
-  double excess = 0.0;
+  EnergyFigures f;
   for (int c = 0; c < 3; ++c)
-    if (emitted[c] > 0.0 && rho_max[c] < 1.0) excess = std::max(excess, held[c] * (1.0 - rho_max[c]) / emitted[c] - 1.0);
-  return excess;
+    if (emitted[c] > 0.0 && rho_max[c] < 1.0)
+      f.bound_excess = std::max(f.bound_excess, held[c] * (1.0 - rho_max[c]) / emitted[c] - 1.0);
+  const double emitted_sum = emitted.x + emitted.y + emitted.z;
+  if (emitted_sum > 0.0) f.absorbed_fraction = (absorbed.x + absorbed.y + absorbed.z) / emitted_sum;
+  return f;
 }
 
 IterationReport MakeIterationReport(const RunProgress& run, uint64_t links, uint64_t rays,

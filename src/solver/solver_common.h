@@ -129,6 +129,19 @@ inline void NoteRunaway(RunProgress& run, double held_power, double bound_power)
 // or nothing is emitted): a proven energy gain, whatever the scene.
 double EnergyBoundExcess(const Scene& scene, const Solution& solution);
 
+// The figures of a solution's light, in one pass over its leaves (a paged
+// solution reads its chunks back for it): EnergyBoundExcess, and the power
+// its surfaces absorb (sum of area x (1 - rho) x H over the leaves) over the
+// power they emit, the three channels summed (0 where nothing is emitted).
+// In a closed scene that must be 1 but for what lands on polygons' backs;
+// in an open one it is below 1 by what escapes. The halls (closed) absorbed
+// 0.943 (SH) and 0.890 (MH) before near clusters were refined.
+struct EnergyFigures {
+  double bound_excess = 0.0;
+  double absorbed_fraction = 0.0;
+};
+EnergyFigures MeasureEnergy(const Scene& scene, const Solution& solution);
+
 // The area-weighted mean radiosity at that bound, per channel: (emitted
 // power) / ((1 - rho_max) x area). Exact for a closed scene of one
 // reflectance (the furnace, the bright room); 0 where rho_max is 1.

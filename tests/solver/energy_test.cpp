@@ -477,6 +477,9 @@ TEST(EnergyTest, FurnishedRoomsAbsorbWhatTheirLampsEmit) {
                 p.absorbed[0] / p.emitted[0], p.absorbed[1] / p.emitted[1], p.absorbed[2] / p.emitted[2],
                 static_cast<unsigned long long>(stats.links));
     EXPECT_GT(p.absorbed[1] / p.emitted[1], algorithm == Algorithm::kHrc ? 0.958 : 0.950);
+    // --stats' figure is the same sum, the channels together.
+    EXPECT_NEAR(stats.absorbed_fraction,
+                (p.absorbed[0] + p.absorbed[1] + p.absorbed[2]) / (p.emitted[0] + p.emitted[1] + p.emitted[2]), 1e-6);
     EXPECT_LT(p.absorbed[1] / p.emitted[1], 1.005);
   }
 }

@@ -51,6 +51,14 @@ TEST(StoppingTest, EnergyGainIsMeasuredAgainstThePowerBound) {
     EXPECT_GT(r.stats.energy_gain, 0.0);  // plain HRC: 5.7% (doc/solver.md)
   }
   EXPECT_EQ(testing::SolveMean(MakeCornellBox(), unscaled).stats.energy_gain, 0.0);
+  // What the surfaces absorb against what they emit: all of it in the
+  // closed furnace (at the defaults, which deliver no more than is sent),
+  // a part in the open Cornell box (its front lets light out).
+  EXPECT_NEAR(testing::SolveMean(testing::MakeBrightScene("furnace0.9"), SolverOptions{}).stats.absorbed_fraction, 1.0,
+              0.01);
+  const double open_box = testing::SolveMean(MakeCornellBox(), SolverOptions{}).stats.absorbed_fraction;
+  EXPECT_GT(open_box, 0.3);
+  EXPECT_LT(open_box, 0.9);
   SolverOptions options = unscaled;
   options.algorithm = Algorithm::kShoot;
   options.max_iterations = 200;
