@@ -33,3 +33,7 @@ target_link_libraries(coefficient_sums PRIVATE hrad_warnings hrad_solver hrad_tr
 # The near-field form factor's accuracy against its cost per quadrature setting (issue 16; not Google Benchmark).
 add_executable(quadrature_accuracy ${CMAKE_CURRENT_SOURCE_DIR}/quadrature_accuracy.cpp)
 target_link_libraries(quadrature_accuracy PRIVATE hrad_warnings hrad_transport hrad_geometry hrad_util)
+
+# The light each kind of link carries against the exact coupling of its ends (issue 15 diagnostic; not Google Benchmark).
+add_executable(link_coupling ${CMAKE_CURRENT_SOURCE_DIR}/link_coupling.cpp)
+target_link_libraries(link_coupling PRIVATE hrad_warnings hrad_solver hrad_transport hrad_visibility hrad_scene)

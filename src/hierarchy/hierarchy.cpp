@@ -52,6 +52,19 @@ Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options)
   HRAD_CHECK(root == 0);
   clusters_.shrink_to_fit();
   cluster_children_.shrink_to_fit();
+  if (options.directional_clusters) {
+    // Bottom-up: a cluster's children come after it in clusters_.
+    cluster_normal_area_.assign(clusters_.size(), glm::vec3(0.f));
+    for (size_t c = clusters_.size(); c-- > 0;)
+      for (NodeId child : children(clusters_[c])) {
+        if (child.is_cluster()) {
+          HRAD_CHECK(child.index() > c);
+          cluster_normal_area_[c] += cluster_normal_area_[child.index()];
+        } else {
+          cluster_normal_area_[c] += Normal(child.index()) * element_area_[child.index()];
+        }
+      }
+  }
 }
 
 // Builds the cluster for `polygons` (a range of the permuted polygon order)
@@ -302,6 +315,14 @@ glm::vec3 Hierarchy::Normal(uint32_t e) const {
   return geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene_->VertexCount(p))));
 }
 
+float Hierarchy::ProjectedArea(uint32_t cluster, glm::vec3 w) const {
+  const ClusterNode& c = clusters_[cluster];
+  if (cluster_normal_area_.empty()) return 0.25f * c.area;
+  const glm::vec3 normal_area = cluster_normal_area_[cluster];
+  const float flat = glm::length(normal_area);
+  return std::max(0.f, c.area - flat) * 0.25f + std::max(0.f, glm::dot(normal_area, w));
+}
+
 glm::vec3 Hierarchy::Center(NodeId node) const {
   if (node.is_cluster()) {
     const ClusterNode& c = clusters_[node.index()];
@@ -402,6 +423,7 @@ void Hierarchy::ReleaseClusters() {
   clusters_ = {};
   cluster_children_ = {};
   polygon_cluster_ = {};
+  cluster_normal_area_ = {};
 }
 
 void Hierarchy::ReleaseSubdivision() {
@@ -414,7 +436,7 @@ void Hierarchy::ReleaseSubdivision() {
 
 size_t Hierarchy::cluster_bytes() const {
   return clusters_.capacity() * sizeof(ClusterNode) + cluster_children_.capacity() * sizeof(NodeId) +
-         polygon_cluster_.capacity() * sizeof(uint32_t);
+         polygon_cluster_.capacity() * sizeof(uint32_t) + cluster_normal_area_.capacity() * sizeof(glm::vec3);
 }
 
 size_t Hierarchy::element_bytes() const {

@@ -89,6 +89,10 @@ struct HierarchyOptions {
   // as visibility sample ends for links to the cluster.
   uint32_t samples_per_cluster = 8;
   uint64_t seed = 1;
+  // ProjectedArea by each cluster's orientation (12 bytes a cluster, the
+  // sum of its polygons' area-weighted normals) rather than A/4 from every
+  // direction (the isotropic model; see ProjectedArea).
+  bool directional_clusters = false;
 };
 
 class Hierarchy {
@@ -180,6 +184,15 @@ class Hierarchy {
   float Radius(NodeId node) const;            // half the bounds' diagonal / element diameter
   float NodeArea(NodeId node) const;
   glm::vec3 Reflectance(NodeId node) const;   // area-weighted for clusters
+  // The area of a cluster's polygons projected on the plane normal to the
+  // unit direction `w`, fronts only (sum of A_i max(0, n_i . w)). Isotropic
+  // (the default): A/4, its mean over all directions. Directional
+  // (HierarchyOptions::directional_clusters): modelled from two sums, a
+  // flat cluster's (A n) exactly, A/4 for one whose normals cancel, and in
+  // between the part of the area whose normals cancel at A/4 plus the rest
+  // as flat: (A - |N|)/4 + max(0, N . w), N = sum of A_i n_i; its mean over
+  // all directions is A/4 too.
+  float ProjectedArea(uint32_t cluster, glm::vec3 w) const;
 
   // The world position of parameter (u, v) of a polygon.
   glm::vec3 PointOnPolygon(uint32_t polygon, float u, float v) const;
@@ -245,6 +258,9 @@ class Hierarchy {
   std::vector<ClusterNode> clusters_;
   std::vector<NodeId> cluster_children_;
   std::vector<uint32_t> polygon_cluster_;  // per input polygon: the leaf cluster holding it
+  // Per cluster, the sum of its polygons' area-weighted unit normals
+  // (HierarchyOptions::directional_clusters; empty otherwise).
+  std::vector<glm::vec3> cluster_normal_area_;
   uint64_t sample_seed_ = 0;               // HierarchyOptions::seed, for the samples' draws
   uint32_t samples_per_cluster_ = 0;       // HierarchyOptions::samples_per_cluster
   void set_first_child(uint32_t element, uint32_t first);

@@ -19,7 +19,7 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
     : scene_(scene),
       visibility_(visibility),
       options_(options),
-      hierarchy_(scene, HierarchyOptions{.seed = options.seed}),
+      hierarchy_(scene, HierarchyOptions{.seed = options.seed, .directional_clusters = true}),
       transfer_(hierarchy_, &visibility, MakeTransferOptions(options)) {
   if (options.threads > 0) own_pool_ = std::make_unique<ThreadPool>(options.threads);
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();
@@ -169,7 +169,7 @@ uint64_t HrcSolver::Refine() {
         t.unoccluded = l.unoccluded;
         t.visibility = l.visibility;
         t.variation = l.variation;
-        t.coupling_area = EffectiveArea(hierarchy_, l.a) * l.unoccluded;
+        t.coupling_area = EffectiveArea(hierarchy_, l.a, l.b) * l.unoccluded;
         work.push_back({l.a, l.b, t});
       }
     } else {
@@ -239,7 +239,7 @@ uint64_t HrcSolver::Refine() {
 glm::vec3 HrcSolver::Contribution(const Link& l, bool to_b) const {
   const float k = l.unoccluded * l.visibility;
   if (!to_b) return k * SourceRadiosity(l.b);
-  return k * (EffectiveArea(hierarchy_, l.a) / EffectiveArea(hierarchy_, l.b)) * SourceRadiosity(l.a);
+  return ReverseCoefficient(hierarchy_, k, l.a, l.b) * SourceRadiosity(l.a);
 }
 
 void HrcSolver::Gather() {

@@ -153,7 +153,7 @@ float ArrivalCoefficient(const Hierarchy& hierarchy, std::span<const Link> links
   const Link& l = links[arrival >> 1];
   const float k = l.unoccluded * l.visibility;
   if ((arrival & 1u) == 0) return k;
-  return k * (EffectiveArea(hierarchy, l.a) / EffectiveArea(hierarchy, l.b));
+  return ReverseCoefficient(hierarchy, k, l.a, l.b);
 }
 
 void ComputeLeafCorrections(const Hierarchy& hierarchy, const TransferEvaluator& transfer,

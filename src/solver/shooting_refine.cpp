@@ -76,7 +76,7 @@ ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
 double ShootingSolver::CarriedPower(const HierLink& l) const {
   const float rho_r = MaxChannel(hierarchy_.Reflectance(l.receiver));
   return to_come_ *
-         static_cast<double>(rho_r * MaxChannel(Unshot(l.emitter)) * EffectiveArea(hierarchy_, l.receiver));
+         static_cast<double>(rho_r * MaxChannel(Unshot(l.emitter)) * EffectiveArea(hierarchy_, l.receiver, l.emitter));
 }
 
 }  // namespace hrad

@@ -311,7 +311,7 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   auto pair_key = [](uint64_t r, uint64_t e) { return r * 0x9E3779B97F4A7C15ull ^ (e + 0x632BE59BD9B4E019ull); };
   // Reciprocity: A'_r K_re = A'_e K_er, visibility shared.
   auto reverse_of = [&](HierLink& l, const CachedTransfer& t) {
-    l.unoccluded = t.unoccluded * EffectiveArea(hierarchy_, l.emitter) / EffectiveArea(hierarchy_, l.receiver);
+    l.unoccluded = ReverseCoefficient(hierarchy_, t.unoccluded, l.emitter, l.receiver);
     l.visibility = t.visibility;
     l.set_must_refine(t.must_refine);
     l.set_overlap_measured(t.overlap_measured);
@@ -406,7 +406,8 @@ void ShootingSolver::GatherLink(const HierLink& l, Gathered& g) const {
   if (l.overlap_measured()) {
     // No direction between overlapping ends: the power that the link
     // carries, A'_R k U, spread over the cluster's surfaces alike.
-    g.uniform += 0.25f * h;
+    const float area = hierarchy_.NodeArea(l.receiver);
+    g.uniform += (area > 0.f ? EffectiveArea(hierarchy_, l.receiver, l.emitter) / area : 0.f) * h;
     return;
   }
   const glm::vec3 d = hierarchy_.Center(l.emitter) - hierarchy_.Center(l.receiver);
@@ -486,10 +487,11 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
         const HierLink& k = links_[c];
         double w = 1.0;
         if (l.is_self()) {
-          w = static_cast<double>((k.is_self() ? hierarchy_.NodeArea(k.receiver) : EffectiveArea(hierarchy_, k.receiver)) /
+          w = static_cast<double>((k.is_self() ? hierarchy_.NodeArea(k.receiver) : EffectiveArea(hierarchy_, k.receiver, k.emitter)) /
                                   hierarchy_.NodeArea(l.receiver));
         } else if (k.receiver != l.receiver) {
-          w = static_cast<double>(EffectiveArea(hierarchy_, k.receiver) / EffectiveArea(hierarchy_, l.receiver));
+          const float parent = EffectiveArea(hierarchy_, l.receiver, l.emitter);
+          w = parent > 0.f ? static_cast<double>(EffectiveArea(hierarchy_, k.receiver, k.emitter) / parent) : 0.0;
         }
         unocc += w * static_cast<double>(k.unoccluded);
         coef += w * static_cast<double>(k.coefficient());
@@ -629,13 +631,18 @@ void ShootingSolver::ShootSimplified(uint32_t c, std::vector<Item>& work,
   std::vector<std::vector<Item>> down;  // no receiver splits: the cluster is a leaf
   Gathered g;
   Arrive(NodeId::Cluster(c), work, down, g);
-  // A volumetric element of the isotropic model: from every direction it
-  // receives over a quarter of its area, so its surfaces' mean irradiance
-  // is a quarter of the irradiance of a surface facing the emitter.
-  glm::vec3 h = uniform + g.uniform;
-  for (const DirectionalIrradiance& d : dirs) h += 0.25f * d.irradiance;
-  for (const DirectionalIrradiance& d : g.dirs) h += 0.25f * d.irradiance;
+  // A volumetric element: from direction w it receives over its projected
+  // area towards w (Hierarchy::ProjectedArea, as the links' reciprocity
+  // counts it), so its surfaces' mean irradiance is that area over its
+  // own times the irradiance of a surface facing the emitter.
   const NodeId node = NodeId::Cluster(c);
+  const float area = hierarchy_.NodeArea(node);
+  auto facing = [&](const glm::vec3& w) {
+    return w != glm::vec3(0.f) && area > 0.f ? hierarchy_.ProjectedArea(c, w) / area : 0.25f;
+  };
+  glm::vec3 h = uniform + g.uniform;
+  for (const DirectionalIrradiance& d : dirs) h += facing(d.direction) * d.irradiance;
+  for (const DirectionalIrradiance& d : g.dirs) h += facing(d.direction) * d.irradiance;
   delivered_power_ += static_cast<double>(hierarchy_.NodeArea(node)) * glm::dvec3(h);
   const glm::vec3 delta = hierarchy_.Reflectance(node) * (delivery_.scale * h);
   cluster_b_[c] += delta;

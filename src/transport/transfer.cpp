@@ -57,7 +57,8 @@ double PointSpread(std::span<const glm::vec3> receiver, std::span<const glm::vec
 
 }  // namespace
 
-void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out) const {
+void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out,
+                                     std::span<glm::vec3> normals) const {
   const glm::vec3 toward = hierarchy_.Center(other);
   // Each point leaves its surface by the visibility offset along its normal
   // (to the side that faces `other`), not only along the segment as
@@ -78,20 +79,24 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
     const uint32_t count = hierarchy_.sample_count(node.index());
     std::array<ClusterSample, 64> samples;
     const uint32_t made = hierarchy_.Samples(node.index(), samples);
-    std::array<glm::vec3, 64> facing;
+    std::array<ClusterSample, 64> facing;
     uint32_t n_facing = 0;
     for (uint32_t i = 0; i < count && n_facing < facing.size(); ++i) {
       const ClusterSample s = i < made ? samples[i] : hierarchy_.Sample(node.index(), i);
-      if (glm::dot(s.normal, toward - s.point) > 0.f) facing[n_facing++] = s.point + lift * s.normal;
+      if (glm::dot(s.normal, toward - s.point) > 0.f) facing[n_facing++] = {s.point + lift * s.normal, s.normal};
     }
     if (n_facing == 0) {
       std::fill(out.begin(), out.end(), hierarchy_.Center(node));
+      std::fill(normals.begin(), normals.end(), glm::vec3(0.f));
       return;
     }
     // A seed-dependent rotation, so that pairs of clusters do not always
     // pair the same points.
     const uint32_t start = Rng(seed).Below(n_facing);
-    for (size_t i = 0; i < out.size(); ++i) out[i] = facing[(start + i) % n_facing];
+    for (size_t i = 0; i < out.size(); ++i) {
+      const ClusterSample& s = facing[(start + i) % n_facing];
+      out[i] = s.point, normals[i] = s.normal;
+    }
     return;
   }
   std::array<glm::vec3, 4> c;
@@ -113,21 +118,27 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
   } else {
     transport::StratifiedPoints(Span(c, n), seed, out);
   }
-  const glm::vec3 lifted = lift * hierarchy_.Normal(node.index());
-  for (glm::vec3& p : out) p += lifted;
+  const glm::vec3 normal = hierarchy_.Normal(node.index());
+  for (glm::vec3& p : out) p += lift * normal;
+  std::fill(normals.begin(), normals.end(), normal);
 }
 
 float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const {
   const int n = std::min(options_.visibility_samples, kMaxVisibilitySamples);
   if (visibility_ == nullptr || n <= 0) return 1.f;
-  std::array<glm::vec3, kMaxVisibilitySamples> from, to;
+  std::array<glm::vec3, kMaxVisibilitySamples> from, to, from_normal, to_normal;
   const uint64_t seed = PairSeed(hierarchy_, options_.seed, receiver, emitter);
-  SamplePoints(receiver, emitter, seed, std::span(from.data(), static_cast<size_t>(n)));
-  SamplePoints(emitter, receiver, seed + 1, std::span(to.data(), static_cast<size_t>(n)));
+  const size_t count_n = static_cast<size_t>(n);
+  SamplePoints(receiver, emitter, seed, std::span(from.data(), count_n), std::span(from_normal.data(), count_n));
+  SamplePoints(emitter, receiver, seed + 1, std::span(to.data(), count_n), std::span(to_normal.data(), count_n));
   // Pair receiver sample i with a shuffled emitter sample so that strata
   // are not correlated between the two ends.
   Rng shuffle(seed + 2);
-  for (int i = n - 1; i > 0; --i) std::swap(to[static_cast<size_t>(i)], to[shuffle.Below(static_cast<uint32_t>(i + 1))]);
+  for (int i = n - 1; i > 0; --i) {
+    const size_t j = shuffle.Below(static_cast<uint32_t>(i + 1));
+    std::swap(to[static_cast<size_t>(i)], to[j]);
+    std::swap(to_normal[static_cast<size_t>(i)], to_normal[j]);
+  }
   std::array<Segment, kMaxVisibilitySamples> segments;
   for (int i = 0; i < n; ++i) segments[static_cast<size_t>(i)] = {from[static_cast<size_t>(i)], to[static_cast<size_t>(i)]};
   std::array<uint8_t, kMaxVisibilitySamples> visible{};
@@ -135,13 +146,11 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
                                   std::span(visible.data(), static_cast<size_t>(n)));
   *rays += static_cast<uint32_t>(n);
   // Kernel-weighted visibility: each segment counts by its point-to-point
-  // kernel cos_r cos_e / r^2 (regularised by the sample spacing), so that
+  // kernel cos_r cos_e / r^2 (regularised by the sample spacing; at a
+  // cluster's end the cosine of the surface its sample lies on), so that
   // the estimate tends to the integral of G V over G, the visibility the
   // form factor needs, rather than the fraction of uniformly drawn pairs
   // (Cornell box, opening to back wall, 10^4 pairs: 0.545 against 0.517).
-  const bool r_surface = !receiver.is_cluster(), e_surface = !emitter.is_cluster();
-  const glm::vec3 nr = r_surface ? hierarchy_.Normal(receiver.index()) : glm::vec3(0.f);
-  const glm::vec3 ne = e_surface ? hierarchy_.Normal(emitter.index()) : glm::vec3(0.f);
   const float spacing = (hierarchy_.NodeArea(receiver) + hierarchy_.NodeArea(emitter)) / (4.f * static_cast<float>(n));
   double weight_sum = 0.0, visible_sum = 0.0;
   int count = 0;
@@ -150,8 +159,10 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
     const glm::vec3 d = to[k] - from[k];
     const float r2 = glm::dot(d, d);
     const float inv_r = r2 > 0.f ? 1.f / std::sqrt(r2) : 0.f;
-    const float cr = r_surface ? std::max(0.f, glm::dot(nr, d) * inv_r) : 1.f;
-    const float ce = e_surface ? std::max(0.f, -glm::dot(ne, d) * inv_r) : 1.f;
+    // A cluster's sample counts by the cosine of its own surface too (1
+    // where a cluster has no facing sample and its centre stands in).
+    const float cr = from_normal[k] == glm::vec3(0.f) ? 1.f : std::max(0.f, glm::dot(from_normal[k], d) * inv_r);
+    const float ce = to_normal[k] == glm::vec3(0.f) ? 1.f : std::max(0.f, -glm::dot(to_normal[k], d) * inv_r);
     const double w = static_cast<double>(cr * ce / (r2 + spacing));
     weight_sum += w;
     visible_sum += w * visible[k];
@@ -162,8 +173,10 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
 }
 
 float TransferEvaluator::ClusterKernel(NodeId receiver, NodeId emitter, bool* must_refine) const {
-  // Point-to-disk between the centres, a cluster seen as a disk of area A/4
-  // facing every direction.
+  // Point-to-disk between the centres, a cluster seen as a disk of its
+  // projected area towards the other end (Hierarchy::ProjectedArea: A/4,
+  // or in the directional model a flat cluster's A cos; doc/solver.md,
+  // "Where a cluster's light goes").
   const glm::vec3 cr = hierarchy_.Center(receiver), ce = hierarchy_.Center(emitter);
   const float rr = hierarchy_.Radius(receiver), re = hierarchy_.Radius(emitter);
   const glm::vec3 d = ce - cr;
@@ -174,7 +187,7 @@ float TransferEvaluator::ClusterKernel(NodeId receiver, NodeId emitter, bool* mu
 
   float projected_emitter = 0.f;
   if (emitter.is_cluster()) {
-    projected_emitter = 0.25f * hierarchy_.NodeArea(emitter);
+    projected_emitter = hierarchy_.ProjectedArea(emitter.index(), -w);
   } else {
     const glm::vec3 ne = hierarchy_.Normal(emitter.index());
     projected_emitter = hierarchy_.NodeArea(emitter) * std::max(0.f, -glm::dot(ne, w));
@@ -218,7 +231,7 @@ double TransferEvaluator::PointKernel(const glm::dvec3& x, const glm::dvec3& n, 
   const double dist2 = glm::dot(d, d);
   if (!(dist2 > 0.0)) return 0.0;
   const double cos_r = std::max(0.0, glm::dot(n, d) / std::sqrt(dist2));
-  const double projected = 0.25 * static_cast<double>(hierarchy_.NodeArea(emitter));
+  const double projected = static_cast<double>(hierarchy_.ProjectedArea(emitter.index(), glm::vec3(-d / std::sqrt(dist2))));
   return cos_r * projected / (M_PI * dist2 + projected);
 }
 
@@ -279,7 +292,7 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
   t.visibility = k > 0.f ? Visibility(receiver, emitter, &t.rays) : 1.f;
   t.unoccluded = k;
   t.coefficient = k * t.visibility;
-  t.coupling_area = EffectiveArea(hierarchy_, receiver) * k;
+  t.coupling_area = EffectiveArea(hierarchy_, receiver, emitter) * k;
   // No cheap bound of the spread over a cluster's contents: the whole value.
   t.variation = t.coefficient;
   return t;

@@ -20,6 +20,8 @@
 #include <array>
 #include <cstdint>
 
+#include <glm/geometric.hpp>
+
 #include "hierarchy/hierarchy.h"
 #include "transport/form_factor.h"
 #include "transport/link.h"
@@ -53,11 +55,22 @@ struct TransferOptions {
   bool compute_variation = false;
 };
 
-// The area a node exchanges light with: a surface's area, a quarter of a
-// cluster's (its mean projected area). Links are reciprocal in it:
-// EffectiveArea(a) K_ab = EffectiveArea(b) K_ba.
-inline float EffectiveArea(const Hierarchy& h, NodeId node) {
-  return node.is_cluster() ? 0.25f * h.NodeArea(node) : h.NodeArea(node);
+// The area a node exchanges light with, towards `other`: a surface's area
+// (its cosine is in the kernel), a cluster's projected area towards the
+// other's centre (Hierarchy::ProjectedArea). Links are reciprocal in it:
+// EffectiveArea(a, b) K_ab = EffectiveArea(b, a) K_ba.
+inline float EffectiveArea(const Hierarchy& h, NodeId node, NodeId other) {
+  if (!node.is_cluster()) return h.NodeArea(node);
+  const glm::vec3 d = h.Center(other) - h.Center(node);
+  const float len = glm::length(d);
+  if (!(len > 0.f)) return 0.25f * h.NodeArea(node);
+  return h.ProjectedArea(node.index(), d / len);
+}
+
+// K_ba from K_ab by reciprocity (0 where b takes no light from a's way).
+inline float ReverseCoefficient(const Hierarchy& h, float k_ab, NodeId a, NodeId b) {
+  const float ab = EffectiveArea(h, b, a);
+  return ab > 0.f ? k_ab * EffectiveArea(h, a, b) / ab : 0.f;
 }
 
 // The transfer of a link (a, b), seen from `a` gathering from `b`.
@@ -123,8 +136,10 @@ class TransferEvaluator {
   // FormFactor between two elements (0 on the same polygon).
   transport::FormFactorResult SurfaceFormFactor(uint32_t receiver, uint32_t emitter) const;
   float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const;
-  // Visibility sample points on `node` that can exchange light with `other`.
-  void SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out) const;
+  // Visibility sample points on `node` that can exchange light with `other`,
+  // and the front normal of the surface each lies on (same size as `out`).
+  void SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out,
+                    std::span<glm::vec3> normals) const;
 
   const Hierarchy& hierarchy_;
   const class Visibility* visibility_;

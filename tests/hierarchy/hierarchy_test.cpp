@@ -1,7 +1,10 @@
 #include <array>
+#include <cmath>
 #include <map>
 #include <set>
+#include <vector>
 
+#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
 #include "geometry/polygon.h"
@@ -220,6 +223,73 @@ TEST(HierarchyTest, CompactClusterSamplesLieOnTheirPolygons) {
   // Made on demand, the samples take no bytes.
   EXPECT_EQ(samples, 5u * h.cluster_count());
   EXPECT_EQ(h.cluster_bytes(), h.cluster_count() * sizeof(ClusterNode) + children * sizeof(NodeId) + s.polygon_count() * 4u);
+}
+
+// A cluster's projected area (Hierarchy::ProjectedArea), directional, is
+// exact where the model says it is: a flat cluster's A max(0, n . w), a closed box's A/4
+// (Cauchy: its mean silhouette) from every direction; and for any
+// cluster its mean over the sphere of directions is A/4, so that no
+// cluster sends or takes more light than the isotropic model (A/4 from
+// every direction, the default) in all.
+TEST(HierarchyTest, ProjectedAreaIsExactForFlatAndClosedClusters) {
+  Scene s;
+  const uint32_t m = s.AddMaterial({"grey", glm::vec3(0.5f), glm::vec3(0.f)});
+  // A floor of 4 x 4 unit quads, facing up.
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      const float x = static_cast<float>(i), z = static_cast<float>(j);
+      s.AddQuad(s.AddVertex({x, 0, z}), s.AddVertex({x, 0, z + 1}), s.AddVertex({x + 1, 0, z + 1}),
+                s.AddVertex({x + 1, 0, z}), m);
+    }
+  // A closed unit cube far above it, faces outwards (6 polygons: one leaf cluster).
+  const glm::vec3 o(1.5f, 20.f, 1.5f);
+  std::array<uint32_t, 8> v;
+  for (int k = 0; k < 8; ++k)
+    v[static_cast<size_t>(k)] = s.AddVertex(o + glm::vec3(static_cast<float>(k & 1), static_cast<float>(k >> 1 & 1),
+                                                          static_cast<float>(k >> 2 & 1)));
+  s.AddQuad(v[0], v[1], v[3], v[2], m);  // z = 0, facing -z
+  s.AddQuad(v[4], v[6], v[7], v[5], m);  // z = 1, facing +z
+  s.AddQuad(v[0], v[2], v[6], v[4], m);  // x = 0, facing -x
+  s.AddQuad(v[1], v[5], v[7], v[3], m);  // x = 1, facing +x
+  s.AddQuad(v[0], v[4], v[5], v[1], m);  // y = 0, facing -y
+  s.AddQuad(v[2], v[3], v[7], v[6], m);  // y = 1, facing +y
+  Hierarchy h(s, {.directional_clusters = true});
+  const Hierarchy isotropic(s);
+  Rng rng(7);
+  std::vector<glm::vec3> directions;
+  for (int k = 0; k < 20000; ++k) {
+    const float z = 2.f * rng.Uniform() - 1.f, phi = 2.f * static_cast<float>(M_PI) * rng.Uniform();
+    const float r = std::sqrt(std::max(0.f, 1.f - z * z));
+    directions.push_back({r * std::cos(phi), z, r * std::sin(phi)});
+  }
+  bool saw_flat = false, saw_box = false;
+  for (uint32_t c = 0; c < h.cluster_count(); ++c) {
+    std::multiset<uint32_t> below;
+    CollectPolygons(h, NodeId::Cluster(c), below);
+    const float area = h.cluster(c).area;
+    bool flat = true, box = below.size() == 6;
+    for (uint32_t p : below) flat = flat && h.Normal(p).y > 0.999f, box = box && p >= 16;
+    double mean = 0.0;
+    for (const glm::vec3& w : directions) {
+      const float model = h.ProjectedArea(c, w);
+      float exact = 0.f;
+      for (uint32_t p : below) exact += h.Area(p) * std::max(0.f, glm::dot(h.Normal(p), w));
+      if (flat) {
+        EXPECT_NEAR(model, exact, 1e-4f * area) << "flat cluster " << c;
+      }
+      if (box) {
+        EXPECT_NEAR(model, 0.25f * area, 1e-4f * area) << "box cluster " << c;
+      }
+      mean += static_cast<double>(model);
+      EXPECT_EQ(isotropic.ProjectedArea(c, w), 0.25f * area);
+    }
+    saw_flat = saw_flat || flat, saw_box = saw_box || box;
+    EXPECT_NEAR(mean / static_cast<double>(directions.size()), 0.25 * static_cast<double>(area),
+                0.01 * static_cast<double>(area))
+        << "cluster " << c;
+  }
+  EXPECT_TRUE(saw_flat);
+  EXPECT_TRUE(saw_box);
 }
 
 }  // namespace

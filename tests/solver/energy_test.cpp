@@ -459,7 +459,11 @@ TEST(EnergyTest, TwoSidedSurfacesGiveTheOneSidedRadiosity) {
 // than 1/d^2 at their centres). Trusted down to bounding spheres merely
 // apart, the rooms absorbed 0.955 (standard) and 0.946 (shooting) of the
 // emitted light (green); refined below 1.5 times the radii's sum, 0.961 and
-// 0.955. What is still lost (4%) is issue 15's: the halls lose more.
+// 0.955. With the visibility samples of clusters weighted by their own
+// surfaces' cosines, and in the standard solver the clusters' light sent
+// by their projected area towards the other end (a floor's cluster sent
+// half of A/4 behind it): 0.971 and 0.958. What is still lost is issue
+// 15's: the halls lose more.
 TEST(EnergyTest, FurnishedRoomsAbsorbWhatTheirLampsEmit) {
   SceneCollector collector;
   HallParams params;
@@ -476,7 +480,7 @@ TEST(EnergyTest, FurnishedRoomsAbsorbWhatTheirLampsEmit) {
     std::printf("%s: absorbed / emitted %.4f %.4f %.4f, %llu links\n", algorithm == Algorithm::kHrc ? "standard" : "shooting",
                 p.absorbed[0] / p.emitted[0], p.absorbed[1] / p.emitted[1], p.absorbed[2] / p.emitted[2],
                 static_cast<unsigned long long>(stats.links));
-    EXPECT_GT(p.absorbed[1] / p.emitted[1], algorithm == Algorithm::kHrc ? 0.958 : 0.950);
+    EXPECT_GT(p.absorbed[1] / p.emitted[1], algorithm == Algorithm::kHrc ? 0.968 : 0.950);
     // --stats' figure is the same sum, the channels together.
     EXPECT_NEAR(stats.absorbed_fraction,
                 (p.absorbed[0] + p.absorbed[1] + p.absorbed[2]) / (p.emitted[0] + p.emitted[1] + p.emitted[2]), 1e-6);
