@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/diagnostic_scene.h"
 #include "hrad/scene_io.h"
 #include "hrad/solver.h"
 #include "solver/hrc_solver.h"
@@ -29,20 +30,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: coefficient_sums SCENE [epsilon] [rays per leaf]\n");
     return 2;
   }
-  auto scene = LoadScene(argv[1]);
-  if (!scene.ok()) {
-    std::fprintf(stderr, "%s\n", scene.status().message().c_str());
-    return 1;
-  }
-  auto visibility = Visibility::Build(*scene);
-  if (!visibility.ok()) return 1;
+  auto loaded = LoadDiagnosticScene(argv[1]);
+  if (!loaded) return 1;
   SolverOptions options;
   if (argc > 2) options.epsilon = std::strtod(argv[2], nullptr);
   const int rays_per_leaf = argc > 3 ? std::max(1, std::atoi(argv[3])) : 64;
   options.level_sums = argc > 4 && std::string(argv[4]) == "level";
   if (const char* v = std::getenv("HRAD_VISIBILITY_SAMPLES")) options.visibility_samples = std::atoi(v);
   if (const char* v = std::getenv("HRAD_VARIATION_TOLERANCE")) options.variation_tolerance = std::atof(v);
-  HrcSolver solver(*scene, **visibility, options);
+  HrcSolver solver(loaded->scene, *loaded->visibility, options);
   SolveStats stats;
   if (!solver.Run(stats, {}).ok()) return 1;
   const std::vector<float> sums = solver.CoefficientSums();
@@ -52,7 +48,7 @@ int main(int argc, char** argv) {
   for (uint32_t e = 0; e < h.element_count(); ++e)
     if (h.IsLeaf(e)) leaves.push_back(e);
   std::vector<float> coverage(leaves.size());
-  EstimateCoverage(h, **visibility, leaves, coverage, ThreadPool::Default(),
+  EstimateCoverage(h, *loaded->visibility, leaves, coverage, ThreadPool::Default(),
                    {.first_rays = static_cast<uint32_t>(rays_per_leaf), .more_rays = 0});
   double area = 0, s_mean = 0, t_mean = 0, d_mean = 0, d_sq = 0;
   double closed_area = 0, closed_s = 0, closed_sq = 0;

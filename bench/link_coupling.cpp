@@ -30,6 +30,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "bench/diagnostic_scene.h"
 #include "hrad/scene_io.h"
 #include "hrad/solver.h"
 #include "solver/hrc_solver.h"
@@ -87,23 +88,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: link_coupling SCENE [epsilon] [pairs per link]\n");
     return 2;
   }
-  auto scene = LoadScene(argv[1]);
-  if (!scene.ok()) {
-    std::fprintf(stderr, "%s\n", scene.status().message().c_str());
-    return 1;
-  }
-  auto visibility = Visibility::Build(*scene);
-  if (!visibility.ok()) return 1;
+  auto loaded = LoadDiagnosticScene(argv[1]);
+  if (!loaded) return 1;
   SolverOptions options;
   if (argc > 2 && std::atof(argv[2]) > 0) options.epsilon = std::strtod(argv[2], nullptr);
   const int pairs = argc > 3 ? std::clamp(std::atoi(argv[3]), 1, 4096) : 64;
-  HrcSolver solver(*scene, **visibility, options);
+  HrcSolver solver(loaded->scene, *loaded->visibility, options);
   SolveStats stats;
   if (!solver.Run(stats, {}).ok()) return 1;
   const Hierarchy& h = solver.hierarchy();
   const RadiosityState& state = solver.state();
   const std::vector<Link>& links = solver.links();
-  const float lift = (*visibility)->offset();
+  const float lift = loaded->visibility->offset();
   auto radiosity = [&](NodeId n) {
     return n.is_cluster() ? state.cluster_radiosity[n.index()].y : state.element_radiosity[n.index()].y;
   };
@@ -142,7 +138,7 @@ int main(int argc, char** argv) {
         g[static_cast<size_t>(k)] = r2 > 0.f ? static_cast<double>(cx * cy / (static_cast<float>(M_PI) * r2)) : 0.0;
         segments[static_cast<size_t>(k)] = {x.point + lift * x.normal, y.point + lift * y.normal};
       }
-      (*visibility)->TestSegmentsSerial(segments, visible);
+      loaded->visibility->TestSegmentsSerial(segments, visible);
       double gv = 0.0, g_open = 0.0;
       for (int k = 0; k < pairs; ++k) {
         gv += g[static_cast<size_t>(k)] * static_cast<double>(visible[static_cast<size_t>(k)]);
