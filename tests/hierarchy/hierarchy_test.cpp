@@ -290,6 +290,8 @@ TEST(HierarchyTest, ProjectedAreaIsExactForFlatAndClosedClusters) {
   }
   EXPECT_TRUE(saw_flat);
   EXPECT_TRUE(saw_box);
+  // The normals' sums are counted with the clusters, and only when kept.
+  EXPECT_EQ(h.cluster_bytes(), isotropic.cluster_bytes() + h.cluster_count() * sizeof(glm::vec3));
 }
 
 }  // namespace
