@@ -193,6 +193,8 @@ class Hierarchy {
   // as flat: (A - |N|)/4 + max(0, N . w), N = sum of A_i n_i; its mean over
   // all directions is A/4 too.
   float ProjectedArea(uint32_t cluster, glm::vec3 w) const;
+  // Whether ProjectedArea depends on the direction (HierarchyOptions::directional_clusters).
+  bool directional_clusters() const { return !cluster_normal_area_.empty(); }
 
   // The world position of parameter (u, v) of a polygon.
   glm::vec3 PointOnPolygon(uint32_t polygon, float u, float v) const;

@@ -61,6 +61,7 @@ struct TransferOptions {
 // EffectiveArea(a, b) K_ab = EffectiveArea(b, a) K_ba.
 inline float EffectiveArea(const Hierarchy& h, NodeId node, NodeId other) {
   if (!node.is_cluster()) return h.NodeArea(node);
+  if (!h.directional_clusters()) return 0.25f * h.NodeArea(node);  // no direction to find (hot in the gathers)
   const glm::vec3 d = h.Center(other) - h.Center(node);
   const float len = glm::length(d);
   if (!(len > 0.f)) return 0.25f * h.NodeArea(node);
