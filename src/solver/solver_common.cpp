@@ -81,10 +81,6 @@ double EnergyBoundPower(const Scene& scene) {
   return bound;
 }
 
-double EnergyBoundExcess(const Scene& scene, const Solution& solution) {
-  return MeasureEnergy(scene, solution).bound_excess;
-}
-
 EnergyFigures MeasureEnergy(const Scene& scene, const Solution& solution) {
   glm::dvec3 emitted(0.0), rho_max(0.0), held(0.0), absorbed(0.0);
   for (size_t p = 0; p < scene.polygon_count(); ++p) {

@@ -102,7 +102,7 @@ inline constexpr int32_t kDivergingAfter = 10;
 inline bool Diverging(const RunProgress& run) { return run.rising >= kDivergingAfter; }
 
 // The most light any solution of `scene` can hold, as power (sum of area x
-// B, largest channel): the bound of EnergyBoundExcess, (emitted power) /
+// B, largest channel): the bound of EnergyFigures::bound_excess, (emitted power) /
 // (1 - rho_max). HUGE_VAL where a channel that emits has rho_max >= 1.
 double EnergyBoundPower(const Scene& scene);
 
@@ -121,21 +121,23 @@ inline void NoteRunaway(RunProgress& run, double held_power, double bound_power)
   if (held_power > kRunawayFactor * bound_power) run.rising = std::max(run.rising, kDivergingAfter);
 }
 
-// How far a solution's power exceeds what any scene can hold, per channel:
-// B = E + rho H and what arrives is at most what leaves (H's power at most
-// B's), so the sum of area x B is at most (emitted power) / (1 - rho_max),
-// with equality only in a closed scene of one reflectance. Returns the
-// largest channel's sum over that bound, minus 1 (0 where the bound holds
-// or nothing is emitted): a proven energy gain, whatever the scene.
-double EnergyBoundExcess(const Scene& scene, const Solution& solution);
-
 // The figures of a solution's light, in one pass over its leaves (a paged
-// solution reads its chunks back for it): EnergyBoundExcess, and the power
-// its surfaces absorb (sum of area x (1 - rho) x H over the leaves) over the
-// power they emit, the three channels summed (0 where nothing is emitted).
-// In a closed scene that must be 1 but for what lands on polygons' backs;
-// in an open one it is below 1 by what escapes. The halls (closed) absorbed
-// 0.943 (SH) and 0.890 (MH) before near clusters were refined.
+// solution reads its chunks back for it).
+//
+// bound_excess: how far its power exceeds what any scene can hold, per
+// channel. B = E + rho H and what arrives is at most what leaves (H's
+// power at most B's), so the sum of area x B is at most (emitted power) /
+// (1 - rho_max), with equality only in a closed scene of one reflectance.
+// The largest channel's sum over that bound, minus 1 (0 where the bound
+// holds or nothing is emitted): a proven energy gain, whatever the scene.
+//
+// absorbed_fraction: the power its surfaces absorb (sum of area x (1 -
+// rho) x H over the leaves) over the power they emit, the three channels
+// summed (0 where nothing is emitted). In a closed scene that must be 1
+// but for what lands on polygons' backs; in an open one it is below 1 by
+// what escapes. The halls (closed) absorbed 0.943 (SH) and 0.890 (MH)
+// before near clusters were refined, 0.971 and 0.938 now (standard solver;
+// doc/solver.md, "Where a cluster's light goes").
 struct EnergyFigures {
   double bound_excess = 0.0;
   double absorbed_fraction = 0.0;

@@ -387,7 +387,6 @@ TEST(StatsTest, ShootingPolygonRecordsArePartOfItsHierarchy) {
   EXPECT_GT(s.texture_nodes, scene.polygon_count());
 }
 
-
 }  // namespace
 }  // namespace hrad
 

@@ -32,7 +32,7 @@ INSTANTIATE_TEST_SUITE_P(BrightScenes, StopsNearConvergedTest,
                                            testing::BrightCase{"furnace0.9", Algorithm::kShoot}),
                          testing::BrightCaseName);
 
-// The power bound (EnergyBoundExcess): in the furnace, closed and of one
+// The power bound (EnergyFigures::bound_excess): in the furnace, closed and of one
 // reflectance, the sum of area x B meets it exactly, so the excess is the
 // mean's error against E / (1 - rho); an open scene stays below it. The
 // transfers gain energy in the furnace where nothing scales what they
