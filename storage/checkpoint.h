@@ -24,7 +24,9 @@ inline constexpr uint32_t kStoreFormatVersion = 1;
 inline constexpr uint32_t kIdentityPageId = 0;          // kMeta
 inline constexpr uint32_t kCheckpointHeaderPageId = 1;  // kMeta
 // 2: the solvers' delivery scales (2026-12-19).
-inline constexpr uint32_t kCheckpointFormatVersion = 2;
+// 3: the shooting solver's radiosity textures keep their roots' gathered
+//    unshot radiosity in the chunks (2026-12-24).
+inline constexpr uint32_t kCheckpointFormatVersion = 3;
 inline constexpr size_t kMaxCheckpointCommandBytes = size_t{1} << 20;
 
 struct CheckpointHeader {

@@ -15,11 +15,9 @@ RadiosityTextures::RadiosityTextures(const Hierarchy& hierarchy) : hierarchy_(&h
     chunks_[i].roots = PolygonsIn(i);
     pristine_bytes_ += PristineBytes(i);
   }
-  // As built, before any swap: U = B = emission, U' = 0 (the swaps since
-  // are the parity, the same for every chunk).
-  root_unshot_[0].resize(n);
-  for (uint32_t p = 0; p < n; ++p) root_unshot_[0][p] = hierarchy.scene().MaterialOf(p).emission;
-  root_unshot_[1].assign(n, glm::vec3(0.f));
+  // As built, before any swap: U = B = emission, U' = 0 (MakePristine).
+  root_shot_.resize(n);
+  for (uint32_t p = 0; p < n; ++p) root_shot_[p] = hierarchy.scene().MaterialOf(p).emission;
 }
 
 uint32_t RadiosityTextures::PolygonsIn(uint32_t chunk) const {
@@ -40,6 +38,7 @@ void RadiosityTextures::MakePristine(uint32_t chunk, Chunk& c) const {
   }
   c.unshot[0].clear();
   c.unshot[1].clear();
+  c.root_next.assign(n, glm::vec3(0.f));
   c.free_blocks.clear();
   c.nodes_in_use = n;
 }
@@ -97,8 +96,11 @@ uint32_t RadiosityTextures::Split(TexelId t, const std::array<float, 4>& areas) 
   const uint32_t node = t.node;
   const size_t before = c.ArrayBytes();
   const glm::vec3 b = c.radiosity[c.Ix(node)];
-  const glm::vec3 u0 = node < kPolygonsPerChunk ? root_unshot_[0][PolygonOf(t)] : c.unshot[0][node - kPolygonsPerChunk];
-  const glm::vec3 u1 = node < kPolygonsPerChunk ? root_unshot_[1][PolygonOf(t)] : c.unshot[1][node - kPolygonsPerChunk];
+  // The children's U and U' (arrays [parity_] and [parity_ ^ 1]) are the node's.
+  const bool root = node < kPolygonsPerChunk;
+  const glm::vec3 shot = root ? root_shot_[PolygonOf(t)] : c.unshot[parity_][node - kPolygonsPerChunk];
+  const glm::vec3 next = root ? c.root_next[node] : c.unshot[parity_ ^ 1][node - kPolygonsPerChunk];
+  const glm::vec3 u0 = parity_ == 0 ? shot : next, u1 = parity_ == 0 ? next : shot;
   c.nodes_in_use += 4;
   if (!c.free_blocks.empty()) {
     const uint32_t first = c.free_blocks.back();
@@ -159,9 +161,34 @@ void RadiosityTextures::Reflect(TexelId t, glm::vec3 delta) {
   Chunk& c = Change(t.chunk);
   if (t.node >= kPolygonsPerChunk) return ReflectIn(c, t.node, delta);
   c.radiosity[c.Ix(t.node)] += delta;
-  root_unshot_[parity_ ^ 1][PolygonOf(t)] = delta;
+  c.root_next[t.node] = delta;
   if (c.first_child[c.Ix(t.node)] == kNone) return;
   for (uint32_t k = 0; k < 4; ++k) ReflectIn(c, c.first_child[c.Ix(t.node)] + k, delta);
+}
+
+void RadiosityTextures::SwapUnshot() {
+  // Residency is left as it is: a stored chunk is read into a copy that is
+  // dropped (as a checkpoint reads it), so that nothing is evicted or
+  // written and the pager's order of use stays the traversal's.
+  Chunk stored;
+  for (uint32_t i = 0; i < chunks_.size(); ++i) {
+    const Chunk* c = &chunks_[i];
+    auto out = root_shot_.begin() + size_t{i} * kPolygonsPerChunk;
+    if (c->state == State::kPristine) {  // never used: its U' is 0 as built
+      std::fill_n(out, c->roots, glm::vec3(0.f));
+      continue;
+    }
+    if (c->state == State::kStored) {
+      stored = EmptyChunk(c->roots);
+      HRAD_CHECK(backing_ != nullptr);
+      backing_->Read(i, scratch_);
+      Decode(i, scratch_, stored);
+      c = &stored;
+    }
+    std::copy(c->root_next.begin(), c->root_next.end(), out);
+  }
+  parity_ ^= 1;
+  shot_stamp_ = NextStamp();
 }
 
 void RadiosityTextures::ForEachRadiosity(const std::function<void(glm::vec3)>& fn) const {
@@ -171,7 +198,8 @@ void RadiosityTextures::ForEachRadiosity(const std::function<void(glm::vec3)>& f
 
 size_t RadiosityTextures::Chunk::ArrayBytes() const {
   return first_child.capacity() * sizeof(uint32_t) + area.capacity() * sizeof(float) +
-         (radiosity.capacity() + unshot[0].capacity() + unshot[1].capacity()) * sizeof(glm::vec3) +
+         (radiosity.capacity() + unshot[0].capacity() + unshot[1].capacity() + root_next.capacity()) *
+             sizeof(glm::vec3) +
          free_blocks.capacity() * sizeof(uint32_t);
 }
 

@@ -81,8 +81,9 @@ class RadiosityTextures {
   static constexpr uint32_t kNone = UINT32_MAX;
   static constexpr uint32_t kPolygonsPerChunk = 1024;
   static constexpr size_t kBytesPerNode = sizeof(uint32_t) + sizeof(float) + 3 * sizeof(glm::vec3);
-  // Of a root's, what its chunk holds (the unshot values are apart).
-  static constexpr size_t kChunkBytesPerRoot = kBytesPerNode - 2 * sizeof(glm::vec3);
+  // Of a root's, what its chunk holds (all but the unshot value being shot,
+  // which is apart: root_shot_).
+  static constexpr size_t kChunkBytesPerRoot = kBytesPerNode - sizeof(glm::vec3);
 
   // One root node per polygon, with B = U = the polygon's emission (made
   // when its chunk is first used). `hierarchy` must outlive this.
@@ -125,7 +126,7 @@ class RadiosityTextures {
   glm::vec3& unshot(TexelId t) { return UnshotAt(t, parity_); }
   // Of a node past the roots, through the shot cache when there is one.
   glm::vec3 unshot(TexelId t) const {
-    if (IsRootNode(t)) return root_unshot_[parity_][PolygonOf(t)];
+    if (IsRootNode(t)) return root_shot_[PolygonOf(t)];
     if (shot_cache_.empty()) return Use(t.chunk).unshot[parity_][t.node - kPolygonsPerChunk];
     return CachedUnshot(t);
   }
@@ -134,12 +135,12 @@ class RadiosityTextures {
   // A leaf element's reflected light: every node of the subtree at `t`
   // gains `delta` of radiosity and has `delta` as its next unshot radiosity.
   void Reflect(TexelId t, glm::vec3 delta);
-  // End of an iteration: what was gathered is what is shot next (every
-  // chunk at once, resident or not: the arrays' roles swap).
-  void SwapUnshot() {
-    parity_ ^= 1;
-    shot_stamp_ = NextStamp();
-  }
+  // End of an iteration: what was gathered is what is shot next. Past the
+  // roots the arrays' roles swap (every chunk at once, resident or not);
+  // the roots' gathered values are copied out of their chunks, which reads
+  // every stored chunk back once (they are not changed by it, so they leave
+  // again without a write).
+  void SwapUnshot();
 
   // Every node's radiosity, chunk by chunk in id order (free nodes too),
   // for tests that compare solves bit for bit.
@@ -153,12 +154,10 @@ class RadiosityTextures {
   // What never leaves memory: the chunk table, the roots' unshot values
   // and the shot cache.
   size_t fixed_bytes() const {
-    return chunks_.capacity() * sizeof(Chunk) + root_unshot_bytes() + shot_cache_bytes();
+    return chunks_.capacity() * sizeof(Chunk) + root_shot_bytes() + shot_cache_bytes();
   }
-  // The roots' unshot values.
-  size_t root_unshot_bytes() const {
-    return (root_unshot_[0].capacity() + root_unshot_[1].capacity()) * sizeof(glm::vec3);
-  }
+  // The roots' unshot values being shot.
+  size_t root_shot_bytes() const { return root_shot_.capacity() * sizeof(glm::vec3); }
   // The resident chunks' arrays alone.
   size_t resident_bytes() const { return resident_bytes_; }
   // What the next Split() in chunk `chunk` would add to bytes() (its
@@ -167,10 +166,10 @@ class RadiosityTextures {
 
   // The hierarchy moved (the textures read its scene and polygons' areas).
   void set_hierarchy(const Hierarchy& hierarchy) { hierarchy_ = &hierarchy; }
-  // The solve is over: the roots' unshot values are freed (24 bytes a
-  // polygon; a solution reads radiosity alone). unshot() and next_unshot()
-  // of a root may not be called afterwards.
-  void ReleaseRootUnshot() { root_unshot_ = {}; }
+  // The solve is over: the roots' unshot values being shot are freed (12
+  // bytes a polygon; a solution reads radiosity alone). unshot() of a root
+  // and SwapUnshot() may not be called afterwards.
+  void ReleaseRootUnshot() { root_shot_ = {}; }
 
   // ---- paging (solver/texture_pager.h) ----
   // The backing that stored chunks are read from; null: every chunk stays
@@ -219,13 +218,16 @@ class RadiosityTextures {
   enum class State : uint8_t { kPristine, kResident, kStored };
   // A chunk's arrays: its polygons' roots (ids below kPolygonsPerChunk;
   // a last chunk has fewer), then the nodes of their subdivision, whose
-  // ids start at kPolygonsPerChunk (so that an id tells a root at once). The unshot values of the roots
-  // are not here but in root_unshot_, always in memory (24 bytes a
-  // polygon): an emitter's unshot radiosity is read wherever its receivers
-  // are, while the rest of a texture is used where the traversal is, and
-  // measured, the emitters' reads alone made the chunks of a hall go in
-  // and out of memory about 25 times each an iteration. The unshot arrays
-  // hold node kPolygonsPerChunk + i at i.
+  // ids start at kPolygonsPerChunk (so that an id tells a root at once).
+  // The unshot values the roots shoot are not here but in root_shot_,
+  // always in memory (12 bytes a polygon): an emitter's unshot radiosity is
+  // read wherever its receivers are, while the rest of a texture is used
+  // where the traversal is, and measured, the emitters' reads alone made
+  // the chunks of a hall go in and out of memory about 25 times each an
+  // iteration. What a root gathers for the next shot is written only where
+  // the traversal is (at the root), so it is here, in root_next, and
+  // copied out at SwapUnshot(). The unshot arrays hold node
+  // kPolygonsPerChunk + i at i.
   struct Chunk {
     uint32_t roots = 0;  // its polygons
     State state = State::kPristine;
@@ -236,6 +238,7 @@ class RadiosityTextures {
     std::vector<float> area;
     std::vector<glm::vec3> radiosity;
     std::array<std::vector<glm::vec3>, 2> unshot;  // [parity_]: U, [parity_ ^ 1]: U' (nodes past the roots)
+    std::vector<glm::vec3> root_next;              // U' of the roots (U is root_shot_)
     std::vector<uint32_t> free_blocks;             // first ids of blocks of four that Prune() freed
     template <class Ar>
     void ArchiveArrays(Ar& ar);
@@ -260,7 +263,7 @@ class RadiosityTextures {
   static bool IsRootNode(TexelId t) { return t.node < kPolygonsPerChunk; }
   static uint32_t PolygonOf(TexelId t) { return t.chunk * kPolygonsPerChunk + t.node; }
   glm::vec3& UnshotAt(TexelId t, uint32_t which) {
-    if (IsRootNode(t)) return root_unshot_[which][PolygonOf(t)];
+    if (IsRootNode(t)) return which == parity_ ? root_shot_[PolygonOf(t)] : Change(t.chunk).root_next[t.node];
     if (which == parity_) Invalidate(t.chunk);
     return Change(t.chunk).unshot[which][t.node - kPolygonsPerChunk];
   }
@@ -298,7 +301,7 @@ class RadiosityTextures {
   mutable size_t pristine_bytes_ = 0;  // what the pristine chunks will take when made
   uint64_t chunks_evicted_ = 0;
   uint32_t parity_ = 0;
-  std::array<std::vector<glm::vec3>, 2> root_unshot_;  // per polygon: [parity_] U, [parity_ ^ 1] U'
+  std::vector<glm::vec3> root_shot_;  // per polygon: the root's U (its U' is its chunk's root_next)
   TextureBacking* backing_ = nullptr;
   bool balancing_ = true;  // false: chunks made resident do not let others leave
   mutable std::vector<uint8_t> scratch_;
@@ -316,12 +319,13 @@ void RadiosityTextures::Chunk::ArchiveArrays(Ar& ar) {
   ar.Vector(radiosity);
   ar.Vector(unshot[0]);
   ar.Vector(unshot[1]);
+  ar.Vector(root_next);
   ar.Vector(free_blocks);
   if constexpr (Ar::kLoading) {
     const size_t n = first_child.size();
     const size_t past = n - std::min<size_t>(n, roots);
     bool ok = n >= roots && area.size() == n && radiosity.size() == n && unshot[0].size() == past &&
-              unshot[1].size() == past;
+              unshot[1].size() == past && root_next.size() == roots;
     // A child block's id: past the roots, and its four nodes inside.
     auto block = [&](uint32_t f) { return f >= kPolygonsPerChunk && f - kPolygonsPerChunk + 4 <= past; };
     for (uint32_t f : first_child) ok = ok && (f == kNone || block(f));
@@ -332,16 +336,14 @@ void RadiosityTextures::Chunk::ArchiveArrays(Ar& ar) {
 
 template <class Ar>
 void RadiosityTextures::Archive(Ar& ar) {
-  ar.Tag(0x54455832u);  // "TEX2"
+  ar.Tag(0x54455833u);  // "TEX3"
   uint32_t count = chunk_count(), parity = parity_;
   ar(count);
   ar(parity);
-  ar.Vector(root_unshot_[0]);
-  ar.Vector(root_unshot_[1]);
+  ar.Vector(root_shot_);
   if constexpr (Ar::kLoading) {
     const size_t polygons = hierarchy_->scene().polygon_count();
-    if (count != chunks_.size() || parity > 1 || root_unshot_[0].size() != polygons ||
-        root_unshot_[1].size() != polygons) {
+    if (count != chunks_.size() || parity > 1 || root_shot_.size() != polygons) {
       ar.Fail("the radiosity textures do not match the scene");
       return;
     }
