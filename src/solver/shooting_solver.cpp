@@ -52,21 +52,14 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   floor_ = ElementFloor(options, visibility.offset());
   const size_t n = hierarchy_.element_count();
   polygons_ = static_cast<uint32_t>(n);
-  // Unshot = radiosity = emission at the polygons, pulled up the clusters.
+  // Unshot = radiosity = emission at the polygons (the texture roots as
+  // built), pulled up the clusters.
   const size_t nc = hierarchy_.cluster_count();
   cluster_u_.assign(nc, glm::vec3(0.f));
-  cluster_next_u_.assign(nc, glm::vec3(0.f));
-  for (size_t c = nc; c-- > 0;) {  // pre-order ids: children after their parent
-    const ClusterNode& cl = hierarchy_.cluster(static_cast<uint32_t>(c));
-    glm::vec3 sum(0.f);
-    for (NodeId k : hierarchy_.children(cl))
-      sum += hierarchy_.NodeArea(k) *
-             (k.is_cluster() ? cluster_u_[k.index()] : scene.MaterialOf(k.index()).emission);  // a texture root as built
-    cluster_u_[c] = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
-  }
+  PullUnshot();
   // A cluster's radiosity is read only where it is simplified (its output):
   // without a view it is not kept (12 bytes a cluster).
-  if (options.simplify_view) cluster_b_ = cluster_u_;
+  if (options.simplify_view) cluster_b_ = cluster_u_, simplified_next_u_.assign(nc, glm::vec3(0.f));
   self_transfer_.assign(nc, SelfTransfer{});
   if (options.simplify_view) simplified_.assign(nc, 0);
   // The budget caps everything resident but the visibility structure: what
@@ -568,14 +561,13 @@ void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vect
   const size_t mark = dirs.size();
   dirs.insert(dirs.end(), g.dirs.begin(), g.dirs.end());
   uniform += g.uniform;
-  glm::vec3 b(0.f), u(0.f);
+  glm::vec3 b(0.f);
   for (size_t k = 0; k < kids.size(); ++k) {
     const NodeId child = kids[k];
     const float area = hierarchy_.NodeArea(child);
     if (child.is_cluster()) {
       ShootCluster(child.index(), down[k], dirs, uniform);
       if (!cluster_b_.empty()) b += area * cluster_b_[child.index()];
-      u += area * cluster_next_u_[child.index()];
       continue;
     }
     // An input polygon: the clusters' directional irradiance by its own cosine.
@@ -583,13 +575,10 @@ void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vect
     glm::vec3 h = uniform;
     for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
     ShootElement(child.index(), down[k], h);
-    const TexelId root = RadiosityTextures::Root(child.index());
-    if (!cluster_b_.empty()) b += area * textures_.radiosity(root);
-    u += area * textures_.next_unshot(root);
+    if (!cluster_b_.empty()) b += area * textures_.radiosity(RadiosityTextures::Root(child.index()));
   }
   dirs.resize(mark);
   if (!cluster_b_.empty()) cluster_b_[c] = cl.area > 0.f ? b / cl.area : glm::vec3(0.f);
-  cluster_next_u_[c] = cl.area > 0.f ? u / cl.area : glm::vec3(0.f);
   Finalize(work);
 }
 
@@ -646,10 +635,28 @@ void ShootingSolver::ShootSimplified(uint32_t c, std::vector<Item>& work,
   delivered_power_ += static_cast<double>(hierarchy_.NodeArea(node)) * glm::dvec3(h);
   const glm::vec3 delta = hierarchy_.Reflectance(node) * (delivery_.scale * h);
   cluster_b_[c] += delta;
-  cluster_next_u_[c] = delta;
+  simplified_next_u_[c] = delta;
   max_delta_ = std::max(max_delta_, static_cast<double>(MaxChannel(delta)));
   reflected_power_ += static_cast<double>(hierarchy_.NodeArea(node) * MaxChannel(delta));
   Finalize(work);
+}
+
+void ShootingSolver::PullUnshot() {
+  const RadiosityTextures& textures = textures_;  // the roots' values, without their chunks
+  for (size_t c = cluster_u_.size(); c-- > 0;) {  // pre-order ids: children after their parent
+    // Simplified after the second shot (SimplifyClusters), a cluster is
+    // shot as one element from the third on: then what it gathered is its own.
+    if (iteration_ > 2 && IsSimplified(static_cast<uint32_t>(c))) {
+      cluster_u_[c] = simplified_next_u_[c];
+      continue;
+    }
+    const ClusterNode& cl = hierarchy_.cluster(static_cast<uint32_t>(c));
+    glm::vec3 sum(0.f);
+    for (NodeId k : hierarchy_.children(cl))
+      sum += hierarchy_.NodeArea(k) *
+             (k.is_cluster() ? cluster_u_[k.index()] : textures.unshot(RadiosityTextures::Root(k.index())));
+    cluster_u_[c] = cl.area > 0.f ? sum / cl.area : glm::vec3(0.f);
+  }
 }
 
 bool ShootingSolver::CollapseUnreferenced(uint32_t e) {
@@ -697,7 +704,7 @@ double ShootingSolver::Iterate() {
   if (options_.texture_replacement)
     for (uint32_t p = 0; p < scene_.polygon_count(); ++p) CollapseUnreferenced(p);
   textures_.SwapUnshot();
-  cluster_u_.swap(cluster_next_u_);
+  PullUnshot();
   transient_links_ = live_peak_ - links_.live();
   NoteResident();
   return max_delta_;

@@ -128,7 +128,7 @@ class ShootingSolver {
                           : textures_.bytes();
   }
   size_t cluster_state_bytes() const {
-    return (cluster_b_.capacity() + cluster_u_.capacity() + cluster_next_u_.capacity()) * sizeof(glm::vec3) +
+    return (cluster_b_.capacity() + cluster_u_.capacity() + simplified_next_u_.capacity()) * sizeof(glm::vec3) +
            simplified_.capacity() +
            outermost_simplified_.capacity() * sizeof(uint32_t) +
            self_transfer_.capacity() * sizeof(SelfTransfer);
@@ -215,6 +215,10 @@ class ShootingSolver {
   uint32_t NewLink(const HierLink& link);
   void FreeLink(uint32_t id);           // and its stored subtree
   void FreeChildren(uint32_t id);
+  // Every cluster's unshot radiosity from its contents', bottom up: its
+  // polygons' roots (RadiosityTextures::unshot) and its child clusters'
+  // (a simplified one's its own). At the start and after each swap.
+  void PullUnshot();
   void ChildrenOf(NodeId node, std::vector<NodeId>& kids);
   // `common`: the smallest cluster holding both ends of the link (ElementFloor).
   bool Splittable(NodeId node, uint32_t common) const;
@@ -258,9 +262,11 @@ class ShootingSolver {
   uint32_t polygons_ = 0;
   BlockVector<uint32_t> element_texture_;
   BlockVector<uint32_t> refs_;
-  // Per cluster: unshot radiosity shot and gathered, and (with a
-  // simplification view only) radiosity.
-  std::vector<glm::vec3> cluster_b_, cluster_u_, cluster_next_u_;
+  // Per cluster: the unshot radiosity it shoots, its contents' area-weighted
+  // mean (PullUnshot); with a simplification view only, its radiosity and,
+  // for a simplified cluster, what it gathered for the next shot (its
+  // contents are no longer shot).
+  std::vector<glm::vec3> cluster_b_, cluster_u_, simplified_next_u_;
   // Per cluster, its self-link's transfer (the mean irradiance over its
   // surfaces per unit of its own unshot radiosity), recorded whenever that
   // link is refined: a self-link made again (not stored) starts from it

@@ -74,7 +74,6 @@ void ShootingSolver::Archive(Ar& ar) {
   ar.Vector(refs_);
   ar.Vector(cluster_b_);
   ar.Vector(cluster_u_);
-  ar.Vector(cluster_next_u_);
   ar.Vector(self_transfer_);
   ar.Vector(simplified_);
   ar.Vector(outermost_simplified_);
@@ -107,7 +106,7 @@ void ShootingSolver::Archive(Ar& ar) {
     if (!ar.status().ok()) return;
     const size_t nc = hierarchy_.cluster_count();
     if (polygons != polygons_ || cluster_b_.size() != (options_.simplify_view ? nc : 0) || cluster_u_.size() != nc ||
-        cluster_next_u_.size() != nc || self_transfer_.size() != nc ||
+        self_transfer_.size() != nc ||
         element_texture_.size() + polygons_ != hierarchy_.element_count() ||
         refs_.size() != element_texture_.size() || visit_.size() > links_.slot_count() ||
         kept_.size() != visit_.size() || cost_.size() > links_.slot_count() || root_link_ >= links_.slot_count() ||
