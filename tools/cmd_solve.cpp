@@ -404,7 +404,9 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   } temporary{args.output_path || !lit_path ? std::string() : *lit_path};
   if (lit_path) {
     const auto start = std::chrono::steady_clock::now();
-    if (Status st = WriteLitScene(*scene, **solution, *lit_path, 65536, direct.get()); !st.ok())
+    if (Status st = WriteLitScene(*scene, **solution, *lit_path, LitChunkPolygons(args.options.memory_budget_bytes),
+                                  direct.get());
+        !st.ok())
       return ReportError(st);
     stats_json["output_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats_json["output_direct_rays"] = direct ? direct->rays() : 0;

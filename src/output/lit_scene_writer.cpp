@@ -537,6 +537,12 @@ Status WriteLitScene(const Scene& scene, const Solution& solution, const std::st
   }
 }
 
+uint32_t LitChunkPolygons(uint64_t memory_budget_bytes) {
+  constexpr uint64_t kMost = 65536, kLeast = 1024;
+  if (memory_budget_bytes == 0) return kMost;
+  return static_cast<uint32_t>(std::clamp(memory_budget_bytes / 16 / kLitChunkBytesPerPolygon, kLeast, kMost));
+}
+
 Status WriteSimplifiedClusters(const Scene& scene, const Solution& solution, const std::string& path) {
   float white = 1.f;
   try {  // WriteLitScene's reason

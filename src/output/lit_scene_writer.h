@@ -45,6 +45,15 @@ class DirectLight;
 Status WriteLitScene(const Scene& scene, const Solution& solution, const std::string& path,
                      uint32_t polygons_per_chunk = 65536, const DirectLight* direct = nullptr);
 
+// The leaf polygons a chunk of the lit scene holds under a memory budget
+// (bytes; 0: none): as many as a sixteenth of the budget holds, 1,024 to
+// 65,536. A chunk is memory the output holds beside the solution, about
+// kLitChunkBytesPerPolygon a leaf polygon (most are one leaf with four
+// vertices of their own, and the arrays grow by doubling): at 65,536 it was
+// 12 MB, twice the budget of SH solved under --memory 6MiB.
+inline constexpr uint64_t kLitChunkBytesPerPolygon = 180;
+uint32_t LitChunkPolygons(uint64_t memory_budget_bytes);
+
 // The simplified clusters of `solution` as the paper displays them: each
 // its bounding box, six outward-facing quads with its radiosity
 // (_RADIOSITY, COLOR_0 with WriteLitScene's exposure) and its mean

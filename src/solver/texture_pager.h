@@ -34,7 +34,7 @@ enum class EvictionPolicy : uint8_t {
 
 // Whether a budgeted solve of `polygons` pages its textures, and how. The
 // textures' share of the budget is a quarter: their roots' unshot values
-// (always in memory, 24 bytes a polygon) and chunks up to the rest, at
+// being shot (always in memory, 12 bytes a polygon) and chunks up to the rest, at
 // least a floor where the roots take it all (the chunks in use at once are
 // about those of a room and of the emitters linked to it: 16 chunks' worth
 // of roots and a node each, at most a thirty-second of the budget; the

@@ -292,6 +292,15 @@ TEST_F(LitSceneTest, DeterministicAndChunked) {
   EXPECT_NEAR(TotalArea(*back), TotalArea(t.scene), 1e-5);
 }
 
+TEST_F(LitSceneTest, ChunksFollowTheMemoryBudget) {
+  EXPECT_EQ(LitChunkPolygons(0), 65536u);  // no budget
+  // A sixteenth of the budget, at kLitChunkBytesPerPolygon a leaf polygon.
+  EXPECT_EQ(LitChunkPolygons(uint64_t{6} << 20), (uint64_t{6} << 20) / 16 / kLitChunkBytesPerPolygon);
+  EXPECT_LT(LitChunkPolygons(uint64_t{16} << 20) * kLitChunkBytesPerPolygon, uint64_t{16} << 20 >> 3);
+  EXPECT_EQ(LitChunkPolygons(uint64_t{1} << 20), 1024u);   // the least
+  EXPECT_EQ(LitChunkPolygons(uint64_t{1} << 30), 65536u);  // the most
+}
+
 TEST_F(LitSceneTest, MissingDirectoryNamesThePathAndLeavesNothing) {
   TestCase t = MakeCase();
   FakeSolution solution(t.leaves);
