@@ -92,6 +92,7 @@ struct ValidationReport {
   size_t dropped_zero_area = 0;       // polygons of (near) zero area removed
   size_t split_nonplanar_quads = 0;   // quads not planar or not convex, split into two triangles
   size_t cut_coplanar_overlaps = 0;   // polygons cut around a smaller one overlapping them in their plane
+  size_t cut_covered = 0;             // polygons cut around one just in front of them (their covered part left out)
   size_t cut_pierced_polygons = 0;    // polygons cut along a wall they pass through
   std::vector<std::string> warnings;  // human-readable, one per kind of fix
 };
@@ -106,6 +107,10 @@ struct ValidationReport {
 //    within the visibility's offset (1e-5 of the bounding diagonal), facing
 //    the same way, the larger is cut around the smaller
 //    (scene/coplanar_overlaps.h: both would reflect the light they share),
+//    and one just behind another that faces the same way, within 1e-2 of
+//    the covered part's size, is cut around it (the covered part is a dark
+//    cavity no one sees: the cover's outline meshed across it would darken
+//    the rim),
 //    and a polygon that passes through a wall is cut along the wall's plane
 //    (scene/pierced_polygons.h: it would carry light through the wall).
 // `source` names the file (or generator) in error messages. With

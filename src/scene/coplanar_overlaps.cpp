@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <span>
 #include <utility>
@@ -61,7 +62,13 @@ void Subtract(const Loop& piece, const Loop& cutter, glm::dvec3 n, double min_ar
   }
 }
 
-uint64_t Quantize(double x, double step) { return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / step))); }
+// Rounded to the nearest step, so that the normals' usual components (0,
+// +-1) are the middle of their step, never on its boundary where a
+// rounding error of the corners would move them across; `shift` (in
+// steps) moves the boundaries, for a second search.
+uint64_t Quantize(double x, double step, double shift = 0.0) {
+  return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / step + 0.5 + shift)));
+}
 
 uint64_t Mix(uint64_t h, uint64_t v) {
   h ^= v + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
@@ -85,22 +92,36 @@ struct GroupScratch {
   std::vector<std::pair<uint64_t, uint32_t>> in_cell;
 };
 
+// What the search looks for: planes within `tolerance` (overlaps), and
+// up to `cover_gap` apart (covers, see coplanar_overlaps.h).
+struct Reach {
+  double tolerance, cover_gap;
+};
+
 // Members ia and ib of `group` overlap? Then into `cuts` as (the one cut,
-// its cutter): the larger is cut; of equal ones the later.
+// its cutter): of an overlap the larger is cut, of equal ones the later; of
+// a cover the one behind, unless it emits.
 void TestPair(const Scene& scene, const std::vector<uint32_t>& group, const GroupScratch& g, uint32_t ia, uint32_t ib,
-              double tolerance, std::vector<std::pair<uint32_t, uint32_t>>& cuts, CoplanarOverlapReport& report) {
+              Reach reach, std::vector<std::pair<uint32_t, uint32_t>>& cuts) {
   const uint32_t pa_id = group[ia], pb_id = group[ib];
   const Plane& pa = g.plane[ia];
   const Plane& pb = g.plane[ib];
-  if (glm::dot(pa.n, pb.n) < 1.0 - 5e-7 || std::abs(pa.d - pb.d) > tolerance) return;
+  const double gap = pb.d - pa.d;  // > 0: b in front of a
+  if (glm::dot(pa.n, pb.n) < 1.0 - 5e-7 || std::abs(gap) > std::max(reach.tolerance, reach.cover_gap)) return;
   const double shared = OverlapArea(CornersAs<Small>(scene, pa_id), CornersAs<Small>(scene, pb_id), pa.n);
   // Neighbours whose shared edge the float rounding of their corners makes
   // cross a little share slivers of 1e-6 of their area (a lit scene's
   // leaves): not an overlap.
   if (!(shared > 1e-3 * std::min(pa.area, pb.area))) return;
-  ++report.pairs;
-  const bool a_cut = pa.area > pb.area || (pa.area == pb.area && pa_id > pb_id);
-  cuts.push_back(a_cut ? std::pair{pa_id, pb_id} : std::pair{pb_id, pa_id});
+  if (std::abs(gap) <= reach.tolerance) {
+    const bool a_cut = pa.area > pb.area || (pa.area == pb.area && pa_id > pb_id);
+    cuts.push_back(a_cut ? std::pair{pa_id, pb_id} : std::pair{pb_id, pa_id});
+    return;
+  }
+  if (std::abs(gap) > kCoverGapShare * std::sqrt(shared)) return;
+  const uint32_t behind = gap > 0.0 ? pa_id : pb_id, cover = gap > 0.0 ? pb_id : pa_id;
+  if (scene.MaterialOf(behind).IsEmitter()) return;
+  cuts.push_back({behind, cover});
 }
 
 bool BoxesOverlap(const Box& a, const Box& b, double tolerance) {
@@ -113,8 +134,9 @@ bool BoxesOverlap(const Box& a, const Box& b, double tolerance) {
 // over the plane whose cells are about a polygon's median extent, and a
 // pair is looked at in the one cell that holds the low corner of their
 // boxes' intersection.
-void FindOverlaps(const Scene& scene, const std::vector<uint32_t>& group, double tolerance, GroupScratch& g,
-                  std::vector<std::pair<uint32_t, uint32_t>>& cuts, CoplanarOverlapReport& report) {
+void FindOverlaps(const Scene& scene, const std::vector<uint32_t>& group, Reach reach, GroupScratch& g,
+                  std::vector<std::pair<uint32_t, uint32_t>>& cuts) {
+  const double tolerance = reach.tolerance;
   const glm::dvec3 n0 = PlaneOf(scene, group[0]).n;
   const int drop = std::abs(n0.x) >= std::abs(n0.y) && std::abs(n0.x) >= std::abs(n0.z) ? 0
                    : std::abs(n0.y) >= std::abs(n0.z)                                    ? 1
@@ -140,7 +162,7 @@ void FindOverlaps(const Scene& scene, const std::vector<uint32_t>& group, double
   if (group.size() <= kSmallGroup) {
     for (uint32_t i = 0; i < group.size(); ++i)
       for (uint32_t j = i + 1; j < group.size(); ++j)
-        if (BoxesOverlap(g.box[i], g.box[j], tolerance)) TestPair(scene, group, g, i, j, tolerance, cuts, report);
+        if (BoxesOverlap(g.box[i], g.box[j], tolerance)) TestPair(scene, group, g, i, j, reach, cuts);
     return;
   }
   std::nth_element(g.extent.begin(), g.extent.begin() + static_cast<long>(g.extent.size() / 2), g.extent.end());
@@ -177,7 +199,7 @@ void FindOverlaps(const Scene& scene, const std::vector<uint32_t>& group, double
         const int64_t cx = std::min(cell_of(lo0), std::min(cell_of(a.lo[0]) + 63, cell_of(b.lo[0]) + 63));
         const int64_t cy = std::min(cell_of(lo1), std::min(cell_of(a.lo[1]) + 63, cell_of(b.lo[1]) + 63));
         if (cell_key(cx, cy) != g.in_cell[begin].first) continue;
-        TestPair(scene, group, g, ia, ib, tolerance, cuts, report);
+        TestPair(scene, group, g, ia, ib, reach, cuts);
       }
     begin = end;
   }
@@ -190,32 +212,50 @@ CoplanarOverlapReport ResolveCoplanarOverlaps(Scene& scene, double tolerance) {
   const size_t count = scene.polygon_count();
   if (count < 2 || !(tolerance > 0.0)) return report;
   // Polygons sorted by a 32-bit key of their quantised plane (normal to
-  // 1e-3, offset to 4 x tolerance) above their id: 8 bytes a polygon. A
-  // plane on a quantisation boundary may be missed, the price of sorting
-  // instead of searching; keys that collide only cost candidates.
+  // 1e-3, offset to 4x the reach) above their id: 8 bytes a polygon. Twice,
+  // the offsets' steps shifted by half a step the second time, so that two
+  // planes within the reach share a key in one of them at least; keys that
+  // collide only cost candidates.
   std::vector<uint64_t> keyed(count);
+  // The covers' reach: kCoverGapShare of the median polygon's size (its
+  // area's bits, which order as the areas do, in `keyed` first).
   for (size_t p = 0; p < count; ++p) {
-    const Plane pl = PlaneOf(scene, p);
-    const uint64_t key = Mix(Mix(Mix(Quantize(pl.n.x, 1e-3), Quantize(pl.n.y, 1e-3)), Quantize(pl.n.z, 1e-3)),
-                             Quantize(pl.d, 4.0 * tolerance));
-    keyed[p] = (key >> 32) << 32 | p;
+    const double area = std::max(0.0, PlaneOf(scene, p).area);
+    std::memcpy(&keyed[p], &area, sizeof area);
   }
-  std::sort(keyed.begin(), keyed.end());
+  std::nth_element(keyed.begin(), keyed.begin() + static_cast<long>(count / 2), keyed.end());
+  double median_area = 0.0;
+  std::memcpy(&median_area, &keyed[count / 2], sizeof median_area);
+  const Reach reach{tolerance, kCoverGapShare * std::sqrt(median_area)};
+  const double step = 4.0 * std::max(reach.tolerance, reach.cover_gap);
   std::vector<std::pair<uint32_t, uint32_t>> cuts;  // (cut, cutter)
   std::vector<uint32_t> group;
   GroupScratch scratch;
-  for (size_t begin = 0; begin < count;) {
-    size_t end = begin;
-    while (end < count && keyed[end] >> 32 == keyed[begin] >> 32) ++end;
-    if (end - begin >= 2) {
-      group.clear();
-      for (size_t i = begin; i < end; ++i) group.push_back(static_cast<uint32_t>(keyed[i] & 0xFFFFFFFFu));
-      FindOverlaps(scene, group, tolerance, scratch, cuts, report);
+  for (const double shift : {0.0, 0.5}) {
+    for (size_t p = 0; p < count; ++p) {
+      const Plane pl = PlaneOf(scene, p);
+      const uint64_t key = Mix(Mix(Mix(Quantize(pl.n.x, 1e-3), Quantize(pl.n.y, 1e-3)), Quantize(pl.n.z, 1e-3)),
+                               Quantize(pl.d, step, shift));
+      keyed[p] = (key >> 32) << 32 | p;
     }
-    begin = end;
+    std::sort(keyed.begin(), keyed.end());
+    for (size_t begin = 0; begin < count;) {
+      size_t end = begin;
+      while (end < count && keyed[end] >> 32 == keyed[begin] >> 32) ++end;
+      if (end - begin >= 2) {
+        group.clear();
+        for (size_t i = begin; i < end; ++i) group.push_back(static_cast<uint32_t>(keyed[i] & 0xFFFFFFFFu));
+        FindOverlaps(scene, group, reach, scratch, cuts);
+      }
+      begin = end;
+    }
   }
   if (cuts.empty()) return report;
   std::sort(cuts.begin(), cuts.end());
+  cuts.erase(std::unique(cuts.begin(), cuts.end()), cuts.end());  // found by both searches
+  report.pairs = cuts.size();
+  for (const auto& [cut, cutter] : cuts)
+    if (std::abs(PlaneOf(scene, cut).d - PlaneOf(scene, cutter).d) > tolerance) ++report.covers;
   // Cut each polygon by all its cutters; what is left replaces it.
   constexpr double kMinAreaShare = 1e-9;
   std::vector<cutting::CutPolygon> cut_polygons;
@@ -225,13 +265,16 @@ CoplanarOverlapReport ResolveCoplanarOverlaps(Scene& scene, double tolerance) {
     std::vector<Loop> pieces{CornersAs<Loop>(scene, p)};
     const Plane plane = PlaneOf(scene, p);
     const double min_area = kMinAreaShare * plane.area;
+    bool by_cover = false;
     for (; end < cuts.size() && cuts[end].first == p; ++end) {
+      by_cover = by_cover || std::abs(plane.d - PlaneOf(scene, cuts[end].second).d) > tolerance;
       const Loop cutter = CornersAs<Loop>(scene, cuts[end].second);
       std::vector<Loop> next;
       for (const Loop& piece : pieces) Subtract(piece, cutter, plane.n, min_area, next);
       pieces = std::move(next);
     }
     cut_polygons.push_back({p, std::move(pieces)});
+    if (by_cover) ++report.cut_by_cover;
     begin = end;
   }
   report.cut = cut_polygons.size();

@@ -129,11 +129,19 @@ Status ValidateScene(Scene& scene, const std::string& source, ValidationReport* 
     // Coplanar overlaps, within the distance the visibility cannot tell
     // apart (VisibilityOptions::relative_offset).
     const CoplanarOverlapReport overlaps = ResolveCoplanarOverlaps(scene, 1e-5 * diag);
-    rep.cut_coplanar_overlaps = overlaps.cut;
+    rep.cut_coplanar_overlaps = overlaps.cut - overlaps.cut_by_cover;
+    rep.cut_covered = overlaps.cut_by_cover;
+    if (overlaps.cut && overlaps.covers < overlaps.pairs)
+      rep.warnings.push_back(source + ": " + std::to_string(overlaps.pairs - overlaps.covers) +
+                             " pair(s) of polygons overlap in one plane: the larger one(s) cut around the smaller, so "
+                             "that their shared area reflects once");
+    if (overlaps.covers)
+      rep.warnings.push_back(source + ": " + std::to_string(overlaps.covers) +
+                             " polygon(s) lie just in front of another facing the same way (a light under a ceiling, "
+                             "a rug on a floor): the one behind cut around it, the dark cavity it covered left out");
     if (overlaps.cut)
-      rep.warnings.push_back(source + ": " + std::to_string(overlaps.pairs) + " pair(s) of polygons overlap in one plane: " +
-                             std::to_string(overlaps.cut) + " larger one(s) cut around the smaller into " +
-                             std::to_string(overlaps.pieces) + " piece(s), so that their shared area reflects once");
+      rep.warnings.back() += " (" + std::to_string(overlaps.cut) + " polygon(s) cut into " +
+                             std::to_string(overlaps.pieces) + " piece(s) in all)";
     // Polygons that pass through a wall, cut along it (after the overlaps,
     // so that a duplicated wall counts once).
     const PiercedPolygonReport pierced = CutPiercedPolygons(scene, 1e-5 * diag);

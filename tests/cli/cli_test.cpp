@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -122,7 +123,7 @@ TEST_F(CliTest, SolveWritesLitSceneImageAndStats) {
                     " --image " + Path("v.png") + " --width 32 --height 32");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   nlohmann::json stats = nlohmann::json::parse(ReadFile(Path("s.json")));
-  EXPECT_EQ(stats["input_polygons"].get<int>(), 17);
+  EXPECT_EQ(stats["input_polygons"].get<int>(), 20);  // 17, the ceiling in four pieces around the light just below it
   EXPECT_GT(stats["links"].get<int>(), 0);
   EXPECT_LT(stats["mem_total_bytes"].get<double>(), stats["peak_rss_bytes"].get<double>());
   EXPECT_GT(std::filesystem::file_size(Path("v.png")), 100u);
@@ -209,7 +210,7 @@ TEST_F(CliTest, ConvertMgfToGltf) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json from_mgf = Info(mgf), from_glb = Info(Path("c.glb"));
   EXPECT_EQ(from_glb["input_polygons"], from_mgf["input_polygons"]);
-  EXPECT_EQ(from_glb["input_polygons"], 17);
+  EXPECT_EQ(from_glb["input_polygons"], 20);  // 17, the ceiling in four pieces around the light just below it
   EXPECT_NEAR(from_glb["area_m2"].get<double>(), from_mgf["area_m2"].get<double>(), 1e-5);
   {
     std::ofstream bad(Path("bad.mgf"));
@@ -380,7 +381,22 @@ TEST_F(CliTest, ShootingSolverSimplifiesClustersForAView) {
   EXPECT_GT(s["simplified_polygons"].get<uint64_t>(), 0u);
   r = Run("info " + Path("boxes.glb") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(nlohmann::json::parse(r.out)["input_polygons"].get<uint64_t>(), 6 * clusters);
+  // Six quads a cluster as written (two triangles each); read back, boxes
+  // whose faces cover one another's are cut (ValidateScene), so the count
+  // is of the file's own indices.
+  {
+    const std::string glb = ReadFile(Path("boxes.glb"));
+    ASSERT_GT(glb.size(), 20u);
+    uint32_t json_bytes = 0;
+    std::memcpy(&json_bytes, glb.data() + 12, sizeof json_bytes);
+    const nlohmann::json j = nlohmann::json::parse(glb.substr(20, json_bytes));
+    uint64_t indices = 0;
+    for (const auto& mesh : j["meshes"])
+      for (const auto& primitive : mesh["primitives"])
+        indices += j["accessors"][primitive["indices"].get<size_t>()]["count"].get<uint64_t>();
+    EXPECT_EQ(indices, 36 * clusters);
+  }
+  EXPECT_GE(nlohmann::json::parse(r.out)["input_polygons"].get<uint64_t>(), 6 * clusters);
   r = Run("info " + Path("lit.glb") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_GE(nlohmann::json::parse(r.out)["input_polygons"].get<uint64_t>(), 17u);

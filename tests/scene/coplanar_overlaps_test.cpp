@@ -94,12 +94,76 @@ TEST(CoplanarOverlapsTest, AHoleAroundAPolygonInsideAndADuplicateRemoved) {
     for (float z = 0.05f; z < 3.f; z += 0.1f) EXPECT_EQ(Covering(s, x, z), 1) << x << " " << z;
 }
 
+// Covers: a polygon just in front of another facing the same way.
+TEST(CoplanarOverlapsTest, APolygonJustBehindACoverIsCutAroundIt) {
+  // A 1 m rug 1 mm above a 2 m floor (a gap of 1e-3 of its size, past the
+  // 1e-5 tolerance): the floor is cut around it, whatever their sizes.
+  Scene s = Empty();
+  AddSquare(s, 0.f, 0.f, 2.f, 0.f, true, 0);
+  AddSquare(s, 0.5f, 0.5f, 1.f, 1e-3f, true, 1);
+  CoplanarOverlapReport r = ResolveCoplanarOverlaps(s, 1e-5);
+  EXPECT_EQ(r.pairs, 1u);
+  EXPECT_EQ(r.covers, 1u);
+  EXPECT_EQ(r.cut, 1u);
+  EXPECT_EQ(r.cut_by_cover, 1u);
+  EXPECT_NEAR(Area(s), 4.0, 1e-5);  // the floor's covered square left out
+  for (float x = 0.05f; x < 2.f; x += 0.1f)
+    for (float z = 0.05f; z < 2.f; z += 0.1f) EXPECT_EQ(Covering(s, x, z), 1) << x << " " << z;
+  EXPECT_EQ(s.polygon_material[s.polygon_count() - 1], 1u);  // the rug, whole
+
+  // A tile 1 mm under a larger mat is covered whole: removed. The one in
+  // front is never cut, however large.
+  s = Empty();
+  AddSquare(s, 0.f, 0.f, 2.f, 1e-3f, true, 1);
+  AddSquare(s, 0.5f, 0.5f, 1.f, 0.f, true, 0);
+  r = ResolveCoplanarOverlaps(s, 1e-5);
+  EXPECT_EQ(r.covers, 1u);
+  ASSERT_EQ(s.polygon_count(), 1u);
+  EXPECT_EQ(s.polygon_material[0], 1u);
+
+  // A light 0.1 mm under a ceiling, both facing down (the published Cornell
+  // box): the ceiling is cut. Under an emitter nothing is: what it emits
+  // into the gap is part of its power.
+  s = Empty();
+  s.AddMaterial({"light", glm::vec3(0.8f), glm::vec3(10.f)});
+  AddSquare(s, 0.f, 0.f, 2.f, 2.f, false, 0);
+  AddSquare(s, 0.8f, 0.8f, 0.4f, 2.f - 1e-4f, false, 2);
+  r = ResolveCoplanarOverlaps(s, 1e-5);
+  EXPECT_EQ(r.covers, 1u);
+  EXPECT_NEAR(Area(s), 4.0, 1e-5);
+  s = Empty();
+  s.AddMaterial({"light", glm::vec3(0.8f), glm::vec3(10.f)});
+  AddSquare(s, 0.f, 0.f, 2.f, 0.f, true, 2);      // a lit floor
+  AddSquare(s, 0.8f, 0.8f, 0.4f, 1e-3f, true, 0);  // a mat on it
+  r = ResolveCoplanarOverlaps(s, 1e-5);
+  EXPECT_EQ(r.pairs, 0u);
+  EXPECT_EQ(s.polygon_count(), 2u);
+
+  // Just past the reach (1e-2 of the covered part's size) is a layer, not a cover.
+  s = Empty();
+  AddSquare(s, 0.f, 0.f, 2.f, 0.f, true, 0);
+  AddSquare(s, 0.5f, 0.5f, 1.f, 0.011f, true, 1);
+  EXPECT_EQ(ResolveCoplanarOverlaps(s, 1e-5).pairs, 0u);
+}
+
+// Two planes within the reach are found whatever the quantisation's
+// boundaries: heights swept through many of its steps.
+TEST(CoplanarOverlapsTest, CoversAreFoundAcrossTheSearchStepBoundaries) {
+  for (int k = 0; k < 200; ++k) {
+    const float y = 0.37f + 1.7e-3f * static_cast<float>(k);
+    Scene s = Empty();
+    AddSquare(s, 0.f, 0.f, 2.f, y, true, 0);
+    AddSquare(s, 0.5f, 0.5f, 1.f, y + 2e-3f, true, 1);
+    EXPECT_EQ(ResolveCoplanarOverlaps(s, 1e-5).covers, 1u) << "floor at " << y;
+  }
+}
+
 TEST(CoplanarOverlapsTest, NeighboursTwinsAndLayersAreLeftAlone) {
   Scene s = Empty();
   AddSquare(s, 0.f, 0.f, 1.f);                   // two tiles sharing an edge
   AddSquare(s, 1.f, 0.f, 1.f);
   AddSquare(s, 0.f, 0.f, 1.f, 0.f, false);       // a back-to-back twin (two-sided surface)
-  AddSquare(s, 0.2f, 0.2f, 0.5f, 1e-3f);         // a layer 1 mm above: the visibility tells it apart
+  AddSquare(s, 0.2f, 0.2f, 0.5f, 0.02f);         // a layer 2 cm above: no cover (4% of its size)
   AddSquare(s, 0.5f, 0.5f, 1.f, 2.f, true);      // and one far above
   const Scene before = s;
   const CoplanarOverlapReport r = ResolveCoplanarOverlaps(s, 1e-5);

@@ -399,7 +399,8 @@ TEST_F(MgfTest, ReflectanceAboveOneIsRefusedOrClippedAsAsked) {
 TEST_F(MgfTest, CornellBoxMatchesTheBuiltInOne) {
   auto mgf = LoadScene(std::string(HRAD_SOURCE_DIR) + "/tests/scene/data/cornell.mgf");
   ASSERT_TRUE(mgf.ok()) << mgf.status().message();
-  const Scene built = MakeCornellBox();
+  Scene built = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(built, "built-in Cornell box").ok());  // as a load leaves it: the ceiling cut around the light
   auto per_material = [](const Scene& s) {
     std::map<std::string, std::pair<double, Material>> out;
     for (size_t p = 0; p < s.polygon_count(); ++p) {

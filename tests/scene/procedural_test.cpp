@@ -30,8 +30,9 @@ glm::vec3 CentroidOf(const Scene& s, size_t p) { return geometry::Centroid(Corne
 double AreaOf(const Scene& s, size_t p) { return geometry::Area(Corners(s, p)); }
 
 // Validates a copy and expects no errors and no repairs but `pierced`
-// polygons cut along a wall they pass through.
-void ExpectValidUnrepaired(const Scene& scene, const std::string& what, size_t pierced = 0) {
+// polygons cut along a wall they pass through and `covered` ones cut around
+// a polygon just in front (the Cornell box's ceiling around its light).
+void ExpectValidUnrepaired(const Scene& scene, const std::string& what, size_t pierced = 0, size_t covered = 0) {
   Scene copy = scene;
   ValidationReport rep;
   Status st = ValidateScene(copy, what, &rep);
@@ -40,7 +41,8 @@ void ExpectValidUnrepaired(const Scene& scene, const std::string& what, size_t p
   EXPECT_EQ(rep.split_nonplanar_quads, 0u) << what;
   EXPECT_EQ(rep.cut_coplanar_overlaps, 0u) << what;
   EXPECT_EQ(rep.cut_pierced_polygons, pierced) << what;
-  if (pierced == 0) {
+  EXPECT_EQ(rep.cut_covered, covered) << what;
+  if (pierced == 0 && covered == 0) {
     EXPECT_EQ(copy.polygon_count(), scene.polygon_count()) << what;
   }
 }
@@ -137,7 +139,7 @@ TEST(MeshBuilderTest, FramesTurnWithoutMirroring) {
 
 TEST(CornellBoxTest, PublishedGeometryAndMaterials) {
   Scene s = MakeCornellBox();
-  ExpectValidUnrepaired(s, "cornell");
+  ExpectValidUnrepaired(s, "cornell", 0, 1);  // the ceiling around the light 0.1 mm below it
   // 5 room quads + light + 10 box quads; the non-planar ones become two triangles.
   size_t quads = 0, triangles = 0;
   for (size_t p = 0; p < s.polygon_count(); ++p) (s.IsQuad(p) ? quads : triangles)++;
@@ -480,6 +482,8 @@ TEST(HardCaseTest, EachValidatesWithOneEmitterAndACamera) {
       EXPECT_EQ(rep.cut_coplanar_overlaps, 1u);
     } else if (std::string(name) == "piercing") {  // by design: the floor, the shelf and the wall's two faces are cut
       ExpectValidUnrepaired(s, name, 4);
+    } else if (std::string(name) == "two-sided") {  // the Cornell box's ceiling, cut around its light
+      ExpectValidUnrepaired(s, name, 0, 1);
     } else {
       ExpectValidUnrepaired(s, name);
     }

@@ -92,15 +92,21 @@ TEST_F(PagingTest, FailingStoreTurnsPagingOffWithTheSameResult) {
   EXPECT_NE(pages->failure().find("space"), std::string::npos) << pages->failure();
 
   // A page damaged on its way back: refused, paging off, the same result.
+  // (The first gets may be misses, which carry no bytes to damage: the
+  // first get that finds a page is damaged.)
   auto good = storage::NewMemoryPageStore();
   SolvePaged(*good);
-  storage::FaultPlan flip;
-  flip.flip_bit_on_get_at = 3;
-  flip.flip_bit_index = 12345;
-  storage::FaultInjectingPageStore flipping(*good, flip);
-  SolvePaged(flipping, &pages);
-  EXPECT_TRUE(SameBits(bits_, expected_));
-  EXPECT_FALSE(pages->failure().empty());
+  bool refused = false;
+  for (int64_t n = 0; n < 32 && !refused; ++n) {
+    storage::FaultPlan flip;
+    flip.flip_bit_on_get_at = n;
+    flip.flip_bit_index = 12345;
+    storage::FaultInjectingPageStore flipping(*good, flip);
+    SolvePaged(flipping, &pages);
+    EXPECT_TRUE(SameBits(bits_, expected_)) << "damaged get " << n;
+    refused = !pages->failure().empty();
+  }
+  EXPECT_TRUE(refused);
 }
 
 TEST(TransferPagesTest, RoundTripAndForeignKeys) {

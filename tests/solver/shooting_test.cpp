@@ -488,8 +488,8 @@ TEST(ShootingTest, ClusterSimplificationForAView) {
 }
 
 // A simplified cluster of polygons of different materials (the Cornell
-// box's walls, seen from its camera at a pixel count that simplifies one
-// of its two clusters): its polygons' irradiance is the cluster's own, its
+// box's walls, seen from its camera at a pixel count that simplifies its
+// large clusters): its polygons' irradiance is the cluster's own, its
 // radiosity over its mean reflectance, not each material's view of it.
 TEST(ShootingTest, SimplifiedClusterIrradianceIsTheClusters) {
   Scene scene = MakeCornellBox();
@@ -500,19 +500,26 @@ TEST(ShootingTest, SimplifiedClusterIrradianceIsTheClusters) {
   SolveStats s;
   auto solution = Solve(scene, o, &s);
   ASSERT_TRUE(solution.ok());
-  ASSERT_EQ(s.simplified_clusters, 1u);
-  SimplifiedCluster k{};
-  (*solution)->ForEachSimplifiedCluster([&](const SimplifiedCluster& c) { k = c; });
-  std::set<uint32_t> materials;
+  ASSERT_GE(s.simplified_clusters, 1u);
+  std::vector<SimplifiedCluster> clusters;
+  (*solution)->ForEachSimplifiedCluster([&](const SimplifiedCluster& c) { clusters.push_back(c); });
+  ASSERT_EQ(clusters.size(), s.simplified_clusters);
+  std::vector<std::set<uint32_t>> materials(clusters.size());
   size_t inside = 0;
   (*solution)->ForEachLeaf([&](const LeafPatch& patch) {
-    if (patch.radiosity != k.radiosity) return;
-    materials.insert(scene.polygon_material[patch.polygon]);
-    ++inside;
-    for (int ch = 0; ch < 3; ++ch) EXPECT_FLOAT_EQ(patch.irradiance[ch] * k.reflectance[ch], k.radiosity[ch]);
+    for (size_t i = 0; i < clusters.size(); ++i) {
+      const SimplifiedCluster& k = clusters[i];
+      if (patch.radiosity != k.radiosity) continue;
+      materials[i].insert(scene.polygon_material[patch.polygon]);
+      ++inside;
+      for (int ch = 0; ch < 3; ++ch) EXPECT_FLOAT_EQ(patch.irradiance[ch] * k.reflectance[ch], k.radiosity[ch]);
+      return;
+    }
   });
   EXPECT_EQ(inside, s.simplified_polygons);
-  EXPECT_GT(materials.size(), 1u);  // else the polygon's material would give the same answer
+  size_t mixed = 0;  // clusters of more than one material: else each polygon's own would give the same answer
+  for (const auto& m : materials) mixed += m.size() > 1 ? 1 : 0;
+  EXPECT_GE(mixed, 1u);
 }
 
 }  // namespace
