@@ -19,11 +19,8 @@ size_t ShootingSolver::FixedBytes() const {
 void ShootingSolver::NoteResident() { resident_peak_ = std::max(resident_peak_, ResidentBytes()); }
 
 size_t ShootingSolver::links_bytes() const {
-  // The batch map's nodes hold a key, a value and a next pointer (libstdc++).
   const size_t scratch = (scratch_todo_.capacity() + scratch_cost_.capacity()) * sizeof(uint32_t) +
-                         scratch_mirrored_.capacity() * sizeof(std::pair<uint32_t, uint32_t>) +
-                         scratch_batch_.bucket_count() * sizeof(void*) +
-                         scratch_batch_.size() * (sizeof(void*) + sizeof(uint64_t) + sizeof(uint64_t));
+                         scratch_mirrored_.capacity() * sizeof(std::pair<uint32_t, uint32_t>) + scratch_batch_.bytes();
   return links_.bytes() + visit_.capacity() + kept_.capacity() + cost_.capacity() + cache_.bytes() + scratch;
 }
 

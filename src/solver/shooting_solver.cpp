@@ -8,7 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <string>
-#include <unordered_map>
 
 #include <glm/geometric.hpp>
 
@@ -299,8 +298,9 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   // Scratch kept across calls (this runs once per round of every node).
   std::vector<uint32_t>& todo = scratch_todo_;
   std::vector<std::pair<uint32_t, uint32_t>>& mirrored = scratch_mirrored_;  // (link, the link it reverses)
-  std::unordered_map<uint64_t, uint32_t>& batch = scratch_batch_;          // pair key -> link, for the batch
-  todo.clear(), mirrored.clear(), batch.clear();
+  BatchPairs& batch = scratch_batch_;                                       // pair key -> link, for the batch
+  todo.clear(), mirrored.clear();
+  batch.Reset(fresh.size());
   auto pair_key = [](uint64_t r, uint64_t e) { return r * 0x9E3779B97F4A7C15ull ^ (e + 0x632BE59BD9B4E019ull); };
   // Reciprocity: A'_r K_re = A'_e K_er, visibility shared.
   auto reverse_of = [&](HierLink& l, const CachedTransfer& t) {
@@ -333,10 +333,10 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     } else if (auto c = cache_.Find(ke, kr)) {
       reverse_of(l, *c);
       cost_[id] = EncodeCost(c->cost);
-    } else if (auto it = batch.find(pair_key(ke, kr)); it != batch.end()) {
-      mirrored.push_back({id, it->second});
+    } else if (const auto other = batch.Find(pair_key(ke, kr))) {
+      mirrored.push_back({id, *other});
     } else {
-      batch.emplace(pair_key(kr, ke), id);
+      batch.Insert(pair_key(kr, ke), id);
       todo.push_back(id);
       if (paging) todo_parent.push_back(static_cast<uint32_t>(f));
     }

@@ -24,12 +24,12 @@
 
 #include <memory>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "hierarchy/hierarchy.h"
 #include "hierarchy/radiosity_texture.h"
 #include "hrad/solver.h"
+#include "solver/batch_pairs.h"
 #include "solver/checkpointer.h"
 #include "solver/radiosity_state.h"
 #include "solver/solver_common.h"
@@ -314,7 +314,7 @@ class ShootingSolver {
   std::vector<uint32_t> scratch_todo_;
   std::vector<uint32_t> scratch_cost_;  // per todo link, what its evaluation cost (TransferCache::Store)
   std::vector<std::pair<uint32_t, uint32_t>> scratch_mirrored_;
-  std::unordered_map<uint64_t, uint32_t> scratch_batch_;
+  BatchPairs scratch_batch_;
   std::vector<std::pair<uint64_t, uint64_t>> scratch_keys_;  // per fresh link, its two place keys
   size_t resident_peak_ = 0;
   size_t fixed_bytes_ = 0;   // FixedBytes() once the clusters' state is made

@@ -99,7 +99,7 @@ void ShootingSolver::Archive(Ar& ar) {
   ar.Capacity(scratch_todo_);
   ar.Capacity(scratch_cost_);
   ar.Capacity(scratch_mirrored_);
-  uint64_t buckets = scratch_batch_.bucket_count();
+  uint64_t buckets = scratch_batch_.slot_count();
   ar(buckets);
   ar.Tag(0x454E4453u);  // "ENDS"
   if constexpr (Ar::kLoading) {
@@ -110,12 +110,11 @@ void ShootingSolver::Archive(Ar& ar) {
         element_texture_.size() + polygons_ != hierarchy_.element_count() ||
         refs_.size() != element_texture_.size() || visit_.size() > links_.slot_count() ||
         kept_.size() != visit_.size() || cost_.size() > links_.slot_count() || root_link_ >= links_.slot_count() ||
-        buckets > (uint64_t{1} << 32)) {
+        buckets > (uint64_t{1} << 32) || (buckets & (buckets - 1)) != 0) {
       ar.Fail("the shooting solver's arrays do not match its scene");
       return;
     }
-    scratch_batch_.clear();
-    scratch_batch_.rehash(static_cast<size_t>(buckets));
+    scratch_batch_.Reserve(static_cast<size_t>(buckets));
   }
 }
 
