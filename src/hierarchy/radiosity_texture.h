@@ -137,9 +137,10 @@ class RadiosityTextures {
   void Reflect(TexelId t, glm::vec3 delta);
   // End of an iteration: what was gathered is what is shot next. Past the
   // roots the arrays' roles swap (every chunk at once, resident or not);
-  // the roots' gathered values are copied out of their chunks, which reads
-  // every stored chunk back once (they are not changed by it, so they leave
-  // again without a write).
+  // the roots' gathered values are copied out of their chunks: a resident
+  // one in place, a stored one read from the backing into a copy that is
+  // dropped (one read a stored chunk an iteration; nothing is made
+  // resident, evicted or written, and no chunk's last use moves).
   void SwapUnshot();
 
   // Every node's radiosity, chunk by chunk in id order (free nodes too),
