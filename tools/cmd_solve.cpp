@@ -57,6 +57,8 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["mem_visibility_shared_bytes"] = s.mem_visibility_shared_bytes;
   j["time_s"] = s.time_s;
   j["mem_total_bytes"] = s.mem_total_bytes;
+  j["mem_near_field_bytes"] = s.mem_near_field_bytes;
+  j["near_field_s"] = s.near_field_s;
   j["texture_nodes"] = s.texture_nodes;
   j["mem_textures_bytes"] = s.mem_textures_bytes;
   j["mem_budget_bytes"] = s.mem_budget_bytes;
@@ -496,6 +498,9 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
   sub->add_flag("--no-conserve-delivery", [args](int64_t) { args->options.conserve_delivery = false; },
                 "deliver what the transfers estimate even where an iteration delivers more light than it sent "
                 "(closed bright scenes then gain energy; doc/solver.md)");
+  sub->add_flag("--no-near-field", [args](int64_t) { args->options.near_field = false; },
+                "standard solver: the lit scene's vertices take their leaves' means of what near surfaces send, "
+                "and the solve's links are freed before the output (solver/near_field.h, doc/gltf.md)");
   sub->add_option("--min-area", args->options.min_element_area,
                   "smallest element area in m^2, beside 1e-4 x the squared size of the cluster holding a link's two ends "
                   "(0: the visibility offset squared, what an occlusion ray resolves)")

@@ -87,6 +87,12 @@ struct SolverOptions {
   // -0.1% on; at 0.99 the shooting solver diverges off). Off: what the
   // transfers estimate is delivered as it is.
   bool conserve_delivery = true;
+  // Standard solver only: the solution keeps its links and clusters for
+  // the output, which gathers the light of near surfaces again at each of
+  // the lit scene's vertices (Solution::NearFieldOf, solver/near_field.h):
+  // creases and contact lines drawn rather than averaged over the leaves.
+  // Changes no leaf; off: the solution frees them at once.
+  bool near_field = true;
   GatherMethod gather = GatherMethod::kJacobi;
   // Shooting only: the budget (bytes) for links, elements and radiosity
   // textures; 0: none. Links are stored down to a cut-off depth of the link
@@ -169,6 +175,11 @@ struct SolveStats {
   // structure, the one part of a shooting solve that --memory does not cap.
   uint64_t mem_visibility_shared_bytes = 0;
   uint64_t mem_total_bytes = 0;      // all of the above
+  // The near field the solution keeps for the output (SolverOptions::
+  // near_field: its fits and link indexes; the links and clusters it reads
+  // are those above), built after the solve: not in mem_total_bytes.
+  uint64_t mem_near_field_bytes = 0;
+  double near_field_s = 0.0;  // its build, in time_s
   // Largest transient memory of a refinement pass (its work lists, the links
   // being built and the previous ones): not resident between passes, so not
   // in mem_total_bytes, but part of the peak RSS.
@@ -325,6 +336,19 @@ struct SimplifiedCluster {
   glm::vec3 reflectance;  // area-weighted mean of its polygons'
 };
 
+// What Solution::NearFieldOf gives for one polygon, in W/m^2 of irradiance.
+class NearFieldOfPolygon {
+ public:
+  virtual ~NearFieldOfPolygon() = default;
+  // What near surfaces reflect to the world point `point` of the polygon
+  // (their emission left out: the output's direct light gathers it).
+  virtual glm::vec3 At(glm::vec3 point) const = 0;
+  // What the leaf at `centre` (a world point inside it) lacks of its own
+  // mean irradiance from near surfaces, emission included, where the solve
+  // gave it its ancestors' mean.
+  virtual glm::vec3 LeafShift(glm::vec3 centre) const = 0;
+};
+
 class Solution {
  public:
   virtual ~Solution() = default;
@@ -337,6 +361,10 @@ class Solution {
   virtual void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const = 0;
   // The simplified clusters (none unless the solve simplified some).
   virtual void ForEachSimplifiedCluster(const std::function<void(const SimplifiedCluster&)>&) const {}
+  // The light of near surfaces gathered again at points of `polygon`
+  // (solver/near_field.h); null where the solution keeps none. Each object
+  // serves one thread.
+  virtual std::unique_ptr<class NearFieldOfPolygon> NearFieldOf(uint32_t /*polygon*/) const { return nullptr; }
 };
 
 }  // namespace hrad

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 #include <numbers>
@@ -69,9 +70,10 @@ void LinePlaces(const Key& k, std::array<std::pair<int64_t, int64_t>, 3>& out) {
 class LitSceneWriter {
  public:
   LitSceneWriter(const Scene& scene, const std::string& path, GltfStreamWriter& writer, uint32_t polygons_per_chunk,
-                 float white, const DirectLight* direct = nullptr, float direct_floor = 0.f)
+                 float white, const DirectLight* direct = nullptr, float direct_floor = 0.f,
+                 const Solution* solution = nullptr)
       : scene_(scene), path_(path), writer_(writer), polygons_per_chunk_(std::max<uint32_t>(polygons_per_chunk, 1)),
-        white_(white), direct_(direct), direct_floor_(direct_floor) {}
+        white_(white), direct_(direct), direct_floor_(direct_floor), solution_(solution) {}
 
   void Visit(const LeafPatch& patch) {
     if (!error_.ok()) return;
@@ -200,25 +202,44 @@ class LitSceneWriter {
   // The direct light by corner key, gathered once a point.
   using DirectAt = std::map<Key, glm::vec3>;
 
-  // With a DirectLight: the polygon's leaves split for the output where
-  // the direct light is not linear across them (see SplitForDirectLight),
-  // the direct light at every corner into `at`, and each leaf's mean of its
-  // corners' (Leaf::direct, the leaf's share in a vertex's mean).
-  // Thread-safe.
+  // The light gathered at points (Leaf::direct and `at`): with a
+  // DirectLight, the direct light; with a solution's near field
+  // (Solution::NearFieldOf), what near surfaces reflect, added. The
+  // polygon's leaves split for the output where it is not linear across
+  // them (see SplitForDirectLight), its value at every corner into `at`, and
+  // each leaf's mean of its corners' (Leaf::direct, the leaf's share in a
+  // vertex's mean). Thread-safe.
   void GatherDirect(PolygonLeaves& p, std::vector<uint32_t>& emitters, DirectAt& at) const {
     at.clear();
-    if (!direct_ || MaxChannel(scene_.MaterialOf(p.polygon).reflectance) <= 0.f) return;
-    double ha = 0.0, a = 0.0;
-    for (const Leaf& leaf : p.leaves) {
-      ha += static_cast<double>(leaf.area) * static_cast<double>(MaxChannel(leaf.irradiance));
-      a += static_cast<double>(leaf.area);
+    emitters.clear();
+    if (MaxChannel(scene_.MaterialOf(p.polygon).reflectance) <= 0.f) return;
+    const std::unique_ptr<NearFieldOfPolygon> near = solution_ ? solution_->NearFieldOf(p.polygon) : nullptr;
+    if (near) {  // each leaf's mean as its own near surfaces give it
+      const Material& m = scene_.MaterialOf(p.polygon);
+      for (Leaf& leaf : p.leaves) {
+        glm::vec3 centre(0.f);
+        for (int i = 0; i < leaf.n; ++i) centre += leaf.corners[static_cast<size_t>(i)];
+        const glm::vec3 shift = near->LeafShift(centre / static_cast<float>(leaf.n));
+        leaf.radiosity = glm::max(leaf.radiosity + m.reflectance * shift, m.emission);
+        leaf.irradiance = glm::max(leaf.irradiance + shift, glm::vec3(0.f));
+      }
     }
-    const float scale = std::max(a > 0.0 ? static_cast<float>(ha / a) : 0.f, direct_floor_);
-    direct_->Select(p.polygon, scale, emitters);
-    if (emitters.empty()) return;
+    if (direct_) {
+      double ha = 0.0, a = 0.0;
+      for (const Leaf& leaf : p.leaves) {
+        ha += static_cast<double>(leaf.area) * static_cast<double>(MaxChannel(leaf.irradiance));
+        a += static_cast<double>(leaf.area);
+      }
+      const float scale = std::max(a > 0.0 ? static_cast<float>(ha / a) : 0.f, direct_floor_);
+      direct_->Select(p.polygon, scale, emitters);
+    }
+    if (emitters.empty() && !near) return;
     auto direct_at = [&](const Key& key, glm::vec3 x) {
       auto [it, fresh] = at.emplace(key, glm::vec3(0.f));
-      if (fresh) direct_->Gather(p.polygon, emitters, {&x, 1}, {&it->second, 1});
+      if (fresh) {
+        if (!emitters.empty()) direct_->Gather(p.polygon, emitters, {&x, 1}, {&it->second, 1});
+        if (near) it->second += near->At(x);
+      }
       return it->second;
     };
     // A leaf's share is its corners' mean: the mean over the leaf of the
@@ -461,8 +482,9 @@ class LitSceneWriter {
   GltfStreamWriter& writer_;
   const uint32_t polygons_per_chunk_;
   const float white_;
-  const DirectLight* direct_;  // null: the vertices are the leaves' averages
+  const DirectLight* direct_;  // null: no direct light gathered at the vertices
   const float direct_floor_;   // the least irradiance scale an emitter is selected against
+  const Solution* solution_;   // its near field gathered at the vertices (null: none)
   Status error_;
 
   // The chunk being filled.
@@ -518,7 +540,7 @@ Status WriteLitSceneOrThrow(const Scene& scene, const Solution& solution, const 
   }
   auto writer = GltfStreamWriter::Create(path);
   if (!writer.ok()) return writer.status();
-  LitSceneWriter lit(scene, path, **writer, polygons_per_chunk, white, direct, direct_floor);
+  LitSceneWriter lit(scene, path, **writer, polygons_per_chunk, white, direct, direct_floor, &solution);
   solution.ForEachLeaf([&](const LeafPatch& patch) { lit.Visit(patch); });
   return lit.Finish();
 }

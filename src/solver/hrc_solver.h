@@ -48,6 +48,10 @@ class HrcSolver {
   // Moves the results out (for the Solution object).
   Hierarchy TakeHierarchy() { return std::move(hierarchy_); }
   RadiosityState TakeState() { return std::move(state_); }
+  std::vector<Link> TakeLinks() { return std::move(links_); }
+  // The scale on what the links delivered in the last iteration (1 without
+  // SolverOptions::conserve_delivery).
+  glm::vec3 delivery_scale() const { return delivery_scale_; }
 
   // The three traversals, public for tests.
   uint64_t Refine();       // returns the number of links refined

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "geometry/polygon.h"
+#include "solver/element_fit.h"
 
 namespace hrad {
 
@@ -15,33 +16,15 @@ namespace {
 // its value, which a bilinear fit leaves out.
 constexpr double kSmoothDistance = 2.0;
 
-// Fit points in an element's local coordinates (alpha, beta); its polygon
-// parameters are (u, v) + sigma s (alpha, beta), sigma = -1 for a flipped
-// triangle. Quads: the 2 x 2 Gauss points; triangles: the 3-point rule.
-constexpr double kG0 = 0.21132486540518713, kG1 = 0.78867513459481287;
-constexpr std::array<std::array<double, 2>, 4> kQuadPoints = {{{kG0, kG0}, {kG1, kG0}, {kG0, kG1}, {kG1, kG1}}};
-constexpr std::array<std::array<double, 2>, 3> kTrianglePoints = {{{1.0 / 6, 1.0 / 6}, {2.0 / 3, 1.0 / 6}, {1.0 / 6, 2.0 / 3}}};
-
-struct Frame {
-  double u, v, step;  // step = sigma * s
-};
-
-Frame FrameOf(const ElementNode& e) {
-  const double sigma = (e.flags & ElementNode::kFlipped) ? -1.0 : 1.0;
-  return {static_cast<double>(e.u), static_cast<double>(e.v), sigma * static_cast<double>(e.s)};
-}
+using element_fit::Frame;
+using element_fit::FrameOf;
 
 // The fit of `values` (at the fit points) at local coordinates (a, b).
 double EvaluateFit(const std::array<float, 4>& values, bool quad, double a, double b) {
-  if (quad) {
-    const double la1 = (a - kG0) / (kG1 - kG0), lb1 = (b - kG0) / (kG1 - kG0);
-    const double la0 = 1.0 - la1, lb0 = 1.0 - lb1;
-    return la0 * lb0 * static_cast<double>(values[0]) + la1 * lb0 * static_cast<double>(values[1]) +
-           la0 * lb1 * static_cast<double>(values[2]) + la1 * lb1 * static_cast<double>(values[3]);
-  }
-  const double g0 = static_cast<double>(values[0]);
-  return g0 + (static_cast<double>(values[1]) - g0) * (a - 1.0 / 6) * 2.0 +
-         (static_cast<double>(values[2]) - g0) * (b - 1.0 / 6) * 2.0;
+  const std::array<double, 4> w = element_fit::Weights(quad, a, b);
+  double sum = 0.0;
+  for (size_t k = 0; k < element_fit::PointCount(quad); ++k) sum += w[k] * static_cast<double>(values[k]);
+  return sum;
 }
 
 class PolygonCorrector {
@@ -125,11 +108,10 @@ class PolygonCorrector {
     const double diameter = transport::Diameter(c);
     if (t_.DistanceTo(glm::dvec3(geometry::Centroid(c)), emitter) > kSmoothDistance * diameter) {
       const Frame f = FrameOf(el);
-      const size_t points = quad_ ? 4 : 3;
-      for (size_t k = 0; k < points; ++k) {
-        const auto& p = quad_ ? kQuadPoints[k] : kTrianglePoints[k];
-        const glm::dvec3 x(h_.PointOnPolygon(el.polygon, static_cast<float>(f.u + f.step * p[0]),
-                                             static_cast<float>(f.v + f.step * p[1])));
+      for (size_t k = 0; k < element_fit::PointCount(quad_); ++k) {
+        const auto& p = element_fit::Point(quad_, k);
+        const glm::dvec3 x(h_.PointOnPolygon(el.polygon, static_cast<float>(f.ParamU(p[0])),
+                                             static_cast<float>(f.ParamV(p[1]))));
         fit_[e][k] += visibility * static_cast<float>(t_.PointKernel(x, normal_, emitter));
       }
       return;

@@ -9,6 +9,7 @@
 #include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
 #include "solver/hrc_solver.h"
+#include "solver/near_field.h"
 #include "solver/radiosity_state.h"
 #include "solver/shooting_solver.h"
 #include "solver/solve_identity.h"
@@ -24,11 +25,39 @@ namespace hrad {
 
 namespace {
 
+class PolygonNearField final : public NearFieldOfPolygon {
+ public:
+  PolygonNearField(const NearField& field, uint32_t polygon) : field_(field) { field.Prepare(polygon, polygon_); }
+  glm::vec3 At(glm::vec3 point) const override { return field_.At(polygon_, point); }
+  glm::vec3 LeafShift(glm::vec3 centre) const override { return field_.LeafShift(polygon_, centre); }
+
+ private:
+  const NearField& field_;
+  NearField::Polygon polygon_;
+};
+
 class HierarchySolution final : public Solution {
  public:
-  HierarchySolution(Hierarchy hierarchy, RadiosityState state)
-      : hierarchy_(std::move(hierarchy)), state_(std::move(state)) {
-    hierarchy_.ReleaseClusters();  // the leaves are read through the elements alone
+  // With `links`, a NearField over them (the clusters kept); without, the
+  // leaves are read through the elements alone.
+  HierarchySolution(Hierarchy hierarchy, RadiosityState state, std::vector<Link> links = {},
+                    glm::vec3 delivery_scale = glm::vec3(1.f))
+      : hierarchy_(std::move(hierarchy)), state_(std::move(state)), links_(std::move(links)) {
+    if (links_.empty()) {
+      hierarchy_.ReleaseClusters();
+      return;
+    }
+    // What only the solve's traversals read.
+    state_.cluster_irradiance = {};
+    state_.cluster_first = {};
+    near_field_ = std::make_unique<NearField>(hierarchy_, links_, state_, delivery_scale, ThreadPool::Default());
+  }
+
+  size_t near_field_bytes() const { return near_field_ ? near_field_->bytes() : 0; }
+
+  std::unique_ptr<NearFieldOfPolygon> NearFieldOf(uint32_t polygon) const override {
+    if (!near_field_) return nullptr;
+    return std::make_unique<PolygonNearField>(*near_field_, polygon);
   }
 
   glm::vec3 RadiosityAt(uint32_t polygon, float u, float v) const override {
@@ -68,6 +97,8 @@ class HierarchySolution final : public Solution {
  private:
   Hierarchy hierarchy_;
   RadiosityState state_;
+  std::vector<Link> links_;
+  std::unique_ptr<NearField> near_field_;
 };
 
 // Opens the run's store, and with `resume` loads the solver's state from
@@ -264,7 +295,16 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     stats.mem_polygons_bytes =
         solver.hierarchy().polygon_element_bytes() + scene.polygon_count() * RadiosityState::kBytesPerElement;
     stats.mem_links_bytes = solver.links_bytes();
-    solution.reset(new HierarchySolution(solver.TakeHierarchy(), solver.TakeState()));
+    const glm::vec3 delivery = solver.delivery_scale();
+    const auto near_start = std::chrono::steady_clock::now();
+    auto* hierarchy_solution =
+        options.near_field
+            ? new HierarchySolution(solver.TakeHierarchy(), solver.TakeState(), solver.TakeLinks(), delivery)
+            : new HierarchySolution(solver.TakeHierarchy(), solver.TakeState());
+    solution.reset(hierarchy_solution);
+    stats.mem_near_field_bytes = hierarchy_solution->near_field_bytes();
+    if (options.near_field)
+      stats.near_field_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - near_start).count();
   }
   try {  // a paged solution reads its chunks back (TextureSolution)
     const EnergyFigures energy = MeasureEnergy(scene, *solution);

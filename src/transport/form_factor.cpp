@@ -182,6 +182,13 @@ double PointToPolygonFormFactor(const glm::dvec3& x, const glm::dvec3& n, std::s
   return Kernel(PrepareEmitter(polygon), x, n);
 }
 
+void PointToPolygonFormFactors(std::span<const glm::dvec3> xs, const glm::dvec3& n, std::span<const glm::vec3> polygon,
+                               std::span<double> out) {
+  HRAD_CHECK(out.size() == xs.size());
+  const Emitter e = PrepareEmitter(polygon);
+  for (size_t i = 0; i < xs.size(); ++i) out[i] = Kernel(e, xs[i], n);
+}
+
 double PointToDiskFormFactor(const glm::dvec3& x, const glm::dvec3& n, const glm::dvec3& c, const glm::dvec3& nc,
                              double area) {
   glm::dvec3 v = c - x;

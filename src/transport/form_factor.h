@@ -36,6 +36,10 @@ namespace hrad::transport {
 // Always finite and in [0, 1], also for x on an edge or corner, and for
 // degenerate edges or a degenerate polygon (0).
 double PointToPolygonFormFactor(const glm::dvec3& x, const glm::dvec3& n, std::span<const glm::vec3> polygon);
+// The same at several points of one normal (the polygon prepared once).
+// REQUIRES: out.size() == xs.size().
+void PointToPolygonFormFactors(std::span<const glm::dvec3> xs, const glm::dvec3& n, std::span<const glm::vec3> polygon,
+                               std::span<double> out);
 
 // Classical point-to-disk approximation: differential area at `x` (normal `n`)
 // to a disk of area `area` centred at `c` with unit normal `nc`,

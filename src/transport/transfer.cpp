@@ -235,6 +235,17 @@ double TransferEvaluator::PointKernel(const glm::dvec3& x, const glm::dvec3& n, 
   return cos_r * projected / (M_PI * dist2 + projected);
 }
 
+void TransferEvaluator::PointKernels(std::span<const glm::dvec3> xs, const glm::dvec3& n, NodeId emitter,
+                                     std::span<double> out) const {
+  if (!emitter.is_cluster()) {
+    std::array<glm::vec3, 4> ce;
+    const int ne = hierarchy_.Corners(emitter.index(), ce);
+    transport::PointToPolygonFormFactors(xs, n, Span(ce, ne), out);
+    return;
+  }
+  for (size_t i = 0; i < xs.size(); ++i) out[i] = PointKernel(xs[i], n, emitter);
+}
+
 double TransferEvaluator::DistanceTo(const glm::dvec3& x, NodeId emitter) const {
   if (!emitter.is_cluster()) {
     std::array<glm::vec3, 4> ce;

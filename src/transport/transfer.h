@@ -115,6 +115,8 @@ class TransferEvaluator {
   // The coefficient from the point `x` (unit normal `n`) of a surface to
   // `emitter`: the point form factor of a surface, the A/4 disk of a cluster.
   double PointKernel(const glm::dvec3& x, const glm::dvec3& n, NodeId emitter) const;
+  // PointKernel at several points of one normal (`out` as long as `xs`).
+  void PointKernels(std::span<const glm::dvec3> xs, const glm::dvec3& n, NodeId emitter, std::span<double> out) const;
   // Distance from `x` to `emitter`: to the polygon of a surface, to the
   // bounding sphere of a cluster (0 inside).
   double DistanceTo(const glm::dvec3& x, NodeId emitter) const;

@@ -251,13 +251,15 @@ TEST_F(CliTest, ReferenceAndCompare) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_LT(previous, nlohmann::json::parse(r.out)["rms_error"].get<double>());
   // Per patch beside per point: fewer cells than points, and a mean of
-  // several points errs less than the points do.
+  // several points errs less than the points do (the reference's noise
+  // averaged: in RMS; the 95th percentile of some 80 patches is their
+  // fourth worst, which a crease drawn finer could move either way).
   r = Run("compare " + Path("lit.glb") + " " + Path("ref.json") + " --json --patches 2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json jp = nlohmann::json::parse(r.out);
   EXPECT_GT(jp["patches"].get<int>(), 17);
   EXPECT_LT(jp["patches"].get<int>(), jp["points"].get<int>());
-  EXPECT_LT(jp["patch_p95_error"].get<double>(), jp["p95_error"].get<double>());
+  EXPECT_LT(jp["patch_rms_error"].get<double>(), jp["rms_error"].get<double>());
   EXPECT_EQ(Run("compare " + Path("lit.glb") + " " + Path("ref.json") + " --patches 0").exit_code, 1);
   // --worst: every compared point when asked for more, their shares of the
   // squared error summing to 1, largest first, the largest error among them.

@@ -382,7 +382,11 @@ TEST_F(LitSceneTest, SolvedCornellBox) {
   ASSERT_TRUE(back.ok()) << back.status().message();
   EXPECT_NEAR(TotalArea(*back), TotalArea(scene), 1e-4 * TotalArea(scene));
   EXPECT_GE(back->polygon_count(), scene.polygon_count());
-  EXPECT_LE(back->polygon_count(), leaves);
+  // Leaves across which the near field bends (the creases) are written as
+  // up to three levels of quarters: more polygons than leaves, at most 64
+  // to a leaf.
+  EXPECT_GT(back->polygon_count(), leaves);
+  EXPECT_LE(back->polygon_count(), 64 * leaves);
   EXPECT_EQ(back->cameras.size(), scene.cameras.size());
 }
 

@@ -1,0 +1,326 @@
+#include "solver/near_field.h"
+
+#include <algorithm>
+
+#include <glm/geometric.hpp>
+
+#include "geometry/polygon.h"
+#include "solver/element_fit.h"
+#include "util/max_channel.h"
+
+namespace hrad {
+
+namespace {
+
+// A point on a contact line (a vertex where a wall meets the floor) lies in
+// the emitter's plane, where the point kernel is 0 but its limit from the
+// receiver's side is not: the point is moved this share of the way towards
+// its leaf's centre first.
+constexpr double kInsideShare = 1e-4;
+
+// The fit's value at parameters (pu, pv) of the polygon.
+glm::vec3 EvaluateFit(const std::array<glm::vec3, 4>& values, bool quad, const element_fit::Frame& f, double pu,
+                      double pv) {
+  const std::array<double, 4> w = element_fit::Weights(quad, (pu - f.u) / f.step, (pv - f.v) / f.step);
+  glm::vec3 sum(0.f);
+  for (size_t k = 0; k < element_fit::PointCount(quad); ++k) sum += static_cast<float>(w[k]) * values[k];
+  return sum;
+}
+
+}  // namespace
+
+NearField::NearField(const Hierarchy& hierarchy, std::span<const Link> links, const RadiosityState& state,
+                     glm::vec3 delivery_scale, ThreadPool& pool)
+    : hierarchy_(hierarchy),
+      links_(links),
+      state_(state),
+      delivery_scale_(delivery_scale),
+      transfer_(hierarchy, nullptr, TransferOptions{}) {
+  const Scene& scene = hierarchy.scene();
+  const size_t nc = hierarchy.cluster_count(), ne = hierarchy.element_count();
+  // Per cluster: its polygons' emission (area-weighted) and their largest
+  // radius, children before parents (pre-order: a child's index is larger).
+  cluster_emission_.assign(nc, glm::vec3(0.f));
+  std::vector<float> polygon_radius(nc, 0.f);
+  for (size_t c = nc; c-- > 0;) {
+    const ClusterNode& node = hierarchy.cluster(static_cast<uint32_t>(c));
+    glm::vec3 emitted(0.f);
+    for (NodeId child : hierarchy.children(node)) {
+      if (child.is_cluster()) {
+        emitted += hierarchy.cluster(child.index()).area * cluster_emission_[child.index()];
+        polygon_radius[c] = std::max(polygon_radius[c], polygon_radius[child.index()]);
+      } else {
+        emitted += hierarchy.Area(child.index()) * scene.MaterialOf(hierarchy.polygon_of(child.index())).emission;
+        polygon_radius[c] = std::max(polygon_radius[c], hierarchy.Radius(child));
+      }
+    }
+    cluster_emission_[c] = node.area > 0.f ? emitted / node.area : glm::vec3(0.f);
+  }
+  // The near arrivals, counted, then placed.
+  element_first_.assign(ne + 1, 0);
+  cluster_first_.assign(nc + 1, 0);
+  // Which ends of each link are near (bit 0: a, bit 1: b), in parallel.
+  std::vector<uint8_t> near_end(links.size(), 0);
+  pool.ParallelFor(links.size(), 4096, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const Link& l = links[i];
+      if (!(l.visibility > 0.f)) continue;
+      for (uint32_t to_b = 0; to_b < 2; ++to_b) {
+        const NodeId receiver = to_b ? l.b : l.a, emitter = to_b ? l.a : l.b;
+        const float scale = receiver.is_cluster() ? polygon_radius[receiver.index()] : hierarchy.Radius(receiver);
+        const float k = to_b ? ReverseCoefficient(hierarchy, l.unoccluded, l.a, l.b) : l.unoccluded;
+        if (k * l.visibility * MaxChannel(Radiosity(emitter)) < kLeastShare * MaxChannel(Radiosity(receiver))) continue;
+        if (Gap(receiver, emitter) < static_cast<double>(kNearGap * scale)) near_end[i] |= static_cast<uint8_t>(1u << to_b);
+      }
+    }
+  });
+  std::vector<uint32_t> near;  // arrival codes, in link order
+  for (uint32_t i = 0; i < links.size(); ++i) {
+    for (uint32_t to_b = 0; to_b < 2; ++to_b) {
+      if (!(near_end[i] & (1u << to_b))) continue;
+      const NodeId receiver = to_b ? links[i].b : links[i].a;
+      near.push_back(i << 1 | to_b);
+      ++(receiver.is_cluster() ? cluster_first_[receiver.index() + 1] : element_first_[receiver.index() + 1]);
+    }
+  }
+  near_end = {};
+  for (size_t e = 0; e < ne; ++e) element_first_[e + 1] += element_first_[e];
+  for (size_t c = 0; c < nc; ++c) cluster_first_[c + 1] += cluster_first_[c];
+  element_arrivals_.resize(element_first_[ne]);
+  cluster_arrivals_.resize(cluster_first_[nc]);
+  {
+    std::vector<uint32_t> fill_e(element_first_.begin(), element_first_.end() - 1);
+    std::vector<uint32_t> fill_c(cluster_first_.begin(), cluster_first_.end() - 1);
+    for (uint32_t code : near) {
+      const Link& l = links[code >> 1];
+      const NodeId receiver = (code & 1u) ? l.b : l.a;
+      if (receiver.is_cluster()) {
+        cluster_arrivals_[fill_c[receiver.index()]++] = code;
+      } else {
+        element_arrivals_[fill_e[receiver.index()]++] = code;
+      }
+    }
+  }
+  near_links_ = near.size();
+  near = {};
+  // The fits, polygon by polygon (each writes only its own elements).
+  fit_.assign(ne, Fit{});
+  given_.assign(ne, glm::vec3(0.f));
+  cluster_given_.assign(scene.polygon_count(), glm::vec3(0.f));
+  exact_.assign(scene.polygon_count(), {});
+  const size_t polygons = scene.polygon_count();
+  pool.ParallelFor(polygons, std::max<size_t>(1, polygons / 256), [&](size_t begin, size_t end) {
+    for (size_t p = begin; p < end; ++p) BuildPolygon(static_cast<uint32_t>(p), exact_[p]);
+  });
+}
+
+size_t NearField::bytes() const {
+  size_t exact = exact_.capacity() * sizeof(std::vector<Exact>);
+  for (const auto& e : exact_) exact += e.capacity() * sizeof(Exact);
+  return (element_first_.capacity() + element_arrivals_.capacity() + cluster_first_.capacity() +
+          cluster_arrivals_.capacity()) *
+             sizeof(uint32_t) +
+         (cluster_emission_.capacity() + given_.capacity() + cluster_given_.capacity()) * sizeof(glm::vec3) + fit_.capacity() * sizeof(Fit) +
+         exact;
+}
+
+double NearField::Gap(NodeId receiver, NodeId emitter) const {
+  const double d = transfer_.DistanceTo(glm::dvec3(hierarchy_.Center(receiver)), emitter);
+  return std::max(0.0, d - static_cast<double>(hierarchy_.Radius(receiver)));
+}
+
+glm::vec3 NearField::Radiosity(NodeId emitter) const {
+  return emitter.is_cluster() ? state_.cluster_radiosity[emitter.index()] : state_.element_radiosity[emitter.index()];
+}
+
+glm::vec3 NearField::Reflected(NodeId emitter) const {
+  const glm::vec3 e = emitter.is_cluster() ? cluster_emission_[emitter.index()]
+                                           : hierarchy_.scene().MaterialOf(hierarchy_.polygon_of(emitter.index())).emission;
+  return glm::max(Radiosity(emitter) - e, glm::vec3(0.f));
+}
+
+void NearField::BuildPolygon(uint32_t polygon, std::vector<Exact>& exact) {
+  const bool quad = hierarchy_.scene().IsQuad(polygon);
+  const glm::dvec3 normal(hierarchy_.Normal(polygon));
+  const NodeId self = NodeId::Element(polygon);
+  // The clusters' near links: down from the root to the polygon's leaf
+  // cluster (pre-order: a cluster's subtree is the indices from it to its
+  // next sibling's), each pushed to the polygon with its cosine.
+  const double limit = static_cast<double>(kNearGap * hierarchy_.Radius(self));
+  const uint32_t target = hierarchy_.ClusterOf(self);
+  uint32_t c = 0;
+  for (;;) {
+    for (uint32_t i = cluster_first_[c]; i < cluster_first_[c + 1]; ++i) {
+      const uint32_t code = cluster_arrivals_[i];
+      const Link& l = links_[code >> 1];
+      const bool to_b = (code & 1u) != 0;
+      const NodeId receiver = to_b ? l.b : l.a, emitter = to_b ? l.a : l.b;
+      if (!(Gap(self, emitter) < limit)) continue;
+      const glm::vec3 d = hierarchy_.Center(emitter) - hierarchy_.Center(receiver);
+      const float len = glm::length(d);
+      const float cosine = len > 0.f ? std::max(0.f, glm::dot(glm::vec3(normal), d / len)) : 0.f;
+      const float given = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
+      cluster_given_[polygon] += cosine * given * l.visibility * Radiosity(emitter);
+      Descend(polygon, code, true, quad, normal, exact);
+    }
+    if (c == target) break;
+    uint32_t next = c;
+    for (NodeId child : hierarchy_.children(hierarchy_.cluster(c)))
+      if (child.is_cluster() && child.index() <= target) next = child.index();
+    if (next == c) break;  // not below c: a hierarchy this does not know
+    c = next;
+  }
+  // The elements' near links, down their subtrees.
+  std::vector<uint32_t> stack{polygon};
+  while (!stack.empty()) {
+    const uint32_t r = stack.back();
+    stack.pop_back();
+    const ElementNode el = hierarchy_.element(r);
+    for (uint32_t i = element_first_[r]; i < element_first_[r + 1]; ++i) {
+      const uint32_t code = element_arrivals_[i];
+      if (el.first_child == kNoChild) {  // a leaf's own link
+        Descend(r, code, false, quad, normal, exact);
+        continue;
+      }
+      const Link& l = links_[code >> 1];
+      const bool to_b = (code & 1u) != 0;
+      const float given = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
+      given_[r] += given * l.visibility * Radiosity(to_b ? l.a : l.b);
+      for (uint32_t k = 0; k < 4; ++k) Descend(el.first_child + k, code, true, quad, normal, exact);
+    }
+    if (el.first_child != kNoChild)
+      for (uint32_t k = 0; k < 4; ++k) stack.push_back(el.first_child + k);
+  }
+  std::sort(exact.begin(), exact.end(), [](const Exact& a, const Exact& b) { return a.leaf < b.leaf; });
+  exact.shrink_to_fit();
+}
+
+void NearField::Descend(uint32_t e, uint32_t code, bool inherited, bool quad, const glm::dvec3& normal,
+                        std::vector<Exact>& exact) {
+  const Link& l = links_[code >> 1];
+  const NodeId emitter = (code & 1u) ? l.a : l.b;
+  const ElementNode el = hierarchy_.element(e);
+  std::array<glm::vec3, 4> corners;
+  const int n = hierarchy_.Corners(e, corners);
+  const std::span<const glm::vec3> c(corners.data(), static_cast<size_t>(n));
+  if (transfer_.DistanceTo(glm::dvec3(geometry::Centroid(c)), emitter) > kSmoothDiameters * transport::Diameter(c)) {
+    const element_fit::Frame f = element_fit::FrameOf(el);
+    const size_t points = element_fit::PointCount(quad);
+    std::array<glm::dvec3, 4> xs;
+    for (size_t k = 0; k < points; ++k) {
+      const auto& g = element_fit::Point(quad, k);
+      xs[k] = glm::dvec3(hierarchy_.PointOnPolygon(el.polygon, static_cast<float>(f.ParamU(g[0])),
+                                                   static_cast<float>(f.ParamV(g[1]))));
+    }
+    std::array<double, 4> kernel{};
+    transfer_.PointKernels({xs.data(), points}, normal, emitter, {kernel.data(), points});
+    const glm::vec3 full = l.visibility * Radiosity(emitter), reflected = l.visibility * Reflected(emitter);
+    Fit& fit = fit_[e];
+    for (size_t k = 0; k < points; ++k) {
+      // A leaf's own links change only its variation (LeafShift: inherited links alone).
+      if (inherited) fit.full[k] += static_cast<float>(kernel[k]) * full;
+      fit.reflected[k] += static_cast<float>(kernel[k]) * reflected;
+    }
+    return;
+  }
+  if (el.first_child == kNoChild) {
+    exact.push_back({e, code, inherited});
+    return;
+  }
+  for (uint32_t k = 0; k < 4; ++k) Descend(el.first_child + k, code, inherited, quad, normal, exact);
+}
+
+std::span<const NearField::Exact> NearField::ExactOf(uint32_t polygon, uint32_t leaf) const {
+  const std::vector<Exact>& all = exact_[polygon];
+  auto lo = std::lower_bound(all.begin(), all.end(), leaf, [](const Exact& x, uint32_t v) { return x.leaf < v; });
+  auto hi = std::upper_bound(lo, all.end(), leaf, [](uint32_t v, const Exact& x) { return v < x.leaf; });
+  return {lo, hi};
+}
+
+void NearField::Prepare(uint32_t polygon, Polygon& out) const {
+  out.polygon = polygon;
+  out.normal = glm::dvec3(hierarchy_.Normal(polygon));
+}
+
+size_t NearField::PathTo(uint32_t polygon, glm::vec3 point, std::array<uint32_t, 64>& path, glm::vec2& uv) const {
+  const bool quad = hierarchy_.scene().IsQuad(polygon);
+  uv = hierarchy_.ParamAt(polygon, point);
+  size_t depth = 0;
+  uint32_t e = polygon;
+  for (;;) {
+    path[depth++] = e;
+    const ElementNode el = hierarchy_.element(e);
+    if (el.first_child == kNoChild || depth == path.size()) return depth;
+    e = el.first_child + Hierarchy::ChildAt(el, quad, uv.x, uv.y);
+  }
+}
+
+glm::vec3 NearField::At(const Polygon& p, glm::vec3 point) const {
+  const bool quad = hierarchy_.scene().IsQuad(p.polygon);
+  std::array<uint32_t, 64> path;
+  glm::vec2 uv;
+  const size_t depth = PathTo(p.polygon, point, path, uv);
+  const uint32_t leaf = path[depth - 1];
+  glm::vec3 sum(0.f);
+  for (size_t d = 0; d < depth; ++d)
+    sum += EvaluateFit(fit_[path[d]].reflected, quad, element_fit::FrameOf(hierarchy_.element(path[d])),
+                       static_cast<double>(uv.x), static_cast<double>(uv.y));
+  const glm::dvec3 x0(point);
+  const glm::dvec3 x = x0 + kInsideShare * (glm::dvec3(hierarchy_.Center(NodeId::Element(leaf))) - x0);
+  auto add = [&](uint32_t code) {
+    const Link& l = links_[code >> 1];
+    const NodeId emitter = (code & 1u) ? l.a : l.b;
+    const double k = transfer_.PointKernel(x, p.normal, emitter);
+    if (k > 0.0) sum += static_cast<float>(k) * l.visibility * Reflected(emitter);
+  };
+  for (const Exact& e : ExactOf(p.polygon, leaf)) add(e.code);
+  return delivery_scale_ * sum;
+}
+
+double NearField::LeafCoefficient(uint32_t leaf, uint32_t polygon, const glm::dvec3& normal, NodeId emitter) const {
+  // The Gauss points even where the emitter touches the leaf (the kernel
+  // singular at its edge): the area form factor there changed the Cornell
+  // box's RMS from 0.0908 to 0.0912, at 450,000 form factors in SH's output.
+  const bool quad = hierarchy_.scene().IsQuad(polygon);
+  const element_fit::Frame f = element_fit::FrameOf(hierarchy_.element(leaf));
+  const size_t points = element_fit::PointCount(quad);
+  std::array<glm::dvec3, 4> xs;
+  for (size_t k = 0; k < points; ++k) {
+    const auto& g = element_fit::Point(quad, k);
+    xs[k] = glm::dvec3(
+        hierarchy_.PointOnPolygon(polygon, static_cast<float>(f.ParamU(g[0])), static_cast<float>(f.ParamV(g[1]))));
+  }
+  std::array<double, 4> kernel{};
+  transfer_.PointKernels({xs.data(), points}, normal, emitter, {kernel.data(), points});
+  double sum = 0.0;
+  for (size_t k = 0; k < points; ++k) sum += kernel[k];
+  return sum / static_cast<double>(points);
+}
+
+glm::vec3 NearField::LeafShift(const Polygon& p, glm::vec3 centre) const {
+  const bool quad = hierarchy_.scene().IsQuad(p.polygon);
+  std::array<uint32_t, 64> path;
+  glm::vec2 uv;
+  const size_t depth = PathTo(p.polygon, centre, path, uv);
+  const uint32_t leaf = path[depth - 1];
+  // The leaf's mean of a bilinear fit is its value at the leaf's centre
+  // (of its parameter square or triangle).
+  const element_fit::Frame lf = element_fit::FrameOf(hierarchy_.element(leaf));
+  const double c = quad ? 0.5 : 1.0 / 3.0;
+  const double pu = lf.ParamU(c), pv = lf.ParamV(c);
+  glm::vec3 sum(0.f);
+  for (size_t d = 0; d < depth; ++d) {
+    sum += EvaluateFit(fit_[path[d]].full, quad, element_fit::FrameOf(hierarchy_.element(path[d])), pu, pv);
+    if (d + 1 < depth) sum -= given_[path[d]];
+  }
+  sum -= cluster_given_[p.polygon];
+  for (const Exact& e : ExactOf(p.polygon, leaf)) {
+    if (!e.inherited) continue;
+    const Link& l = links_[e.code >> 1];
+    const NodeId emitter = (e.code & 1u) ? l.a : l.b;
+    sum += static_cast<float>(LeafCoefficient(leaf, p.polygon, p.normal, emitter)) * l.visibility * Radiosity(emitter);
+  }
+  return delivery_scale_ * sum;
+}
+
+}  // namespace hrad

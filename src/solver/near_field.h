@@ -1,0 +1,155 @@
+// NearField: the light of near surfaces gathered again at points, through
+// the standard solver's own links, for the lit scene.
+//
+// A leaf is a constant element, and what it gathers through its
+// ancestors' links is their receiver's mean, pushed down. Where a link's
+// emitter is near compared with its receiver (a wall meeting the ceiling, a
+// box on the floor, the light seen by the top of a wall), the light varies
+// fast across the receiver: a leaf at its edge was given the receiver's
+// mean (the Cornell box's back wall was 75% too bright in the 2 cm under
+// the ceiling: the wall's quarter took the light's mean), and the leaves'
+// means, averaged at their shared corners, drew every crease as bright as
+// the middle. Two figures serve the lit scene's writer:
+//
+//  - At(x): what near surfaces reflect to the point x,
+//      s * sum over near links arriving at x's leaf, its ancestor elements
+//          and the clusters that hold its polygon, of V * K(x, e) * (B - E)(e),
+//    K the point kernel (TransferEvaluator::PointKernel: the exact point
+//    form factor of a surface, Lambert's contour formula; a cluster's
+//    disk), V the link's visibility estimate, B - E what the emitter e
+//    reflects (what it emits is DirectLight's, output/direct_light.h), s
+//    the solve's delivery scale. The writer puts its variation across a
+//    leaf in place of the leaves' mean of it.
+//  - LeafShift(leaf): what the leaf lacks of its own mean, over the near
+//    links of its ancestor elements and clusters (which the solve pushed
+//    down to it as their receiver's mean, a cluster's with the polygon's
+//    cosine), s * sum of V * B(e) * (k_leaf - k_given), B with its
+//    emission, k_leaf the mean of the point kernel at the leaf's Gauss
+//    points. (SolverOptions::leaf_correction does the like in the solve,
+//    for every link at every refinement; this changes what is shown, not
+//    what the leaves send, once: the Cornell box's RMS per point 0.127 ->
+//    0.091 in 0.15 s, against 0.095 in 0.70 s.)
+//
+// A link is near where the gap between its receiver and its emitter is
+// under kNearGap times the receiver's radius (a cluster's: that of its
+// largest polygon, and then for each polygon its own). Further links vary
+// across the receiver by less than about a fifth, and stay in the means:
+// on the Cornell box 2 radii got RMS 0.101, 4 radii 0.091, every link
+// 0.086, but the SH hall took 2.02 M near links at 4 radii (of 6.2 M link
+// ends) and more further out.
+//
+// Cost: a near link descends its receiver's subtree until a node is smooth
+// for it (the emitter more than kSmoothDiameters of the node's diameters
+// away), where its point kernel is sampled at four Gauss points (three on
+// a triangle) and added to the node's bilinear (linear) fit; only leaves
+// reached before that evaluate its kernel at each point. A point then sums
+// its ancestors' fits. (Every point against every near link cost the SH
+// hall's output 97 s against 5.4 s.)
+//
+// Thread-safe once built (reads only). Holds references to the hierarchy
+// (with its clusters), the links and the state, which must outlive it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "hierarchy/hierarchy.h"
+#include "solver/radiosity_state.h"
+#include "transport/link.h"
+#include "transport/transfer.h"
+#include "util/parallel.h"
+
+namespace hrad {
+
+class NearField {
+ public:
+  // The gap, in receiver radii, under which a link is near.
+  static constexpr float kNearGap = 4.f;
+  // A node is smooth for an emitter this many of its diameters away
+  // (the Cornell box's RMS 0.0909 at 1, 0.0907 at 2; SH's fits 7.3 M
+  // against 15 M).
+  static constexpr double kSmoothDiameters = 1.0;
+  // A link that brings its receiver less than this share of the
+  // receiver's own radiosity (per unit of reflectance) is left in the
+  // means: the Cornell box 0.0909 either way, SH 1.40 M near links of
+  // 2.02 M; at 1e-2 the box lost a third of the gain (0.102).
+  static constexpr float kLeastShare = 1e-3f;
+
+  // REQUIRES: `links` and `state` are the solve's last (the radiosity of
+  // its last push-pull). Builds the fits in parallel on `pool`.
+  NearField(const Hierarchy& hierarchy, std::span<const Link> links, const RadiosityState& state,
+            glm::vec3 delivery_scale, ThreadPool& pool);
+
+  // One polygon's constants, found once for all its points.
+  struct Polygon {
+    uint32_t polygon = 0;
+    glm::dvec3 normal{0.0};
+  };
+  void Prepare(uint32_t polygon, Polygon& out) const;
+
+  // At(x) and LeafShift (see above), W/m^2 of irradiance. `centre`: a point
+  // inside the leaf.
+  glm::vec3 At(const Polygon& polygon, glm::vec3 point) const;
+  glm::vec3 LeafShift(const Polygon& polygon, glm::vec3 centre) const;
+
+  size_t near_links() const { return near_links_; }
+  size_t bytes() const;
+
+  // A near link that reaches a leaf before it is smooth: evaluated there.
+  struct Exact {
+    uint32_t leaf;
+    uint32_t code;    // link index << 1 | 1 where the leaf's side is b
+    bool inherited;   // from an ancestor (false: the leaf's own link)
+  };
+  // A node's fits: the kernel samples at its fit points, summed over the
+  // links smooth there, weighted by V B (`full`) and V (B - E) (`reflected`).
+  struct Fit {
+    std::array<glm::vec3, 4> full{};
+    std::array<glm::vec3, 4> reflected{};
+  };
+
+ private:
+  // B, and B - E, of an emitter.
+  glm::vec3 Radiosity(NodeId emitter) const;
+  glm::vec3 Reflected(NodeId emitter) const;
+  // The gap between `receiver`'s bounding sphere and `emitter` (0 where they meet).
+  double Gap(NodeId receiver, NodeId emitter) const;
+  // The elements from the polygon down to the leaf holding `point`, into
+  // `path` (the leaf last); returns how many, and the point's parameters.
+  size_t PathTo(uint32_t polygon, glm::vec3 point, std::array<uint32_t, 64>& path, glm::vec2& uv) const;
+  // The leaf's own mean coefficient from `emitter`, without visibility
+  // (the point kernel's mean at its Gauss points).
+  double LeafCoefficient(uint32_t leaf, uint32_t polygon, const glm::dvec3& normal, NodeId emitter) const;
+  // The near links of one polygon's elements, down their subtrees.
+  void BuildPolygon(uint32_t polygon, std::vector<Exact>& exact);
+  // Places a near link below `element`: in the fit of the first node that
+  // is smooth for it on every path, or in the exact list of a leaf.
+  // `inherited`: from an ancestor of the element or a cluster (false: a leaf's own).
+  void Descend(uint32_t element, uint32_t code, bool inherited, bool quad, const glm::dvec3& normal,
+               std::vector<Exact>& exact);
+  // The exact links of `leaf` (sorted by leaf within its polygon).
+  std::span<const Exact> ExactOf(uint32_t polygon, uint32_t leaf) const;
+
+  const Hierarchy& hierarchy_;
+  std::span<const Link> links_;
+  const RadiosityState& state_;
+  glm::vec3 delivery_scale_;
+  TransferEvaluator transfer_;  // its point kernels only (no visibility)
+  // The near links arriving at each element, and at each cluster those
+  // near enough to one of its polygons (CSR, link index << 1 | 1 at b).
+  std::vector<uint32_t> element_first_, element_arrivals_;
+  std::vector<uint32_t> cluster_first_, cluster_arrivals_;
+  std::vector<glm::vec3> cluster_emission_;  // area-weighted mean emission of each cluster's polygons
+  // Per element: its fits, and what its near links gave it (V B k_receiver).
+  std::vector<Fit> fit_;
+  std::vector<glm::vec3> given_;
+  std::vector<glm::vec3> cluster_given_;  // per polygon: what the clusters' near links gave it
+  std::vector<std::vector<Exact>> exact_;  // per polygon
+  size_t near_links_ = 0;
+};
+
+}  // namespace hrad
