@@ -140,8 +140,10 @@ glm::vec3 NearField::Reflected(NodeId emitter) const {
 }
 
 void NearField::BuildPolygon(uint32_t polygon, std::vector<Exact>& exact) {
-  const bool quad = hierarchy_.scene().IsQuad(polygon);
-  const glm::dvec3 normal(hierarchy_.Normal(polygon));
+  PolygonBuild b{polygon, hierarchy_.scene().IsQuad(polygon), glm::dvec3(hierarchy_.Normal(polygon)), exact, {}, {}};
+  // A level per subdivision depth (at most 30, SolverOptions) and the root's.
+  b.levels.resize(32);
+  b.down.resize(32);
   const NodeId self = NodeId::Element(polygon);
   // The clusters' near links: down from the root to the polygon's leaf
   // cluster (pre-order: a cluster's subtree is the indices from it to its
@@ -158,10 +160,10 @@ void NearField::BuildPolygon(uint32_t polygon, std::vector<Exact>& exact) {
       if (!(Gap(self, emitter) < limit)) continue;
       const glm::vec3 d = hierarchy_.Center(emitter) - hierarchy_.Center(receiver);
       const float len = glm::length(d);
-      const float cosine = len > 0.f ? std::max(0.f, glm::dot(glm::vec3(normal), d / len)) : 0.f;
+      const float cosine = len > 0.f ? std::max(0.f, glm::dot(glm::vec3(b.normal), d / len)) : 0.f;
       const float given = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
       cluster_given_[polygon] += cosine * given * l.visibility * Radiosity(emitter);
-      Descend(polygon, code, true, quad, normal, exact);
+      b.levels[0].push_back({code, true});
     }
     if (c == target) break;
     uint32_t next = c;
@@ -170,64 +172,78 @@ void NearField::BuildPolygon(uint32_t polygon, std::vector<Exact>& exact) {
     if (next == c) break;  // not below c: a hierarchy this does not know
     c = next;
   }
-  // The elements' near links, down their subtrees.
-  std::vector<uint32_t> stack{polygon};
-  while (!stack.empty()) {
-    const uint32_t r = stack.back();
-    stack.pop_back();
-    const ElementNode el = hierarchy_.element(r);
-    for (uint32_t i = element_first_[r]; i < element_first_[r + 1]; ++i) {
-      const uint32_t code = element_arrivals_[i];
-      if (el.first_child == kNoChild) {  // a leaf's own link
-        Descend(r, code, false, quad, normal, exact);
-        continue;
-      }
-      const Link& l = links_[code >> 1];
-      const bool to_b = (code & 1u) != 0;
-      const float given = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
-      given_[r] += given * l.visibility * Radiosity(to_b ? l.a : l.b);
-      for (uint32_t k = 0; k < 4; ++k) Descend(el.first_child + k, code, true, quad, normal, exact);
-    }
-    if (el.first_child != kNoChild)
-      for (uint32_t k = 0; k < 4; ++k) stack.push_back(el.first_child + k);
-  }
-  std::sort(exact.begin(), exact.end(), [](const Exact& a, const Exact& b) { return a.leaf < b.leaf; });
+  Place(polygon, 0, b);
+  std::sort(exact.begin(), exact.end(), [](const Exact& x, const Exact& y) { return x.leaf < y.leaf; });
   exact.shrink_to_fit();
 }
 
-void NearField::Descend(uint32_t e, uint32_t code, bool inherited, bool quad, const glm::dvec3& normal,
-                        std::vector<Exact>& exact) {
-  const Link& l = links_[code >> 1];
-  const NodeId emitter = (code & 1u) ? l.a : l.b;
+void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
   const ElementNode el = hierarchy_.element(e);
-  std::array<glm::vec3, 4> corners;
-  const int n = hierarchy_.Corners(e, corners);
-  const std::span<const glm::vec3> c(corners.data(), static_cast<size_t>(n));
-  if (transfer_.DistanceTo(glm::dvec3(geometry::Centroid(c)), emitter) > kSmoothDiameters * transport::Diameter(c)) {
+  const bool leaf = el.first_child == kNoChild;
+  std::vector<Pending>& here = b.levels[depth];
+  std::vector<Pending>& down = b.down[depth];
+  down.clear();
+  // The element's own links: a leaf's are placed here; an inner element
+  // gave its children its mean of them, and they pass down.
+  for (uint32_t i = element_first_[e]; i < element_first_[e + 1]; ++i) {
+    const uint32_t code = element_arrivals_[i];
+    if (leaf) {
+      here.push_back({code, false});
+      continue;
+    }
+    const Link& l = links_[code >> 1];
+    const bool to_b = (code & 1u) != 0;
+    const float given = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
+    given_[e] += given * l.visibility * Radiosity(to_b ? l.a : l.b);
+    down.push_back({code, true});
+  }
+  if (!here.empty()) {
+    // The element's geometry and fit points, once for all its links.
+    std::array<glm::vec3, 4> corners;
+    const int n = hierarchy_.Corners(e, corners);
+    const std::span<const glm::vec3> c(corners.data(), static_cast<size_t>(n));
+    const glm::dvec3 centroid(geometry::Centroid(c));
+    const double reach = kSmoothDiameters * transport::Diameter(c);
     const element_fit::Frame f = element_fit::FrameOf(el);
-    const size_t points = element_fit::PointCount(quad);
+    const size_t points = element_fit::PointCount(b.quad);
     std::array<glm::dvec3, 4> xs;
-    for (size_t k = 0; k < points; ++k) {
-      const auto& g = element_fit::Point(quad, k);
-      xs[k] = glm::dvec3(hierarchy_.PointOnPolygon(el.polygon, static_cast<float>(f.ParamU(g[0])),
-                                                   static_cast<float>(f.ParamV(g[1]))));
-    }
-    std::array<double, 4> kernel{};
-    transfer_.PointKernels({xs.data(), points}, normal, emitter, {kernel.data(), points});
-    const glm::vec3 full = l.visibility * Radiosity(emitter), reflected = l.visibility * Reflected(emitter);
+    bool have_points = false;
     Fit& fit = fit_[e];
-    for (size_t k = 0; k < points; ++k) {
-      // A leaf's own links change only its variation (LeafShift: inherited links alone).
-      if (inherited) fit.full[k] += static_cast<float>(kernel[k]) * full;
-      fit.reflected[k] += static_cast<float>(kernel[k]) * reflected;
+    for (const Pending& p : here) {
+      const Link& l = links_[p.code >> 1];
+      const NodeId emitter = (p.code & 1u) ? l.a : l.b;
+      if (!(transfer_.DistanceTo(centroid, emitter) > reach)) {
+        if (leaf) {
+          b.exact.push_back({e, p.code, p.inherited});
+        } else {
+          down.push_back(p);
+        }
+        continue;
+      }
+      // Smooth here: into the fit.
+      if (!have_points) {
+        for (size_t k = 0; k < points; ++k) {
+          const auto& g = element_fit::Point(b.quad, k);
+          xs[k] = glm::dvec3(hierarchy_.PointOnPolygon(b.polygon, static_cast<float>(f.ParamU(g[0])),
+                                                       static_cast<float>(f.ParamV(g[1]))));
+        }
+        have_points = true;
+      }
+      std::array<double, 4> kernel{};
+      transfer_.PointKernels({xs.data(), points}, b.normal, emitter, {kernel.data(), points});
+      const glm::vec3 full = l.visibility * Radiosity(emitter), reflected = l.visibility * Reflected(emitter);
+      for (size_t k = 0; k < points; ++k) {
+        // A leaf's own links change only its variation (LeafShift: inherited links alone).
+        if (p.inherited) fit.full[k] += static_cast<float>(kernel[k]) * full;
+        fit.reflected[k] += static_cast<float>(kernel[k]) * reflected;
+      }
     }
-    return;
   }
-  if (el.first_child == kNoChild) {
-    exact.push_back({e, code, inherited});
-    return;
+  if (leaf || depth + 1 >= b.levels.size()) return;
+  for (uint32_t k = 0; k < 4; ++k) {
+    b.levels[depth + 1] = b.down[depth];  // each child its own copy: a leaf adds its own links to it
+    Place(el.first_child + k, depth + 1, b);
   }
-  for (uint32_t k = 0; k < 4; ++k) Descend(el.first_child + k, code, inherited, quad, normal, exact);
 }
 
 std::span<const NearField::Exact> NearField::ExactOf(uint32_t polygon, uint32_t leaf) const {
@@ -265,15 +281,17 @@ glm::vec3 NearField::At(const Polygon& p, glm::vec3 point) const {
   for (size_t d = 0; d < depth; ++d)
     sum += EvaluateFit(fit_[path[d]].reflected, quad, element_fit::FrameOf(hierarchy_.element(path[d])),
                        static_cast<double>(uv.x), static_cast<double>(uv.y));
-  const glm::dvec3 x0(point);
-  const glm::dvec3 x = x0 + kInsideShare * (glm::dvec3(hierarchy_.Center(NodeId::Element(leaf))) - x0);
-  auto add = [&](uint32_t code) {
-    const Link& l = links_[code >> 1];
-    const NodeId emitter = (code & 1u) ? l.a : l.b;
-    const double k = transfer_.PointKernel(x, p.normal, emitter);
-    if (k > 0.0) sum += static_cast<float>(k) * l.visibility * Reflected(emitter);
-  };
-  for (const Exact& e : ExactOf(p.polygon, leaf)) add(e.code);
+  const std::span<const Exact> exact = ExactOf(p.polygon, leaf);
+  if (!exact.empty()) {
+    const glm::dvec3 x0(point);
+    const glm::dvec3 x = x0 + kInsideShare * (glm::dvec3(hierarchy_.Center(NodeId::Element(leaf))) - x0);
+    for (const Exact& e : exact) {
+      const Link& l = links_[e.code >> 1];
+      const NodeId emitter = (e.code & 1u) ? l.a : l.b;
+      const double k = transfer_.PointKernel(x, p.normal, emitter);
+      if (k > 0.0) sum += static_cast<float>(k) * l.visibility * Reflected(emitter);
+    }
+  }
   return delivery_scale_ * sum;
 }
 

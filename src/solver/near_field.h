@@ -126,11 +126,25 @@ class NearField {
   double LeafCoefficient(uint32_t leaf, uint32_t polygon, const glm::dvec3& normal, NodeId emitter) const;
   // The near links of one polygon's elements, down their subtrees.
   void BuildPolygon(uint32_t polygon, std::vector<Exact>& exact);
-  // Places a near link below `element`: in the fit of the first node that
-  // is smooth for it on every path, or in the exact list of a leaf.
-  // `inherited`: from an ancestor of the element or a cluster (false: a leaf's own).
-  void Descend(uint32_t element, uint32_t code, bool inherited, bool quad, const glm::dvec3& normal,
-               std::vector<Exact>& exact);
+  // A near link on its way down a polygon's subtree. `inherited`: from an
+  // ancestor of the element it waits at, or a cluster (false: a leaf's own).
+  struct Pending {
+    uint32_t code;
+    bool inherited;
+  };
+  struct PolygonBuild {
+    uint32_t polygon;
+    bool quad;
+    glm::dvec3 normal;
+    std::vector<Exact>& exact;
+    // Per depth: the links waiting at the element being placed, and those
+    // it passes to its children.
+    std::vector<std::vector<Pending>> levels, down;
+  };
+  // Top down from `element` (its waiting links in b.levels[depth]): each
+  // link goes into the fit of the first node smooth for it on every path,
+  // or into the exact list of a leaf.
+  void Place(uint32_t element, size_t depth, PolygonBuild& b);
   // The exact links of `leaf` (sorted by leaf within its polygon).
   std::span<const Exact> ExactOf(uint32_t polygon, uint32_t leaf) const;
 
