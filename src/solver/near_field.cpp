@@ -104,23 +104,25 @@ NearField::NearField(const Hierarchy& hierarchy, std::span<const Link> links, co
   near_links_ = near.size();
   near = {};
   // The fits, polygon by polygon (each writes only its own elements).
-  fit_.assign(ne, Fit{});
+  fit_index_.assign(ne, kNoFit);
+  fits_.assign(scene.polygon_count(), {});
   given_.assign(ne, glm::vec3(0.f));
   cluster_given_.assign(scene.polygon_count(), glm::vec3(0.f));
   exact_.assign(scene.polygon_count(), {});
   const size_t polygons = scene.polygon_count();
   pool.ParallelFor(polygons, std::max<size_t>(1, polygons / 256), [&](size_t begin, size_t end) {
-    for (size_t p = begin; p < end; ++p) BuildPolygon(static_cast<uint32_t>(p), exact_[p]);
+    for (size_t p = begin; p < end; ++p) BuildPolygon(static_cast<uint32_t>(p));
   });
 }
 
 size_t NearField::bytes() const {
-  size_t exact = exact_.capacity() * sizeof(std::vector<Exact>);
+  size_t exact = exact_.capacity() * sizeof(std::vector<Exact>) + fits_.capacity() * sizeof(std::vector<Fit>);
   for (const auto& e : exact_) exact += e.capacity() * sizeof(Exact);
+  for (const auto& f : fits_) exact += f.capacity() * sizeof(Fit);
   return (element_first_.capacity() + element_arrivals_.capacity() + cluster_first_.capacity() +
           cluster_arrivals_.capacity()) *
              sizeof(uint32_t) +
-         (cluster_emission_.capacity() + given_.capacity() + cluster_given_.capacity()) * sizeof(glm::vec3) + fit_.capacity() * sizeof(Fit) +
+         (cluster_emission_.capacity() + given_.capacity() + cluster_given_.capacity()) * sizeof(glm::vec3) + fit_index_.capacity() * sizeof(uint32_t) +
          exact;
 }
 
@@ -139,8 +141,10 @@ glm::vec3 NearField::Reflected(NodeId emitter) const {
   return glm::max(Radiosity(emitter) - e, glm::vec3(0.f));
 }
 
-void NearField::BuildPolygon(uint32_t polygon, std::vector<Exact>& exact) {
-  PolygonBuild b{polygon, hierarchy_.scene().IsQuad(polygon), glm::dvec3(hierarchy_.Normal(polygon)), exact, {}, {}};
+void NearField::BuildPolygon(uint32_t polygon) {
+  std::vector<Exact>& exact = exact_[polygon];
+  PolygonBuild b{polygon, hierarchy_.scene().IsQuad(polygon), glm::dvec3(hierarchy_.Normal(polygon)), exact,
+                 fits_[polygon], {}, {}};
   // A level per subdivision depth (at most 30, SolverOptions) and the root's.
   b.levels.resize(32);
   b.down.resize(32);
@@ -175,6 +179,7 @@ void NearField::BuildPolygon(uint32_t polygon, std::vector<Exact>& exact) {
   Place(polygon, 0, b);
   std::sort(exact.begin(), exact.end(), [](const Exact& x, const Exact& y) { return x.leaf < y.leaf; });
   exact.shrink_to_fit();
+  b.fits.shrink_to_fit();
 }
 
 void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
@@ -207,8 +212,7 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
     const element_fit::Frame f = element_fit::FrameOf(el);
     const size_t points = element_fit::PointCount(b.quad);
     std::array<glm::dvec3, 4> xs;
-    bool have_points = false;
-    Fit& fit = fit_[e];
+    Fit* fit = nullptr;  // made with the first link smooth here
     for (const Pending& p : here) {
       const Link& l = links_[p.code >> 1];
       const NodeId emitter = (p.code & 1u) ? l.a : l.b;
@@ -221,21 +225,22 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
         continue;
       }
       // Smooth here: into the fit.
-      if (!have_points) {
+      if (!fit) {
+        fit_index_[e] = static_cast<uint32_t>(b.fits.size());
+        fit = &b.fits.emplace_back();
         for (size_t k = 0; k < points; ++k) {
           const auto& g = element_fit::Point(b.quad, k);
           xs[k] = glm::dvec3(hierarchy_.PointOnPolygon(b.polygon, static_cast<float>(f.ParamU(g[0])),
                                                        static_cast<float>(f.ParamV(g[1]))));
         }
-        have_points = true;
       }
       std::array<double, 4> kernel{};
       transfer_.PointKernels({xs.data(), points}, b.normal, emitter, {kernel.data(), points});
       const glm::vec3 full = l.visibility * Radiosity(emitter), reflected = l.visibility * Reflected(emitter);
       for (size_t k = 0; k < points; ++k) {
         // A leaf's own links change only its variation (LeafShift: inherited links alone).
-        if (p.inherited) fit.full[k] += static_cast<float>(kernel[k]) * full;
-        fit.reflected[k] += static_cast<float>(kernel[k]) * reflected;
+        if (p.inherited) fit->full[k] += static_cast<float>(kernel[k]) * full;
+        fit->reflected[k] += static_cast<float>(kernel[k]) * reflected;
       }
     }
   }
@@ -279,8 +284,9 @@ glm::vec3 NearField::At(const Polygon& p, glm::vec3 point) const {
   const uint32_t leaf = path[depth - 1];
   glm::vec3 sum(0.f);
   for (size_t d = 0; d < depth; ++d)
-    sum += EvaluateFit(fit_[path[d]].reflected, quad, element_fit::FrameOf(hierarchy_.element(path[d])),
-                       static_cast<double>(uv.x), static_cast<double>(uv.y));
+    if (const Fit* fit = FitOf(p.polygon, path[d]))
+      sum += EvaluateFit(fit->reflected, quad, element_fit::FrameOf(hierarchy_.element(path[d])),
+                         static_cast<double>(uv.x), static_cast<double>(uv.y));
   const std::span<const Exact> exact = ExactOf(p.polygon, leaf);
   if (!exact.empty()) {
     const glm::dvec3 x0(point);
@@ -328,7 +334,8 @@ glm::vec3 NearField::LeafShift(const Polygon& p, glm::vec3 centre) const {
   const double pu = lf.ParamU(c), pv = lf.ParamV(c);
   glm::vec3 sum(0.f);
   for (size_t d = 0; d < depth; ++d) {
-    sum += EvaluateFit(fit_[path[d]].full, quad, element_fit::FrameOf(hierarchy_.element(path[d])), pu, pv);
+    if (const Fit* fit = FitOf(p.polygon, path[d]))
+      sum += EvaluateFit(fit->full, quad, element_fit::FrameOf(hierarchy_.element(path[d])), pu, pv);
     if (d + 1 < depth) sum -= given_[path[d]];
   }
   sum -= cluster_given_[p.polygon];

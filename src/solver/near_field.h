@@ -125,7 +125,12 @@ class NearField {
   // (the point kernel's mean at its Gauss points).
   double LeafCoefficient(uint32_t leaf, uint32_t polygon, const glm::dvec3& normal, NodeId emitter) const;
   // The near links of one polygon's elements, down their subtrees.
-  void BuildPolygon(uint32_t polygon, std::vector<Exact>& exact);
+  void BuildPolygon(uint32_t polygon);
+  // The fit of an element of `polygon` (null: none).
+  const Fit* FitOf(uint32_t polygon, uint32_t element) const {
+    const uint32_t i = fit_index_[element];
+    return i == kNoFit ? nullptr : &fits_[polygon][i];
+  }
   // A near link on its way down a polygon's subtree. `inherited`: from an
   // ancestor of the element it waits at, or a cluster (false: a leaf's own).
   struct Pending {
@@ -137,6 +142,7 @@ class NearField {
     bool quad;
     glm::dvec3 normal;
     std::vector<Exact>& exact;
+    std::vector<Fit>& fits;
     // Per depth: the links waiting at the element being placed, and those
     // it passes to its children.
     std::vector<std::vector<Pending>> levels, down;
@@ -158,8 +164,11 @@ class NearField {
   std::vector<uint32_t> element_first_, element_arrivals_;
   std::vector<uint32_t> cluster_first_, cluster_arrivals_;
   std::vector<glm::vec3> cluster_emission_;  // area-weighted mean emission of each cluster's polygons
-  // Per element: its fits, and what its near links gave it (V B k_receiver).
-  std::vector<Fit> fit_;
+  // Per element: where its fit is in its polygon's (few elements have
+  // one: 96 bytes each), and what its near links gave it (V B k_receiver).
+  static constexpr uint32_t kNoFit = UINT32_MAX;
+  std::vector<uint32_t> fit_index_;
+  std::vector<std::vector<Fit>> fits_;  // per polygon
   std::vector<glm::vec3> given_;
   std::vector<glm::vec3> cluster_given_;  // per polygon: what the clusters' near links gave it
   std::vector<std::vector<Exact>> exact_;  // per polygon
