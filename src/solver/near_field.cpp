@@ -108,21 +108,24 @@ NearField::NearField(const Hierarchy& hierarchy, std::span<const Link> links, co
   fits_.assign(scene.polygon_count(), {});
   given_.assign(ne, glm::vec3(0.f));
   cluster_given_.assign(scene.polygon_count(), glm::vec3(0.f));
+  shift_.assign(ne, glm::vec3(0.f));
   exact_.assign(scene.polygon_count(), {});
   const size_t polygons = scene.polygon_count();
   pool.ParallelFor(polygons, std::max<size_t>(1, polygons / 256), [&](size_t begin, size_t end) {
     for (size_t p = begin; p < end; ++p) BuildPolygon(static_cast<uint32_t>(p));
   });
+  given_ = {};
+  cluster_given_ = {};
 }
 
 size_t NearField::bytes() const {
-  size_t exact = exact_.capacity() * sizeof(std::vector<Exact>) + fits_.capacity() * sizeof(std::vector<Fit>);
+  size_t exact = exact_.capacity() * sizeof(std::vector<Exact>) + fits_.capacity() * sizeof(std::vector<std::array<glm::vec3, 4>>);
   for (const auto& e : exact_) exact += e.capacity() * sizeof(Exact);
-  for (const auto& f : fits_) exact += f.capacity() * sizeof(Fit);
+  for (const auto& f : fits_) exact += f.capacity() * sizeof(std::array<glm::vec3, 4>);
   return (element_first_.capacity() + element_arrivals_.capacity() + cluster_first_.capacity() +
           cluster_arrivals_.capacity()) *
              sizeof(uint32_t) +
-         (cluster_emission_.capacity() + given_.capacity() + cluster_given_.capacity()) * sizeof(glm::vec3) + fit_index_.capacity() * sizeof(uint32_t) +
+         (cluster_emission_.capacity() + shift_.capacity()) * sizeof(glm::vec3) + fit_index_.capacity() * sizeof(uint32_t) +
          exact;
 }
 
@@ -143,8 +146,7 @@ glm::vec3 NearField::Reflected(NodeId emitter) const {
 
 void NearField::BuildPolygon(uint32_t polygon) {
   std::vector<Exact>& exact = exact_[polygon];
-  PolygonBuild b{polygon, hierarchy_.scene().IsQuad(polygon), glm::dvec3(hierarchy_.Normal(polygon)), exact,
-                 fits_[polygon], {}, {}};
+  PolygonBuild b{polygon, hierarchy_.scene().IsQuad(polygon), glm::dvec3(hierarchy_.Normal(polygon)), exact, {}, {}, {}};
   // A level per subdivision depth (at most 30, SolverOptions) and the root's.
   b.levels.resize(32);
   b.down.resize(32);
@@ -179,7 +181,51 @@ void NearField::BuildPolygon(uint32_t polygon) {
   Place(polygon, 0, b);
   std::sort(exact.begin(), exact.end(), [](const Exact& x, const Exact& y) { return x.leaf < y.leaf; });
   exact.shrink_to_fit();
-  b.fits.shrink_to_fit();
+  // Each leaf's shift, down the subtree with what its ancestors gave it.
+  struct Visit {
+    uint32_t element;
+    uint32_t depth;
+    glm::vec3 given;  // by the ancestors' near links and the clusters'
+  };
+  std::vector<uint32_t> path;
+  std::vector<Visit> todo{{polygon, 0, cluster_given_[polygon]}};
+  while (!todo.empty()) {
+    const Visit v = todo.back();
+    todo.pop_back();
+    path.resize(v.depth);
+    path.push_back(v.element);
+    const ElementNode el = hierarchy_.element(v.element);
+    if (el.first_child == kNoChild) {
+      shift_[v.element] = ShiftOf(b, path, v.given);
+      continue;
+    }
+    for (uint32_t k = 0; k < 4; ++k) todo.push_back({el.first_child + k, v.depth + 1, v.given + given_[v.element]});
+  }
+  // What the points read: the fits' reflected parts.
+  std::vector<std::array<glm::vec3, 4>>& kept = fits_[polygon];
+  kept.reserve(b.fits.size());
+  for (const Fit& f : b.fits) kept.push_back(f.reflected);
+}
+
+glm::vec3 NearField::ShiftOf(const PolygonBuild& b, std::span<const uint32_t> path, glm::vec3 given) const {
+  const uint32_t leaf = path.back();
+  // The leaf's mean of a bilinear fit is its value at the leaf's centre
+  // (of its parameter square or triangle).
+  const element_fit::Frame lf = element_fit::FrameOf(hierarchy_.element(leaf));
+  const double c = b.quad ? 0.5 : 1.0 / 3.0;
+  const double pu = lf.ParamU(c), pv = lf.ParamV(c);
+  glm::vec3 sum = -given;
+  for (uint32_t e : path)
+    if (fit_index_[e] != kNoFit)
+      sum += EvaluateFit(b.fits[fit_index_[e]].full, b.quad, element_fit::FrameOf(hierarchy_.element(e)), pu, pv);
+  auto lo = std::lower_bound(b.exact.begin(), b.exact.end(), leaf, [](const Exact& x, uint32_t v) { return x.leaf < v; });
+  for (; lo != b.exact.end() && lo->leaf == leaf; ++lo) {
+    if (!lo->inherited) continue;
+    const Link& l = links_[lo->code >> 1];
+    const NodeId emitter = (lo->code & 1u) ? l.a : l.b;
+    sum += static_cast<float>(LeafCoefficient(leaf, b.polygon, b.normal, emitter)) * l.visibility * Radiosity(emitter);
+  }
+  return sum;
 }
 
 void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
@@ -284,8 +330,8 @@ glm::vec3 NearField::At(const Polygon& p, glm::vec3 point) const {
   const uint32_t leaf = path[depth - 1];
   glm::vec3 sum(0.f);
   for (size_t d = 0; d < depth; ++d)
-    if (const Fit* fit = FitOf(p.polygon, path[d]))
-      sum += EvaluateFit(fit->reflected, quad, element_fit::FrameOf(hierarchy_.element(path[d])),
+    if (const std::array<glm::vec3, 4>* fit = FitOf(p.polygon, path[d]))
+      sum += EvaluateFit(*fit, quad, element_fit::FrameOf(hierarchy_.element(path[d])),
                          static_cast<double>(uv.x), static_cast<double>(uv.y));
   const std::span<const Exact> exact = ExactOf(p.polygon, leaf);
   if (!exact.empty()) {
@@ -322,30 +368,10 @@ double NearField::LeafCoefficient(uint32_t leaf, uint32_t polygon, const glm::dv
 }
 
 glm::vec3 NearField::LeafShift(const Polygon& p, glm::vec3 centre) const {
-  const bool quad = hierarchy_.scene().IsQuad(p.polygon);
   std::array<uint32_t, 64> path;
   glm::vec2 uv;
   const size_t depth = PathTo(p.polygon, centre, path, uv);
-  const uint32_t leaf = path[depth - 1];
-  // The leaf's mean of a bilinear fit is its value at the leaf's centre
-  // (of its parameter square or triangle).
-  const element_fit::Frame lf = element_fit::FrameOf(hierarchy_.element(leaf));
-  const double c = quad ? 0.5 : 1.0 / 3.0;
-  const double pu = lf.ParamU(c), pv = lf.ParamV(c);
-  glm::vec3 sum(0.f);
-  for (size_t d = 0; d < depth; ++d) {
-    if (const Fit* fit = FitOf(p.polygon, path[d]))
-      sum += EvaluateFit(fit->full, quad, element_fit::FrameOf(hierarchy_.element(path[d])), pu, pv);
-    if (d + 1 < depth) sum -= given_[path[d]];
-  }
-  sum -= cluster_given_[p.polygon];
-  for (const Exact& e : ExactOf(p.polygon, leaf)) {
-    if (!e.inherited) continue;
-    const Link& l = links_[e.code >> 1];
-    const NodeId emitter = (e.code & 1u) ? l.a : l.b;
-    sum += static_cast<float>(LeafCoefficient(leaf, p.polygon, p.normal, emitter)) * l.visibility * Radiosity(emitter);
-  }
-  return delivery_scale_ * sum;
+  return delivery_scale_ * shift_[path[depth - 1]];
 }
 
 }  // namespace hrad

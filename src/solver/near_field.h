@@ -33,10 +33,11 @@
 // A link is near where the gap between its receiver and its emitter is
 // under kNearGap times the receiver's radius (a cluster's: that of its
 // largest polygon, and then for each polygon its own). Further links vary
-// across the receiver by less than about a fifth, and stay in the means:
-// on the Cornell box 2 radii got RMS 0.101, 4 radii 0.091, every link
-// 0.086, but the SH hall took 2.02 M near links at 4 radii (of 6.2 M link
-// ends) and more further out.
+// across the receiver by less than about a tenth, and stay in the means:
+// on the Cornell box 2 radii got RMS 0.101, 4 radii 0.0909, 8 radii
+// 0.0862, every link 0.0859 (at --epsilon 1e-5: 0.059, 0.055, 0.054); on
+// SH 8 radii against 4 cost the build 1.25x and the output 1.09x (RMS
+// 0.2275 against 0.2296).
 //
 // Cost: a near link descends its receiver's subtree until a node is smooth
 // for it (the emitter more than kSmoothDiameters of the node's diameters
@@ -45,6 +46,12 @@
 // reached before that evaluate its kernel at each point. A point then sums
 // its ancestors' fits. (Every point against every near link cost the SH
 // hall's output 97 s against 5.4 s.)
+//
+// The corrections keep each polygon's mean (per polygon, the points' sums
+// of solution and reference on the Cornell box move by under 1% but at the
+// short box's face, 7.8% -> 5.9% too bright); the mean of the points'
+// relative errors does move (+0.05% -> -0.95%), as creases, which were too
+// bright, darken.
 //
 // Thread-safe once built (reads only). Holds references to the hierarchy
 // (with its clusters), the links and the state, which must outlive it.
@@ -68,7 +75,7 @@ namespace hrad {
 class NearField {
  public:
   // The gap, in receiver radii, under which a link is near.
-  static constexpr float kNearGap = 4.f;
+  static constexpr float kNearGap = 8.f;
   // A node is smooth for an emitter this many of its diameters away
   // (the Cornell box's RMS 0.0909 at 1, 0.0907 at 2; SH's fits 7.3 M
   // against 15 M).
@@ -126,8 +133,8 @@ class NearField {
   double LeafCoefficient(uint32_t leaf, uint32_t polygon, const glm::dvec3& normal, NodeId emitter) const;
   // The near links of one polygon's elements, down their subtrees.
   void BuildPolygon(uint32_t polygon);
-  // The fit of an element of `polygon` (null: none).
-  const Fit* FitOf(uint32_t polygon, uint32_t element) const {
+  // The reflected fit of an element of `polygon` (null: none).
+  const std::array<glm::vec3, 4>* FitOf(uint32_t polygon, uint32_t element) const {
     const uint32_t i = fit_index_[element];
     return i == kNoFit ? nullptr : &fits_[polygon][i];
   }
@@ -142,7 +149,7 @@ class NearField {
     bool quad;
     glm::dvec3 normal;
     std::vector<Exact>& exact;
-    std::vector<Fit>& fits;
+    std::vector<Fit> fits;  // of the polygon's elements (fit_index_), until the leaves' shifts are found
     // Per depth: the links waiting at the element being placed, and those
     // it passes to its children.
     std::vector<std::vector<Pending>> levels, down;
@@ -151,6 +158,9 @@ class NearField {
   // link goes into the fit of the first node smooth for it on every path,
   // or into the exact list of a leaf.
   void Place(uint32_t element, size_t depth, PolygonBuild& b);
+  // A leaf's shift (without the delivery scale): `path` from the polygon
+  // down to the leaf, `given` what its ancestors and clusters gave it.
+  glm::vec3 ShiftOf(const PolygonBuild& b, std::span<const uint32_t> path, glm::vec3 given) const;
   // The exact links of `leaf` (sorted by leaf within its polygon).
   std::span<const Exact> ExactOf(uint32_t polygon, uint32_t leaf) const;
 
@@ -164,13 +174,16 @@ class NearField {
   std::vector<uint32_t> element_first_, element_arrivals_;
   std::vector<uint32_t> cluster_first_, cluster_arrivals_;
   std::vector<glm::vec3> cluster_emission_;  // area-weighted mean emission of each cluster's polygons
-  // Per element: where its fit is in its polygon's (few elements have
-  // one: 96 bytes each), and what its near links gave it (V B k_receiver).
+  // Per element: where its fit is in its polygon's, and (leaves) its
+  // shift; per polygon, the fits' reflected parts (48 bytes each).
   static constexpr uint32_t kNoFit = UINT32_MAX;
   std::vector<uint32_t> fit_index_;
-  std::vector<std::vector<Fit>> fits_;  // per polygon
+  std::vector<std::vector<std::array<glm::vec3, 4>>> fits_;
+  std::vector<glm::vec3> shift_;
+  // While building: per element what its near links gave it (V B
+  // k_receiver), per polygon what the clusters' did.
   std::vector<glm::vec3> given_;
-  std::vector<glm::vec3> cluster_given_;  // per polygon: what the clusters' near links gave it
+  std::vector<glm::vec3> cluster_given_;
   std::vector<std::vector<Exact>> exact_;  // per polygon
   size_t near_links_ = 0;
 };
