@@ -12,7 +12,8 @@ CSV and a plot of error against time (log axes), per point and per patch.
 --configs: NAME=ARGS pairs separated by ';', ARGS given to every hrad solve
 of that curve. The default draws both solvers, each with the lit scene's
 direct light gathered at its vertices (the default) and with the leaves'
-means (--direct-rays 0). --taskset CPU runs every solve pinned to that CPU
+means (--direct-rays 0), and the standard solver without its near field
+(--no-near-field; the leaves' means have none either). --taskset CPU runs every solve pinned to that CPU
 (taskset -c), as a one-core peer would be. --replot draws OUT/sweep.csv
 again without solving.
 
@@ -35,7 +36,8 @@ import sys
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_CONFIGS = ("standard=;standard, leaves' means=--direct-rays 0;"
+DEFAULT_CONFIGS = ("standard=;standard, no near field=--no-near-field;"
+                   "standard, leaves' means=--direct-rays 0 --no-near-field;"
                    "shooting=--algorithm shoot;shooting, leaves' means=--algorithm shoot --direct-rays 0")
 
 

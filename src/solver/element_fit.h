@@ -15,7 +15,8 @@ namespace hrad::element_fit {
 
 constexpr double kG0 = 0.21132486540518713, kG1 = 0.78867513459481287;
 constexpr std::array<std::array<double, 2>, 4> kQuadPoints = {{{kG0, kG0}, {kG1, kG0}, {kG0, kG1}, {kG1, kG1}}};
-constexpr std::array<std::array<double, 2>, 3> kTrianglePoints = {{{1.0 / 6, 1.0 / 6}, {2.0 / 3, 1.0 / 6}, {1.0 / 6, 2.0 / 3}}};
+constexpr std::array<std::array<double, 2>, 3> kTrianglePoints = {
+    {{1.0 / 6, 1.0 / 6}, {2.0 / 3, 1.0 / 6}, {1.0 / 6, 2.0 / 3}}};
 
 inline size_t PointCount(bool quad) { return quad ? 4 : 3; }
 inline const std::array<double, 2>& Point(bool quad, size_t k) { return quad ? kQuadPoints[k] : kTrianglePoints[k]; }

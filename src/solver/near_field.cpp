@@ -36,81 +36,15 @@ NearField::NearField(const Hierarchy& hierarchy, std::span<const Link> links, co
       state_(state),
       delivery_scale_(delivery_scale),
       transfer_(hierarchy, nullptr, TransferOptions{}) {
-  const Scene& scene = hierarchy.scene();
-  const size_t nc = hierarchy.cluster_count(), ne = hierarchy.element_count();
-  // Per cluster: its polygons' emission (area-weighted) and their largest
-  // radius, children before parents (pre-order: a child's index is larger).
-  cluster_emission_.assign(nc, glm::vec3(0.f));
-  std::vector<float> polygon_radius(nc, 0.f);
-  for (size_t c = nc; c-- > 0;) {
-    const ClusterNode& node = hierarchy.cluster(static_cast<uint32_t>(c));
-    glm::vec3 emitted(0.f);
-    for (NodeId child : hierarchy.children(node)) {
-      if (child.is_cluster()) {
-        emitted += hierarchy.cluster(child.index()).area * cluster_emission_[child.index()];
-        polygon_radius[c] = std::max(polygon_radius[c], polygon_radius[child.index()]);
-      } else {
-        emitted += hierarchy.Area(child.index()) * scene.MaterialOf(hierarchy.polygon_of(child.index())).emission;
-        polygon_radius[c] = std::max(polygon_radius[c], hierarchy.Radius(child));
-      }
-    }
-    cluster_emission_[c] = node.area > 0.f ? emitted / node.area : glm::vec3(0.f);
-  }
-  // The near arrivals, counted, then placed.
-  element_first_.assign(ne + 1, 0);
-  cluster_first_.assign(nc + 1, 0);
-  // Which ends of each link are near (bit 0: a, bit 1: b), in parallel.
-  std::vector<uint8_t> near_end(links.size(), 0);
-  pool.ParallelFor(links.size(), 4096, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      const Link& l = links[i];
-      if (!(l.visibility > 0.f)) continue;
-      for (uint32_t to_b = 0; to_b < 2; ++to_b) {
-        const NodeId receiver = to_b ? l.b : l.a, emitter = to_b ? l.a : l.b;
-        const float scale = receiver.is_cluster() ? polygon_radius[receiver.index()] : hierarchy.Radius(receiver);
-        const float k = to_b ? ReverseCoefficient(hierarchy, l.unoccluded, l.a, l.b) : l.unoccluded;
-        if (k * l.visibility * MaxChannel(Radiosity(emitter)) < kLeastShare * MaxChannel(Radiosity(receiver))) continue;
-        if (Gap(receiver, emitter) < static_cast<double>(kNearGap * scale)) near_end[i] |= static_cast<uint8_t>(1u << to_b);
-      }
-    }
-  });
-  std::vector<uint32_t> near;  // arrival codes, in link order
-  for (uint32_t i = 0; i < links.size(); ++i) {
-    for (uint32_t to_b = 0; to_b < 2; ++to_b) {
-      if (!(near_end[i] & (1u << to_b))) continue;
-      const NodeId receiver = to_b ? links[i].b : links[i].a;
-      near.push_back(i << 1 | to_b);
-      ++(receiver.is_cluster() ? cluster_first_[receiver.index() + 1] : element_first_[receiver.index() + 1]);
-    }
-  }
-  near_end = {};
-  for (size_t e = 0; e < ne; ++e) element_first_[e + 1] += element_first_[e];
-  for (size_t c = 0; c < nc; ++c) cluster_first_[c + 1] += cluster_first_[c];
-  element_arrivals_.resize(element_first_[ne]);
-  cluster_arrivals_.resize(cluster_first_[nc]);
-  {
-    std::vector<uint32_t> fill_e(element_first_.begin(), element_first_.end() - 1);
-    std::vector<uint32_t> fill_c(cluster_first_.begin(), cluster_first_.end() - 1);
-    for (uint32_t code : near) {
-      const Link& l = links[code >> 1];
-      const NodeId receiver = (code & 1u) ? l.b : l.a;
-      if (receiver.is_cluster()) {
-        cluster_arrivals_[fill_c[receiver.index()]++] = code;
-      } else {
-        element_arrivals_[fill_e[receiver.index()]++] = code;
-      }
-    }
-  }
-  near_links_ = near.size();
-  near = {};
+  const size_t ne = hierarchy.element_count(), polygons = hierarchy.scene().polygon_count();
+  IndexNearLinks(SumClusters(), pool);
   // The fits, polygon by polygon (each writes only its own elements).
   fit_index_.assign(ne, kNoFit);
-  fits_.assign(scene.polygon_count(), {});
+  fits_.assign(polygons, {});
   given_.assign(ne, glm::vec3(0.f));
-  cluster_given_.assign(scene.polygon_count(), glm::vec3(0.f));
+  cluster_given_.assign(polygons, glm::vec3(0.f));
   shift_.assign(ne, glm::vec3(0.f));
-  exact_.assign(scene.polygon_count(), {});
-  const size_t polygons = scene.polygon_count();
+  exact_.assign(polygons, {});
   pool.ParallelFor(polygons, std::max<size_t>(1, polygons / 256), [&](size_t begin, size_t end) {
     for (size_t p = begin; p < end; ++p) BuildPolygon(static_cast<uint32_t>(p));
   });
@@ -118,15 +52,87 @@ NearField::NearField(const Hierarchy& hierarchy, std::span<const Link> links, co
   cluster_given_ = {};
 }
 
+std::vector<float> NearField::SumClusters() {
+  const Scene& scene = hierarchy_.scene();
+  const size_t nc = hierarchy_.cluster_count();
+  // Children before parents (pre-order: a child's index is larger).
+  cluster_emission_.assign(nc, glm::vec3(0.f));
+  std::vector<float> polygon_radius(nc, 0.f);
+  for (size_t c = nc; c-- > 0;) {
+    const ClusterNode& node = hierarchy_.cluster(static_cast<uint32_t>(c));
+    glm::vec3 emitted(0.f);
+    for (NodeId child : hierarchy_.children(node)) {
+      if (child.is_cluster()) {
+        emitted += hierarchy_.cluster(child.index()).area * cluster_emission_[child.index()];
+        polygon_radius[c] = std::max(polygon_radius[c], polygon_radius[child.index()]);
+      } else {
+        emitted += hierarchy_.Area(child.index()) * scene.MaterialOf(hierarchy_.polygon_of(child.index())).emission;
+        polygon_radius[c] = std::max(polygon_radius[c], hierarchy_.Radius(child));
+      }
+    }
+    cluster_emission_[c] = node.area > 0.f ? emitted / node.area : glm::vec3(0.f);
+  }
+  return polygon_radius;
+}
+
+void NearField::IndexNearLinks(const std::vector<float>& polygon_radius, ThreadPool& pool) {
+  const size_t ne = hierarchy_.element_count(), nc = hierarchy_.cluster_count();
+  // Which ends of each link are near (bit 0: a, bit 1: b), in parallel.
+  std::vector<uint8_t> near_end(links_.size(), 0);
+  pool.ParallelFor(links_.size(), 4096, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const Link& l = links_[i];
+      if (!(l.visibility > 0.f)) continue;
+      for (uint32_t to_b = 0; to_b < 2; ++to_b) {
+        const NodeId receiver = to_b ? l.b : l.a, emitter = to_b ? l.a : l.b;
+        const float k = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
+        if (k * l.visibility * MaxChannel(Radiosity(emitter)) < kLeastShare * MaxChannel(Radiosity(receiver)))
+          continue;
+        const float scale = receiver.is_cluster() ? polygon_radius[receiver.index()] : hierarchy_.Radius(receiver);
+        if (Gap(receiver, emitter) < static_cast<double>(kNearGap * scale))
+          near_end[i] |= static_cast<uint8_t>(1u << to_b);
+      }
+    }
+  });
+  // Counted per receiver, then placed (CSR).
+  element_first_.assign(ne + 1, 0);
+  cluster_first_.assign(nc + 1, 0);
+  auto receiver_of = [&](uint32_t i, uint32_t to_b) { return to_b ? links_[i].b : links_[i].a; };
+  for (uint32_t i = 0; i < links_.size(); ++i)
+    for (uint32_t to_b = 0; to_b < 2; ++to_b) {
+      if (!(near_end[i] & (1u << to_b))) continue;
+      const NodeId r = receiver_of(i, to_b);
+      ++(r.is_cluster() ? cluster_first_[r.index() + 1] : element_first_[r.index() + 1]);
+      ++near_links_;
+    }
+  for (size_t e = 0; e < ne; ++e) element_first_[e + 1] += element_first_[e];
+  for (size_t c = 0; c < nc; ++c) cluster_first_[c + 1] += cluster_first_[c];
+  element_arrivals_.resize(element_first_[ne]);
+  cluster_arrivals_.resize(cluster_first_[nc]);
+  std::vector<uint32_t> fill_e(element_first_.begin(), element_first_.end() - 1);
+  std::vector<uint32_t> fill_c(cluster_first_.begin(), cluster_first_.end() - 1);
+  for (uint32_t i = 0; i < links_.size(); ++i)
+    for (uint32_t to_b = 0; to_b < 2; ++to_b) {
+      if (!(near_end[i] & (1u << to_b))) continue;
+      const NodeId r = receiver_of(i, to_b);
+      const uint32_t code = i << 1 | to_b;
+      if (r.is_cluster()) {
+        cluster_arrivals_[fill_c[r.index()]++] = code;
+      } else {
+        element_arrivals_[fill_e[r.index()]++] = code;
+      }
+    }
+}
+
 size_t NearField::bytes() const {
-  size_t exact = exact_.capacity() * sizeof(std::vector<Exact>) + fits_.capacity() * sizeof(std::vector<std::array<glm::vec3, 4>>);
-  for (const auto& e : exact_) exact += e.capacity() * sizeof(Exact);
-  for (const auto& f : fits_) exact += f.capacity() * sizeof(std::array<glm::vec3, 4>);
-  return (element_first_.capacity() + element_arrivals_.capacity() + cluster_first_.capacity() +
-          cluster_arrivals_.capacity()) *
-             sizeof(uint32_t) +
-         (cluster_emission_.capacity() + shift_.capacity()) * sizeof(glm::vec3) + fit_index_.capacity() * sizeof(uint32_t) +
-         exact;
+  size_t bytes = (element_first_.capacity() + element_arrivals_.capacity() + cluster_first_.capacity() +
+                  cluster_arrivals_.capacity() + fit_index_.capacity()) *
+                     sizeof(uint32_t) +
+                 (cluster_emission_.capacity() + shift_.capacity()) * sizeof(glm::vec3) +
+                 exact_.capacity() * sizeof(exact_[0]) + fits_.capacity() * sizeof(fits_[0]);
+  for (const auto& e : exact_) bytes += e.capacity() * sizeof(Exact);
+  for (const auto& f : fits_) bytes += f.capacity() * sizeof(f[0]);
+  return bytes;
 }
 
 double NearField::Gap(NodeId receiver, NodeId emitter) const {
@@ -139,14 +145,16 @@ glm::vec3 NearField::Radiosity(NodeId emitter) const {
 }
 
 glm::vec3 NearField::Reflected(NodeId emitter) const {
+  const Scene& scene = hierarchy_.scene();
   const glm::vec3 e = emitter.is_cluster() ? cluster_emission_[emitter.index()]
-                                           : hierarchy_.scene().MaterialOf(hierarchy_.polygon_of(emitter.index())).emission;
+                                           : scene.MaterialOf(hierarchy_.polygon_of(emitter.index())).emission;
   return glm::max(Radiosity(emitter) - e, glm::vec3(0.f));
 }
 
 void NearField::BuildPolygon(uint32_t polygon) {
   std::vector<Exact>& exact = exact_[polygon];
-  PolygonBuild b{polygon, hierarchy_.scene().IsQuad(polygon), glm::dvec3(hierarchy_.Normal(polygon)), exact, {}, {}, {}};
+  PolygonBuild b{polygon, hierarchy_.scene().IsQuad(polygon), glm::dvec3(hierarchy_.Normal(polygon)), exact,
+                 {}, {}, {}};
   // A level per subdivision depth (at most 30, SolverOptions) and the root's.
   b.levels.resize(32);
   b.down.resize(32);
@@ -218,7 +226,8 @@ glm::vec3 NearField::ShiftOf(const PolygonBuild& b, std::span<const uint32_t> pa
   for (uint32_t e : path)
     if (fit_index_[e] != kNoFit)
       sum += EvaluateFit(b.fits[fit_index_[e]].full, b.quad, element_fit::FrameOf(hierarchy_.element(e)), pu, pv);
-  auto lo = std::lower_bound(b.exact.begin(), b.exact.end(), leaf, [](const Exact& x, uint32_t v) { return x.leaf < v; });
+  auto lo = std::lower_bound(b.exact.begin(), b.exact.end(), leaf,
+                             [](const Exact& x, uint32_t v) { return x.leaf < v; });
   for (; lo != b.exact.end() && lo->leaf == leaf; ++lo) {
     if (!lo->inherited) continue;
     const Link& l = links_[lo->code >> 1];

@@ -120,6 +120,11 @@ class NearField {
   };
 
  private:
+  // Each cluster's emission into cluster_emission_; returns each
+  // cluster's largest polygon radius.
+  std::vector<float> SumClusters();
+  // The near ends of the links into the arrival indexes.
+  void IndexNearLinks(const std::vector<float>& polygon_radius, ThreadPool& pool);
   // B, and B - E, of an emitter.
   glm::vec3 Radiosity(NodeId emitter) const;
   glm::vec3 Reflected(NodeId emitter) const;
