@@ -30,11 +30,12 @@ glm::vec3 EvaluateFit(const std::array<glm::vec3, 4>& values, bool quad, const e
 }  // namespace
 
 NearField::NearField(const Hierarchy& hierarchy, std::span<const Link> links, const RadiosityState& state,
-                     glm::vec3 delivery_scale, ThreadPool& pool)
+                     glm::vec3 delivery_scale, bool leaf_corrected, ThreadPool& pool)
     : hierarchy_(hierarchy),
       links_(links),
       state_(state),
       delivery_scale_(delivery_scale),
+      leaf_corrected_(leaf_corrected),
       transfer_(hierarchy, nullptr, TransferOptions{}) {
   const size_t ne = hierarchy.element_count(), polygons = hierarchy.scene().polygon_count();
   IndexNearLinks(SumClusters(), pool);
@@ -249,6 +250,10 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
     const uint32_t code = element_arrivals_[i];
     if (leaf) {
       here.push_back({code, false});
+      continue;
+    }
+    if (leaf_corrected_) {  // the solve gave the leaves their own kernels: their variation alone
+      down.push_back({code, false});
       continue;
     }
     const Link& l = links_[code >> 1];

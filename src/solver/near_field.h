@@ -87,9 +87,13 @@ class NearField {
   static constexpr float kLeastShare = 1e-3f;
 
   // REQUIRES: `links` and `state` are the solve's last (the radiosity of
-  // its last push-pull). Builds the fits in parallel on `pool`.
+  // its last push-pull). `leaf_corrected`: the solve ran with
+  // SolverOptions::leaf_correction, whose leaves took their own kernels
+  // of their ancestor elements' links (LeafShift then counts only the
+  // clusters' links: twice corrected, the Cornell box's mean was -2.6%).
+  // Builds the fits in parallel on `pool`.
   NearField(const Hierarchy& hierarchy, std::span<const Link> links, const RadiosityState& state,
-            glm::vec3 delivery_scale, ThreadPool& pool);
+            glm::vec3 delivery_scale, bool leaf_corrected, ThreadPool& pool);
 
   // One polygon's constants, found once for all its points.
   struct Polygon {
@@ -173,6 +177,7 @@ class NearField {
   std::span<const Link> links_;
   const RadiosityState& state_;
   glm::vec3 delivery_scale_;
+  bool leaf_corrected_;
   TransferEvaluator transfer_;  // its point kernels only (no visibility)
   // The near links arriving at each element, and at each cluster those
   // near enough to one of its polygons (CSR, link index << 1 | 1 at b).

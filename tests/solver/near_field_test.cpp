@@ -31,7 +31,7 @@ Scene Crease(float wall_z, glm::vec3 emission) {
 
 struct Fixture {
   explicit Fixture(float wall_z = 0.f, glm::vec3 emission = glm::vec3(0.f), glm::vec3 floor_b = glm::vec3(0.5f),
-                   glm::vec3 wall_b = glm::vec3(2.f))
+                   glm::vec3 wall_b = glm::vec3(2.f), bool leaf_corrected = false)
       : scene(Crease(wall_z, emission)), hierarchy(scene), transfer(hierarchy, nullptr, TransferOptions{}) {
     first_child = hierarchy.Subdivide(0);
     const float k = transfer.Unoccluded(NodeId::Element(0), NodeId::Element(1));
@@ -39,7 +39,8 @@ struct Fixture {
     state.element_radiosity.assign(hierarchy.element_count(), floor_b);
     state.element_radiosity[1] = wall_b;
     state.cluster_radiosity.assign(hierarchy.cluster_count(), glm::vec3(0.f));
-    field = std::make_unique<NearField>(hierarchy, links, state, glm::vec3(1.f), ThreadPool::Default());
+    field =
+        std::make_unique<NearField>(hierarchy, links, state, glm::vec3(1.f), leaf_corrected, ThreadPool::Default());
     field->Prepare(0, floor);
   }
 
@@ -115,6 +116,17 @@ TEST(NearFieldTest, LeafShiftGivesEachChildItsOwnMeanOfTheInheritedLink) {
   }
   // The floor keeps (about) its mean: what the children by the wall gain, the others lose.
   EXPECT_LT(std::abs(weighted), 0.1 * magnitude);
+}
+
+TEST(NearFieldTest, ALeafCorrectedSolveKeepsItsLeavesMeansButNotTheirVariation) {
+  Fixture plain;
+  Fixture corrected(0.f, glm::vec3(0.f), glm::vec3(0.5f), glm::vec3(2.f), true);
+  for (uint32_t k = 0; k < 4; ++k) {
+    const glm::vec3 c = plain.Centre(plain.first_child + k);
+    EXPECT_NE(plain.field->LeafShift(plain.floor, c).x, 0.f) << k;
+    EXPECT_EQ(corrected.field->LeafShift(corrected.floor, c).x, 0.f) << k;  // the solve's own kernels
+    EXPECT_FLOAT_EQ(corrected.field->At(corrected.floor, c).x, plain.field->At(plain.floor, c).x) << k;
+  }
 }
 
 TEST(NearFieldTest, EmissionIsLeftToTheDirectLightInAtButNotInTheShift) {
