@@ -47,6 +47,10 @@
 // its ancestors' fits. (Every point against every near link cost the SH
 // hall's output 97 s against 5.4 s.)
 //
+// With SolverOptions::level_sums the leaves' levelling factors are left
+// out of what the links gave (the Cornell box 0.117 -> 0.085 with it all
+// the same).
+//
 // The corrections keep each polygon's mean (per polygon, the points' sums
 // of solution and reference on the Cornell box move by under 1% but at the
 // short box's face, 7.8% -> 5.9% too bright); the mean of the points'

@@ -106,7 +106,7 @@ TEST(NearFieldTest, LeafShiftGivesEachChildItsOwnMeanOfTheInheritedLink) {
     const uint32_t child = f.first_child + k;
     const double own = f.AreaFactor(child), given = f.AreaFactor(0);
     const double expected = 2.0 * (own - given);
-    const double shift = f.field->LeafShift(f.floor, f.Centre(child)).x;
+    const double shift = static_cast<double>(f.field->LeafShift(f.floor, f.Centre(child)).x);
     // The Gauss points' mean of the kernel, against the area form factor
     // (the children along the crease hold its singular edge).
     EXPECT_NEAR(shift, expected, 0.1 * std::abs(expected) + 0.01 * 2.0 * given) << "child " << k;
