@@ -27,8 +27,9 @@
 //    emission, k_leaf the mean of the point kernel at the leaf's Gauss
 //    points. (SolverOptions::leaf_correction does the like in the solve,
 //    for every link at every refinement; this changes what is shown, not
-//    what the leaves send, once: the Cornell box's RMS per point 0.127 ->
-//    0.091 in 0.15 s, against 0.095 in 0.70 s.)
+//    what the leaves send, once: with At, the Cornell box's RMS per point
+//    against a 1,024-path reference 0.127 -> 0.086 in 0.13-0.15 s of wall
+//    time, where --leaf-correction got 0.095 in 0.70 s.)
 //
 // A link is near where the gap between its receiver and its emitter is
 // under kNearGap times the receiver's radius (a cluster's: that of its
@@ -81,12 +82,12 @@ class NearField {
   // The gap, in receiver radii, under which a link is near.
   static constexpr float kNearGap = 8.f;
   // A node is smooth for an emitter this many of its diameters away
-  // (the Cornell box's RMS 0.0909 at 1, 0.0907 at 2; SH's fits 7.3 M
+  // (at 4 radii: the Cornell box's RMS 0.0909 at 1, 0.0907 at 2; SH's fits 7.3 M
   // against 15 M).
   static constexpr double kSmoothDiameters = 1.0;
   // A link that brings its receiver less than this share of the
   // receiver's own radiosity (per unit of reflectance) is left in the
-  // means: the Cornell box 0.0909 either way, SH 1.40 M near links of
+  // means (at 4 radii): the Cornell box 0.0909 either way, SH 1.40 M near links of
   // 2.02 M; at 1e-2 the box lost a third of the gain (0.102).
   static constexpr float kLeastShare = 1e-3f;
 
