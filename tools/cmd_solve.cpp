@@ -313,6 +313,9 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     checkpoint.command = RecordedCommand(global.argv);
     checkpoint.max_time_share = args.checkpoint_share;
   }
+  // The near field serves the lit scene alone: without one, the links are
+  // freed at the solve's end as before, and nothing is built for it.
+  if (!args.output_path && !args.image_path) args.options.near_field = false;
   SolveStats stats;
   auto solution = Solve(*scene, args.options, &stats, callbacks, checkpoint);
   progress.Finish();
