@@ -91,7 +91,8 @@ struct SolverOptions {
   // the output, which gathers the light of near surfaces again at each of
   // the lit scene's vertices (Solution::NearFieldOf, solver/near_field.h):
   // creases and contact lines drawn rather than averaged over the leaves.
-  // Changes no leaf; off: the solution frees them at once.
+  // Changes no leaf; off: the solution frees them at once (hrad solve
+  // turns it off when it writes neither a lit scene nor an image).
   bool near_field = true;
   GatherMethod gather = GatherMethod::kJacobi;
   // Shooting only: the budget (bytes) for links, elements and radiosity
