@@ -52,6 +52,8 @@ class HrcSolver {
   // The scale on what the links delivered in the last iteration (1 without
   // SolverOptions::conserve_delivery).
   glm::vec3 delivery_scale() const { return delivery_scale_; }
+  // The pool the solve runs on (SolverOptions::threads).
+  ThreadPool& pool() { return *pool_; }
 
   // The three traversals, public for tests.
   uint64_t Refine();       // returns the number of links refined

@@ -38,10 +38,12 @@ class PolygonNearField final : public NearFieldOfPolygon {
 
 class HierarchySolution final : public Solution {
  public:
-  // With `links`, a NearField over them (the clusters kept); without, the
-  // leaves are read through the elements alone.
+  // With `links`, a NearField over them (the clusters kept), built on
+  // `pool` (the solve's: SolverOptions::threads); without, the leaves are
+  // read through the elements alone.
   HierarchySolution(Hierarchy hierarchy, RadiosityState state, std::vector<Link> links = {},
-                    glm::vec3 delivery_scale = glm::vec3(1.f), bool leaf_corrected = false)
+                    glm::vec3 delivery_scale = glm::vec3(1.f), bool leaf_corrected = false,
+                    ThreadPool* pool = nullptr)
       : hierarchy_(std::move(hierarchy)), state_(std::move(state)), links_(std::move(links)) {
     if (links_.empty()) {
       hierarchy_.ReleaseClusters();
@@ -50,8 +52,8 @@ class HierarchySolution final : public Solution {
     // What only the solve's traversals read.
     state_.cluster_irradiance = {};
     state_.cluster_first = {};
-    near_field_ =
-        std::make_unique<NearField>(hierarchy_, links_, state_, delivery_scale, leaf_corrected, ThreadPool::Default());
+    near_field_ = std::make_unique<NearField>(hierarchy_, links_, state_, delivery_scale, leaf_corrected,
+                                              pool ? *pool : ThreadPool::Default());
   }
 
   size_t near_field_bytes() const { return near_field_ ? near_field_->bytes() : 0; }
@@ -301,7 +303,7 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     auto* hierarchy_solution =
         options.near_field
             ? new HierarchySolution(solver.TakeHierarchy(), solver.TakeState(), solver.TakeLinks(), delivery,
-                                    options.leaf_correction)
+                                    options.leaf_correction, &solver.pool())
             : new HierarchySolution(solver.TakeHierarchy(), solver.TakeState());
     solution.reset(hierarchy_solution);
     stats.mem_near_field_bytes = hierarchy_solution->near_field_bytes();
