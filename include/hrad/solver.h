@@ -363,7 +363,8 @@ class Solution {
   // The simplified clusters (none unless the solve simplified some).
   virtual void ForEachSimplifiedCluster(const std::function<void(const SimplifiedCluster&)>&) const {}
   // The light of near surfaces gathered again at points of `polygon`
-  // (solver/near_field.h); null where the solution keeps none. Each object
+  // (solver/near_field.h); null where the solution keeps none or none of
+  // its near links reaches the polygon (then there is nothing to add). Each object
   // serves one thread.
   virtual std::unique_ptr<class NearFieldOfPolygon> NearFieldOf(uint32_t /*polygon*/) const { return nullptr; }
 };

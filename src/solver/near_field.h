@@ -112,6 +112,8 @@ class NearField {
   glm::vec3 At(const Polygon& polygon, glm::vec3 point) const;
   glm::vec3 LeafShift(const Polygon& polygon, glm::vec3 centre) const;
 
+  // Whether any near link reaches the polygon (else At and LeafShift are 0 on it).
+  bool Reaches(uint32_t polygon) const { return !exact_[polygon].empty() || !fits_[polygon].empty(); }
   size_t near_links() const { return near_links_; }
   size_t bytes() const;
 

@@ -59,7 +59,7 @@ class HierarchySolution final : public Solution {
   size_t near_field_bytes() const { return near_field_ ? near_field_->bytes() : 0; }
 
   std::unique_ptr<NearFieldOfPolygon> NearFieldOf(uint32_t polygon) const override {
-    if (!near_field_) return nullptr;
+    if (!near_field_ || !near_field_->Reaches(polygon)) return nullptr;
     return std::make_unique<PolygonNearField>(*near_field_, polygon);
   }
 
