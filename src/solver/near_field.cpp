@@ -27,6 +27,14 @@ glm::vec3 EvaluateFit(const std::array<glm::vec3, 4>& values, bool quad, const e
   return sum;
 }
 
+// The entries of `leaf` in a list of exact links sorted by leaf.
+std::span<const NearField::Exact> ExactRange(const std::vector<NearField::Exact>& all, uint32_t leaf) {
+  auto lo = std::lower_bound(all.begin(), all.end(), leaf,
+                             [](const NearField::Exact& x, uint32_t v) { return x.leaf < v; });
+  auto hi = std::upper_bound(lo, all.end(), leaf, [](uint32_t v, const NearField::Exact& x) { return v < x.leaf; });
+  return {lo, hi};
+}
+
 }  // namespace
 
 NearField::NearField(const Hierarchy& hierarchy, std::span<const Link> links, const RadiosityState& state,
@@ -227,13 +235,24 @@ glm::vec3 NearField::ShiftOf(const PolygonBuild& b, std::span<const uint32_t> pa
   for (uint32_t e : path)
     if (fit_index_[e] != kNoFit)
       sum += EvaluateFit(b.fits[fit_index_[e]].full, b.quad, element_fit::FrameOf(hierarchy_.element(e)), pu, pv);
-  auto lo = std::lower_bound(b.exact.begin(), b.exact.end(), leaf,
-                             [](const Exact& x, uint32_t v) { return x.leaf < v; });
-  for (; lo != b.exact.end() && lo->leaf == leaf; ++lo) {
-    if (!lo->inherited) continue;
-    const Link& l = links_[lo->code >> 1];
-    const NodeId emitter = (lo->code & 1u) ? l.a : l.b;
-    sum += static_cast<float>(LeafCoefficient(leaf, b.polygon, b.normal, emitter)) * l.visibility * Radiosity(emitter);
+  // The inherited links not smooth down to the leaf: the point kernel's
+  // mean at its Gauss points, even where the emitter touches the leaf (the
+  // kernel singular at its edge): the area form factor there changed the
+  // Cornell box's RMS from 0.0908 to 0.0912, at 450,000 form factors in
+  // SH's output.
+  std::array<glm::dvec3, 4> xs;
+  size_t points = 0;
+  for (const Exact& x : ExactRange(b.exact, leaf)) {
+    if (!x.inherited) continue;
+    if (points == 0) points = FitPoints(leaf, b.polygon, b.quad, xs);
+    const Link& l = links_[x.code >> 1];
+    const NodeId emitter = (x.code & 1u) ? l.a : l.b;
+    std::array<double, 4> kernel{};
+    transfer_.PointKernels({xs.data(), points}, b.normal, emitter, {kernel.data(), points});
+    double mean = 0.0;
+    for (size_t k = 0; k < points; ++k) mean += kernel[k];
+    mean /= static_cast<double>(points);
+    sum += static_cast<float>(mean) * l.visibility * Radiosity(emitter);
   }
   return sum;
 }
@@ -269,9 +288,8 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
     const std::span<const glm::vec3> c(corners.data(), static_cast<size_t>(n));
     const glm::dvec3 centroid(geometry::Centroid(c));
     const double reach = kSmoothDiameters * transport::Diameter(c);
-    const element_fit::Frame f = element_fit::FrameOf(el);
-    const size_t points = element_fit::PointCount(b.quad);
     std::array<glm::dvec3, 4> xs;
+    size_t points = 0;
     Fit* fit = nullptr;  // made with the first link smooth here
     for (const Pending& p : here) {
       const Link& l = links_[p.code >> 1];
@@ -288,11 +306,7 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
       if (!fit) {
         fit_index_[e] = static_cast<uint32_t>(b.fits.size());
         fit = &b.fits.emplace_back();
-        for (size_t k = 0; k < points; ++k) {
-          const auto& g = element_fit::Point(b.quad, k);
-          xs[k] = glm::dvec3(hierarchy_.PointOnPolygon(b.polygon, static_cast<float>(f.ParamU(g[0])),
-                                                       static_cast<float>(f.ParamV(g[1]))));
-        }
+        points = FitPoints(e, b.polygon, b.quad, xs);
       }
       std::array<double, 4> kernel{};
       transfer_.PointKernels({xs.data(), points}, b.normal, emitter, {kernel.data(), points});
@@ -312,10 +326,18 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
 }
 
 std::span<const NearField::Exact> NearField::ExactOf(uint32_t polygon, uint32_t leaf) const {
-  const std::vector<Exact>& all = exact_[polygon];
-  auto lo = std::lower_bound(all.begin(), all.end(), leaf, [](const Exact& x, uint32_t v) { return x.leaf < v; });
-  auto hi = std::upper_bound(lo, all.end(), leaf, [](uint32_t v, const Exact& x) { return v < x.leaf; });
-  return {lo, hi};
+  return ExactRange(exact_[polygon], leaf);
+}
+
+size_t NearField::FitPoints(uint32_t element, uint32_t polygon, bool quad, std::array<glm::dvec3, 4>& xs) const {
+  const element_fit::Frame f = element_fit::FrameOf(hierarchy_.element(element));
+  const size_t points = element_fit::PointCount(quad);
+  for (size_t k = 0; k < points; ++k) {
+    const auto& g = element_fit::Point(quad, k);
+    xs[k] = glm::dvec3(
+        hierarchy_.PointOnPolygon(polygon, static_cast<float>(f.ParamU(g[0])), static_cast<float>(f.ParamV(g[1]))));
+  }
+  return points;
 }
 
 void NearField::Prepare(uint32_t polygon, Polygon& out) const {
@@ -359,26 +381,6 @@ glm::vec3 NearField::At(const Polygon& p, glm::vec3 point) const {
     }
   }
   return delivery_scale_ * sum;
-}
-
-double NearField::LeafCoefficient(uint32_t leaf, uint32_t polygon, const glm::dvec3& normal, NodeId emitter) const {
-  // The Gauss points even where the emitter touches the leaf (the kernel
-  // singular at its edge): the area form factor there changed the Cornell
-  // box's RMS from 0.0908 to 0.0912, at 450,000 form factors in SH's output.
-  const bool quad = hierarchy_.scene().IsQuad(polygon);
-  const element_fit::Frame f = element_fit::FrameOf(hierarchy_.element(leaf));
-  const size_t points = element_fit::PointCount(quad);
-  std::array<glm::dvec3, 4> xs;
-  for (size_t k = 0; k < points; ++k) {
-    const auto& g = element_fit::Point(quad, k);
-    xs[k] = glm::dvec3(
-        hierarchy_.PointOnPolygon(polygon, static_cast<float>(f.ParamU(g[0])), static_cast<float>(f.ParamV(g[1]))));
-  }
-  std::array<double, 4> kernel{};
-  transfer_.PointKernels({xs.data(), points}, normal, emitter, {kernel.data(), points});
-  double sum = 0.0;
-  for (size_t k = 0; k < points; ++k) sum += kernel[k];
-  return sum / static_cast<double>(points);
 }
 
 glm::vec3 NearField::LeafShift(const Polygon& p, glm::vec3 centre) const {

@@ -144,9 +144,9 @@ class NearField {
   // The elements from the polygon down to the leaf holding `point`, into
   // `path` (the leaf last); returns how many, and the point's parameters.
   size_t PathTo(uint32_t polygon, glm::vec3 point, std::array<uint32_t, 64>& path, glm::vec2& uv) const;
-  // The leaf's own mean coefficient from `emitter`, without visibility
-  // (the point kernel's mean at its Gauss points).
-  double LeafCoefficient(uint32_t leaf, uint32_t polygon, const glm::dvec3& normal, NodeId emitter) const;
+  // The world positions of an element's fit points (element_fit.h) into
+  // `xs`; returns how many (4 on a quad, 3 on a triangle).
+  size_t FitPoints(uint32_t element, uint32_t polygon, bool quad, std::array<glm::dvec3, 4>& xs) const;
   // The near links of one polygon's elements, down their subtrees.
   void BuildPolygon(uint32_t polygon);
   // The reflected fit of an element of `polygon` (null: none).
