@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <initializer_list>
 
 #include <glm/geometric.hpp>
 
@@ -112,28 +113,37 @@ void HrcSolver::ChildrenOf(NodeId node, std::vector<NodeId>& kids) {
 
 namespace {
 
-// Moves `links` into `out` (empty; reserved by the caller) ordered by their
-// first node, each node's links in the order they were made: what a stable
-// sort by NodeId::raw() gives (elements, then clusters), by counting, in
-// O(links + nodes), with no buffer beside the two arrays but a count a node.
-void PlaceByFirstNode(BlockVector<Link>& links, size_t elements, size_t clusters, std::vector<Link>& out) {
+// Moves `runs` (in that order) into `out` (empty; reserved by the caller)
+// ordered by their links' first node, each node's links in the order they
+// come: what a stable sort by NodeId::raw() gives (elements, then
+// clusters), by counting, in O(links + nodes), with no buffer beside the
+// arrays but a count a node. The runs are emptied.
+void PlaceByFirstNode(std::initializer_list<BlockVector<Link>*> runs, size_t elements, size_t clusters,
+                      std::vector<Link>& out) {
   auto slot = [elements](NodeId n) { return n.is_cluster() ? elements + n.index() : size_t{n.index()}; };
   std::vector<uint32_t> next_slot(elements + clusters + 1, 0);
-  for (size_t i = 0; i < links.size(); ++i) ++next_slot[slot(links[i].a) + 1];
+  size_t total = 0;
+  for (const BlockVector<Link>* run : runs) {
+    for (size_t i = 0; i < run->size(); ++i) ++next_slot[slot((*run)[i].a) + 1];
+    total += run->size();
+  }
   for (size_t k = 1; k < next_slot.size(); ++k) next_slot[k] += next_slot[k - 1];
-  out.resize(links.size());  // from empty, within its capacity
-  for (size_t i = 0; i < links.size(); ++i) out[next_slot[slot(links[i].a)]++] = links[i];
-  links = {};
+  out.resize(total);  // from empty, within its capacity
+  for (BlockVector<Link>* run : runs) {
+    for (size_t i = 0; i < run->size(); ++i) out[next_slot[slot((*run)[i].a)]++] = (*run)[i];
+    *run = {};
+  }
 }
 
 }  // namespace
 
 uint64_t HrcSolver::Refine() {
   root_power_ = static_cast<double>(hierarchy_.cluster(0).area * MaxChannel(state_.cluster_radiosity[0]));
-  // Breadth first: decide every candidate and subdivide (serial, cheap), then
-  // evaluate all the new pairs' transfers at once (parallel, where the form
-  // factors and rays cost), and repeat with those pairs as candidates. The
-  // hierarchy changes only in the serial half, so evaluation reads it safely.
+  // Breadth first: decide every candidate (parallel), subdivide (serial,
+  // cheap), then evaluate all the new pairs' transfers at once (parallel,
+  // where the form factors and rays cost), and repeat with those pairs as
+  // candidates. The hierarchy changes only in the serial half, so the
+  // decisions and the evaluation read it safely.
   struct Candidate {
     NodeId a, b;
     Transfer transfer;
@@ -147,10 +157,17 @@ uint64_t HrcSolver::Refine() {
   constexpr size_t kBlock = size_t{1} << 14;
   std::vector<std::vector<Candidate>> stack;
   std::vector<Candidate> work, pairs;
-  // In blocks: growing it copies nothing, and what it reserves past its
-  // size is not resident (util/block_vector.h).
-  BlockVector<Link> next;
-  next.reserve(links_.size() + links_.size() / 4);
+  std::vector<Step> steps;
+  // The old links kept stay in links_, moved down in place over those that
+  // were split (`kept` of them; in order, so still by first node). The new
+  // links kept go to `fresh`, in blocks: growing it copies nothing, and
+  // what it reserves past its size is not resident (util/block_vector.h).
+  // Why: once refinement settles, an iteration keeps nearly every link;
+  // copying them all into a new array cost more than deciding them (SH's
+  // default solve: 280 ms an iteration, most of it in the stores and the
+  // page faults of a fresh array).
+  size_t kept = 0;
+  BlockVector<Link> fresh;
   std::vector<NodeId> kids;
   uint64_t refined = 0;
   auto push_blocks = [&](std::vector<Candidate>& list) {
@@ -160,7 +177,8 @@ uint64_t HrcSolver::Refine() {
   };
   size_t taken = 0;  // links_ moved to the stack so far
   while (taken < links_.size() || !stack.empty()) {
-    if (stack.empty()) {
+    const bool old_links = stack.empty();  // work from links_ (taken in order), else new pairs
+    if (old_links) {
       work.clear();
       for (; taken < links_.size() && work.size() < kBlock; ++taken) {
         const Link& l = links_[taken];
@@ -169,20 +187,42 @@ uint64_t HrcSolver::Refine() {
         t.unoccluded = l.unoccluded;
         t.visibility = l.visibility;
         t.variation = l.variation;
-        t.coupling_area = EffectiveArea(hierarchy_, l.a, l.b) * l.unoccluded;
+        t.coupling_area = -1.f;  // EffectiveArea x unoccluded, found with the decision below
         work.push_back({l.a, l.b, t});
       }
     } else {
       work = std::move(stack.back());
       stack.pop_back();
     }
+    // The decisions in parallel: Decide reads the hierarchy and the
+    // radiosity, which only the serial half below changes (a block's
+    // decisions never depend on its own subdivisions: a split's children
+    // are decided in a later block). On SH's default solve the serial
+    // decisions were 90 ns a link, each iteration over every link.
+    steps.resize(work.size());
+    pool_->ParallelFor(work.size(), 512, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) {
+        Candidate& c = work[i];
+        if (c.transfer.coupling_area < 0.f)
+          c.transfer.coupling_area = EffectiveArea(hierarchy_, c.a, c.b) * c.transfer.unoccluded;
+        steps[i] = Decide(c.a, c.b, c.transfer);
+      }
+    });
     pairs.clear();
-    for (const Candidate& c : work) {
+    for (size_t w = 0; w < work.size(); ++w) {
+      const Candidate& c = work[w];
       rays_ += c.transfer.rays;
-      switch (Decide(c.a, c.b, c.transfer)) {
+      switch (steps[w]) {
         case Step::kKeep:
-          if (c.a != c.b && c.transfer.unoccluded > 0.f)
-            next.push_back({c.a, c.b, c.transfer.unoccluded, c.transfer.visibility, c.transfer.variation});
+          if (c.a != c.b && c.transfer.unoccluded > 0.f) {
+            const Link l{c.a, c.b, c.transfer.unoccluded, c.transfer.visibility, c.transfer.variation};
+            // kept <= taken - work.size() + w: the slot was read into `work` already.
+            if (old_links) {
+              links_[kept++] = l;
+            } else {
+              fresh.push_back(l);
+            }
+          }
           break;
         case Step::kSplitSelf:  // one link per pair of children, and their self-links
           ++refined;
@@ -211,28 +251,42 @@ uint64_t HrcSolver::Refine() {
     size_t stacked = 0;
     for (const auto& b : stack) stacked += b.capacity();
     const size_t transient = (work.capacity() + pairs.capacity() + stacked) * sizeof(Candidate) +
-                             (next.capacity() + links_.capacity()) * sizeof(Link);
+                             (fresh.capacity() + links_.capacity()) * sizeof(Link);
     refine_peak_bytes_ = std::max(refine_peak_bytes_, transient);
   }
-  // Every old link was taken: their array takes the new ones where it has
-  // the room, else it goes before a larger one is made, with a quarter to
-  // spare. Why: a fresh array's pages are each a fault and a zeroing in the
-  // kernel when first written (SH's default solve: 380 K faults, a sixth of
-  // its main thread's samples), while the spare pages stay untouched, and
-  // not resident, until links fill them; the next Refine then places its
-  // links in pages already mapped. (The spare capacity is counted in
-  // links_bytes(), as reserved memory.)
+  // Every old link was taken. A few new links (at most an eighth of those
+  // kept) go after the old ones, unsorted; more, and all are placed by
+  // first node again (the gather then writes a node's sums in one run),
+  // the old ones copied out first so that their array takes the result.
+  // Either way the order is a function of this refinement alone (a resumed
+  // solve repeats it). Where the array lacks the room, it goes before a
+  // larger one is made, with a quarter to spare: a fresh array's pages are
+  // each a fault and a zeroing in the kernel when first written (SH's
+  // default solve: 380 K faults, a sixth of its main thread's samples),
+  // while the spare pages stay untouched, and not resident, until links
+  // fill them. (The spare capacity is counted in links_bytes(), as
+  // reserved memory.)
+  const size_t total = kept + fresh.size();
+  if (fresh.size() <= kept / 8) {
+    links_.resize(kept);
+    if (links_.capacity() < total) {
+      std::vector<Link> larger;
+      larger.reserve(total + total / 4);
+      larger.assign(links_.begin(), links_.end());
+      links_ = std::move(larger);
+    }
+    for (size_t i = 0; i < fresh.size(); ++i) links_.push_back(fresh[i]);
+    return refined;
+  }
+  BlockVector<Link> old;
+  old.reserve(kept);
+  for (size_t i = 0; i < kept; ++i) old.push_back(links_[i]);
   links_.clear();
-  if (links_.capacity() < next.size()) {
+  if (links_.capacity() < total) {
     links_ = {};
-    links_.reserve(next.size() + next.size() / 4);
+    links_.reserve(total + total / 4);
   }
-  // Links of one node together: the gather then writes its sums in one run.
-  if (refined > 0) {
-    PlaceByFirstNode(next, hierarchy_.element_count(), hierarchy_.cluster_count(), links_);
-  } else {
-    next.MoveTo(links_);  // a block at a time
-  }
+  PlaceByFirstNode({&old, &fresh}, hierarchy_.element_count(), hierarchy_.cluster_count(), links_);
   return refined;
 }
 

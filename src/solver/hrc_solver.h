@@ -113,7 +113,7 @@ class HrcSolver {
   Hierarchy hierarchy_;
   TransferEvaluator transfer_;
   RadiosityState state_;
-  std::vector<Link> links_;  // sorted by their first node after Refine()
+  std::vector<Link> links_;  // by first node, but for the few new ones a Refine() may append (see there)
   // Links arriving at element e (Gauss-Seidel): element_link_arrivals_[i] for
   // i in [first[e], first[e + 1]), each link index << 1 | (1 if e is its b).
   std::vector<uint32_t> element_link_first_;

@@ -1,4 +1,5 @@
 // Structural checks of the standard solver's links and hierarchy.
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -17,6 +18,42 @@ namespace {
 // the form factors on the paths, sum over links of A_R F_RS, equals the
 // polygon's area (to the quadrature's tolerance). A wrong coefficient, a link
 // lost or duplicated in refinement, or a bad push would break it.
+// The coefficient integral over each polygon (see the next test), against
+// its area: the largest difference.
+double WorstIntegralError(const HrcSolver& solver, const Scene& scene, size_t* leaves) {
+  const Hierarchy& h = solver.hierarchy();
+  std::map<uint32_t, double> sum_at;  // element -> sum of the coefficients of the links arriving there
+  for (const Link& l : solver.links()) {
+    EXPECT_FALSE(l.a.is_cluster());  // 6 polygons: one leaf cluster, all links between elements
+    EXPECT_FALSE(l.b.is_cluster());
+    EXPECT_NE(h.element(l.a.index()).polygon, h.element(l.b.index()).polygon);
+    const double k = static_cast<double>(l.unoccluded * l.visibility);
+    sum_at[l.a.index()] += k;
+    sum_at[l.b.index()] += k * static_cast<double>(h.Area(l.a.index()) / h.Area(l.b.index()));
+  }
+  double worst = 0.0;
+  for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
+    double integral = 0.0;
+    std::function<void(uint32_t, double)> walk = [&](uint32_t e, double above) {
+      const double total = above + sum_at[e];
+      if (h.IsLeaf(e)) {
+        ++*leaves;
+        integral += total * static_cast<double>(h.Area(e));
+        return;
+      }
+      for (uint32_t k = 0; k < 4; ++k) walk(h.element(e).first_child + k, total);
+    };
+    walk(p, 0.0);
+    worst = std::max(worst, std::abs(integral - static_cast<double>(h.Area(p))));
+  }
+  return worst;
+}
+
+// In a closed enclosure every point sees the rest of the scene through the
+// links on its path to the root, so the area integral over each polygon of
+// the form factors on the paths, sum over links of A_R F_RS, equals the
+// polygon's area (to the quadrature's tolerance). A wrong coefficient, a link
+// lost or duplicated in refinement, or a bad push would break it.
 TEST(HrcInvariantsTest, LinksOfEachPolygonIntegrateToItsAreaInTheFurnace) {
   Scene scene = MakeFurnace(0.9f, 1.f);
   ASSERT_TRUE(ValidateScene(scene, "furnace").ok());
@@ -29,32 +66,53 @@ TEST(HrcInvariantsTest, LinksOfEachPolygonIntegrateToItsAreaInTheFurnace) {
     solver.Gather();
     solver.PushPull();
   }
-  const Hierarchy& h = solver.hierarchy();
-  std::map<uint32_t, double> sum_at;  // element -> sum of the coefficients of the links arriving there
-  for (const Link& l : solver.links()) {
-    ASSERT_FALSE(l.a.is_cluster());  // 6 polygons: one leaf cluster, all links between elements
-    ASSERT_FALSE(l.b.is_cluster());
-    ASSERT_NE(h.element(l.a.index()).polygon, h.element(l.b.index()).polygon);
-    const double k = static_cast<double>(l.unoccluded * l.visibility);
-    sum_at[l.a.index()] += k;
-    sum_at[l.b.index()] += k * static_cast<double>(h.Area(l.a.index()) / h.Area(l.b.index()));
-  }
   size_t leaves = 0;
-  for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
-    double integral = 0.0;
-    std::function<void(uint32_t, double)> walk = [&](uint32_t e, double above) {
-      const double total = above + sum_at[e];
-      if (h.IsLeaf(e)) {
-        ++leaves;
-        integral += total * static_cast<double>(h.Area(e));
-        return;
-      }
-      for (uint32_t k = 0; k < 4; ++k) walk(h.element(e).first_child + k, total);
-    };
-    walk(p, 0.0);
-    EXPECT_NEAR(integral, static_cast<double>(h.Area(p)), 2e-3) << "polygon " << p;
-  }
+  EXPECT_LT(WorstIntegralError(solver, scene, &leaves), 2e-3);
   EXPECT_GT(leaves, 6u * 16u);  // refined well below the input polygons
+}
+
+// Refinement keeps the old links in place and either appends a few new ones
+// or places them all by first node again (HrcSolver::Refine): through both,
+// and until it settles, no link is lost or doubled.
+TEST(HrcInvariantsTest, RefinementKeepsEveryLinkOnceUntilItSettles) {
+  Scene scene = MakeFurnace(0.9f, 1.f);
+  auto vis = Visibility::Build(scene);
+  ASSERT_TRUE(vis.ok());
+  SolverOptions options;
+  options.epsilon = 2e-5;
+  HrcSolver solver(scene, **vis, options);
+  // The first refinement (from the root's self-link) places all its links;
+  // a later one that appends leaves them out of first-node order.
+  int appended = 0;
+  for (int it = 0; it < 12; ++it) {
+    const uint64_t refined = solver.Refine();
+    solver.Gather();
+    solver.PushPull();
+    const std::vector<Link>& links = solver.links();
+    // Every face sees every other, so the links between two faces' subtrees
+    // cover the pairs of their points once: their share of the two
+    // parameter domains, s^2 x s^2, sums to 1 exactly (dyadic), where one
+    // lost or doubled link of any size moves it.
+    const Hierarchy& h = solver.hierarchy();
+    std::map<std::pair<uint32_t, uint32_t>, double> cover;
+    for (const Link& l : links) {
+      const ElementNode &a = h.element(l.a.index()), &b = h.element(l.b.index());
+      const double sa = a.s, sb = b.s, share = sa * sa * sb * sb;
+      cover[{std::min(a.polygon, b.polygon), std::max(a.polygon, b.polygon)}] += share;
+    }
+    ASSERT_EQ(cover.size(), 15u) << "iteration " << it;
+    for (const auto& [faces, share] : cover) ASSERT_EQ(share, 1.0) << faces.first << "-" << faces.second << ", iteration " << it;
+    size_t leaves = 0;
+    EXPECT_LT(WorstIntegralError(solver, scene, &leaves), 2e-3) << "iteration " << it;
+    const bool sorted = std::is_sorted(links.begin(), links.end(),
+                                       [](const Link& x, const Link& y) { return x.a.raw() < y.a.raw(); });
+    if (it == 0) {
+      EXPECT_TRUE(sorted);
+    }
+    appended += sorted ? 0 : 1;
+    if (refined == 0) break;
+  }
+  EXPECT_GT(appended, 0);
 }
 
 }  // namespace
