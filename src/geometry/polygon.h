@@ -11,12 +11,20 @@ namespace hrad::geometry {
 
 // Area vector: normal * area, for a planar polygon with corners in order
 // (Newell's method, exact for planar polygons and stable for slivers).
+// (The sum in the order of the corners, each corner converted once and no
+// index wrapped by a division: it is on the solver's hot paths, through
+// Hierarchy::Normal, at a few per link evaluated.)
 inline glm::dvec3 AreaVector(std::span<const glm::vec3> c) {
   glm::dvec3 n(0.0);
-  for (size_t i = 0; i < c.size(); ++i) {
-    glm::dvec3 a(c[i]), b(c[(i + 1) % c.size()]);
+  if (c.empty()) return n;
+  const glm::dvec3 first(c[0]);
+  glm::dvec3 a = first;
+  for (size_t i = 1; i < c.size(); ++i) {
+    const glm::dvec3 b(c[i]);
     n += glm::cross(a, b);
+    a = b;
   }
+  n += glm::cross(a, first);
   return 0.5 * n;
 }
 

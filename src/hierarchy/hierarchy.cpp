@@ -52,6 +52,11 @@ Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options)
   HRAD_CHECK(root == 0);
   clusters_.shrink_to_fit();
   cluster_children_.shrink_to_fit();
+  if (options.cached_normals) {
+    std::vector<glm::vec3> normals(n);
+    for (uint32_t p = 0; p < n; ++p) normals[p] = Normal(p);  // from the corners while the table is empty
+    polygon_normal_ = std::move(normals);
+  }
   if (options.directional_clusters) {
     // Bottom-up: a cluster's children come after it in clusters_.
     cluster_normal_area_.assign(clusters_.size(), glm::vec3(0.f));
@@ -311,6 +316,7 @@ int Hierarchy::Corners(uint32_t e, std::array<glm::vec3, 4>& out) const { return
 
 glm::vec3 Hierarchy::Normal(uint32_t e) const {
   const uint32_t p = polygon_of(e);
+  if (!polygon_normal_.empty()) return polygon_normal_[p];
   auto c = scene_->Corners(p);
   return geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene_->VertexCount(p))));
 }
@@ -441,7 +447,8 @@ size_t Hierarchy::cluster_bytes() const {
 
 size_t Hierarchy::element_bytes() const {
   return root_child_.capacity() * sizeof(uint32_t) + elements_.capacity() * sizeof(ElementNode) +
-         element_area_.capacity() * sizeof(float) + free_blocks_.capacity() * sizeof(uint32_t);
+         element_area_.capacity() * sizeof(float) + free_blocks_.capacity() * sizeof(uint32_t) +
+         polygon_normal_.capacity() * sizeof(glm::vec3);
 }
 
 }  // namespace hrad

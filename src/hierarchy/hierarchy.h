@@ -93,6 +93,11 @@ struct HierarchyOptions {
   // sum of its polygons' area-weighted normals) rather than A/4 from every
   // direction (the isotropic model; see ProjectedArea).
   bool directional_clusters = false;
+  // Normal() from a table of the polygons' unit normals (12 bytes a
+  // polygon) instead of from their corners at each call: on SH's default
+  // solve the corners' Newell sum was 5.5% of the standard solver's time,
+  // called a few times for each link evaluated. Bit for bit the same.
+  bool cached_normals = false;
 };
 
 class Hierarchy {
@@ -263,6 +268,8 @@ class Hierarchy {
   // Per cluster, the sum of its polygons' area-weighted unit normals
   // (HierarchyOptions::directional_clusters; empty otherwise).
   std::vector<glm::vec3> cluster_normal_area_;
+  // Per input polygon, its unit normal (HierarchyOptions::cached_normals; empty otherwise).
+  std::vector<glm::vec3> polygon_normal_;
   uint64_t sample_seed_ = 0;               // HierarchyOptions::seed, for the samples' draws
   uint32_t samples_per_cluster_ = 0;       // HierarchyOptions::samples_per_cluster
   void set_first_child(uint32_t element, uint32_t first);

@@ -20,7 +20,7 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
     : scene_(scene),
       visibility_(visibility),
       options_(options),
-      hierarchy_(scene, HierarchyOptions{.seed = options.seed, .directional_clusters = true}),
+      hierarchy_(scene, HierarchyOptions{.seed = options.seed, .directional_clusters = true, .cached_normals = true}),
       transfer_(hierarchy_, &visibility, MakeTransferOptions(options)) {
   if (options.threads > 0) own_pool_ = std::make_unique<ThreadPool>(options.threads);
   pool_ = own_pool_ ? own_pool_.get() : &ThreadPool::Default();

@@ -157,6 +157,27 @@ TEST(HierarchyTest, InputPolygonElementsAreImplicitButBehaveAsStored) {
   EXPECT_EQ(h.LeafAt(0, 0.9f, 0.9f), 0u);
 }
 
+// The cached normals are the corners' own, for input polygons and their
+// subdivisions alike, and cost 12 bytes a polygon in element_bytes().
+TEST(HierarchyTest, CachedNormalsAreTheCornersOwn) {
+  Scene s = Grid(3);
+  Hierarchy plain(s), cached(s, HierarchyOptions{.cached_normals = true});
+  for (Hierarchy* h : {&plain, &cached}) {
+    const uint32_t first = h->Subdivide(4);
+    h->Subdivide(first + 2);
+  }
+  ASSERT_EQ(plain.element_count(), cached.element_count());
+  for (uint32_t e = 0; e < plain.element_count(); ++e) {
+    std::array<glm::vec3, 4> c;
+    const int n = plain.Corners(plain.polygon_of(e), c);
+    const glm::vec3 expected = geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(n)));
+    ASSERT_GT(glm::length(expected), 0.99f);
+    EXPECT_EQ(plain.Normal(e), expected) << "element " << e;
+    EXPECT_EQ(cached.Normal(e), expected) << "element " << e;
+  }
+  EXPECT_EQ(cached.element_bytes() - plain.element_bytes(), s.polygon_count() * sizeof(glm::vec3));
+}
+
 TEST(HierarchyTest, PoolBytesMatchAnIndependentCount) {
   Scene s = Grid(20);
   Hierarchy h(s);
