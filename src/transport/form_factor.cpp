@@ -494,9 +494,10 @@ int GradedRuleOrder(double gap) {
 
 FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
                             const FormFactorOptions& options) {
+  // The larger diameter, found once for the far-field test and the clip's slack.
+  const double size = std::max(Diameter(receiver), Diameter(emitter));
   if (options.far_field_ratio > 0.0 && receiver.size() >= 3 && emitter.size() >= 3) {
     double d = glm::length(glm::dvec3(geometry::Centroid(emitter)) - glm::dvec3(geometry::Centroid(receiver)));
-    double size = std::max(Diameter(receiver), Diameter(emitter));
     if (d > options.far_field_ratio * size) {
       FormFactorResult r;
       r.value = FarFieldFormFactor(receiver, emitter);
@@ -512,7 +513,7 @@ FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const
     // part for every point of R), and only the points of R in front of E's
     // plane see E at all. With both clipped so, the kernel is smooth over R'
     // away from E': no horizon crosses either.
-    const double slack = 1e-6 * std::max(Diameter(receiver), Diameter(emitter));
+    const double slack = 1e-6 * size;
     const Clipped e = ClipToFront(emitter, glm::dvec3(geometry::Normal(receiver)), glm::dvec3(receiver[0]), slack);
     const Clipped r = ClipToFront(receiver, glm::dvec3(geometry::Normal(emitter)), glm::dvec3(emitter[0]), slack);
     const double area_r = geometry::Area(receiver);
@@ -547,7 +548,10 @@ void StratifiedPoints(std::span<const glm::vec3> polygon, uint64_t seed, std::sp
     return (1.0 - su) * a + su * (1.0 - v) * b + su * v * c;
   };
   const bool is_quad = polygon.size() == 4;
-  const bool parallelogram = is_quad && glm::length(p0 + p2 - p1 - p3) <= 1e-6 * Diameter(polygon);
+  // (The diameter only where the corners do not close exactly: it is on
+  // every link's visibility samples.)
+  const double skew = is_quad ? glm::length(p0 + p2 - p1 - p3) : 0.0;
+  const bool parallelogram = is_quad && (skew == 0.0 || skew <= 1e-6 * Diameter(polygon));
   const double a1 = 0.5 * glm::length(glm::cross(p1 - p0, p2 - p0));
   const double a2 = 0.5 * glm::length(glm::cross(p2 - p0, p3 - p0));
   const double split = a1 + a2 > 0.0 ? a1 / (a1 + a2) : 1.0;
