@@ -94,6 +94,13 @@ struct SolverOptions {
   // Changes no leaf; off: the solution frees them at once (hrad solve
   // turns it off when it writes neither a lit scene nor an image).
   bool near_field = true;
+  // Standard solver only: where all the rays of a link between two surface
+  // elements found it unblocked and it is split, a walk of the clusters
+  // tries to prove that no polygon enters the hull of the two elements
+  // (transport/clear_shaft.h); the links below it then take visibility 1
+  // without casting rays, the value the rays would give. Off: every link's
+  // rays are cast (the same radiosity, more rays).
+  bool clear_shafts = true;
   GatherMethod gather = GatherMethod::kJacobi;
   // Shooting only: the budget (bytes) for links, elements and radiosity
   // textures; 0: none. Links are stored down to a cut-off depth of the link

@@ -10,6 +10,7 @@
 #include "geometry/polygon.h"
 #include "solver/leaf_correction.h"
 #include "solver/solver_common.h"
+#include "transport/clear_shaft.h"
 #include "util/block_vector.h"
 #include "util/check.h"
 #include "util/parallel.h"
@@ -61,7 +62,7 @@ glm::vec3 HrcSolver::NodeRadiosity(NodeId node) const {
 // What refinement does with one candidate link.
 enum class HrcSolver::Step { kKeep, kSplitSelf, kSplitA, kSplitB };
 
-HrcSolver::Step HrcSolver::Decide(NodeId a, NodeId b, const Transfer& transfer) const {
+HrcSolver::Step HrcSolver::Decide(NodeId a, NodeId b, const Transfer& transfer, double* excess) const {
   if (a == b) return a.is_cluster() ? Step::kSplitSelf : Step::kKeep;  // a planar element does not light itself
   // BFA on the larger of the two directions' powers (unoccluded coupling: see
   // Transfer::coupling_area).
@@ -69,7 +70,9 @@ HrcSolver::Step HrcSolver::Decide(NodeId a, NodeId b, const Transfer& transfer) 
   const float b_a = MaxChannel(NodeRadiosity(a)), b_b = MaxChannel(NodeRadiosity(b));
   const double bfa = static_cast<double>(transfer.coupling_area * std::max(rho_a * b_b, rho_b * b_a));
   const uint32_t common = hierarchy_.CommonCluster(a, b);
-  bool want = transfer.must_refine || bfa > EpsilonWatts(common);
+  const double threshold = EpsilonWatts(common);
+  if (excess != nullptr) *excess = threshold > 0.0 ? bfa / threshold : HUGE_VAL;
+  bool want = transfer.must_refine || bfa > threshold;
   if (!want && options_.variation_tolerance > 0.0 && !a.is_cluster()) {
     // Receiver-relative test on the coefficient's spread over `a`.
     const float error = rho_a * b_b * transfer.variation;
@@ -147,7 +150,19 @@ uint64_t HrcSolver::Refine() {
   struct Candidate {
     NodeId a, b;
     Transfer transfer;
+    // Nothing stands between the two surface ends (ShaftIsClear), so
+    // neither between any of their sub-elements: their links cast no ray.
+    bool clear = false;
   };
+  // Polygons within a tenth of the visibility offset of the shaft count as
+  // touching it: above the corners' rounding, far below what a ray resolves.
+  const float shaft_tolerance = 0.1f * visibility_.offset();
+  // Links at least this many times over their threshold are worth a proof
+  // (bench: the Cornell box at 1e-5 casts 1.31 M rays instead of 2.59 M in
+  // 0.58 s instead of 0.66; at 16, 1.50 M in 0.60 s; SH's time is the same
+  // within its noise at 0, 4 and 16, and at 0 it tests 253 K links, 26%
+  // of them clear, for 15% fewer rays).
+  constexpr double kProofExcess = 4.0;
   // Work lists of at most kBlock candidates on a stack, the last one pushed
   // refined first: the links are taken a block at a time, and the pairs a
   // block expands into are pushed back in blocks. The frontier in memory is
@@ -205,7 +220,17 @@ uint64_t HrcSolver::Refine() {
         Candidate& c = work[i];
         if (c.transfer.coupling_area < 0.f)
           c.transfer.coupling_area = EffectiveArea(hierarchy_, c.a, c.b) * c.transfer.unoccluded;
-        steps[i] = Decide(c.a, c.b, c.transfer);
+        double excess = 0.0;
+        steps[i] = Decide(c.a, c.b, c.transfer, &excess);
+        // A split surface pair whose rays all passed, and whose power is far
+        // enough over its threshold that many links will come below it: try
+        // to prove that none of them needs rays, once, here in parallel. (A
+        // proof costs a walk of the clusters near the shaft, about ten
+        // rays' worth on SH; a link just over its threshold is split once.)
+        if (options_.clear_shafts && !c.clear && (steps[i] == Step::kSplitA || steps[i] == Step::kSplitB) &&
+            !c.a.is_cluster() && !c.b.is_cluster() && c.transfer.visibility >= 1.f &&
+            options_.visibility_samples > 0 && excess >= kProofExcess)
+          c.clear = ShaftIsClear(hierarchy_, c.a.index(), c.b.index(), shaft_tolerance);
       }
     });
     pairs.clear();
@@ -233,18 +258,18 @@ uint64_t HrcSolver::Refine() {
         case Step::kSplitA:
           ++refined;
           ChildrenOf(c.a, kids);
-          for (NodeId k : kids) pairs.push_back({k, c.b, {}});
+          for (NodeId k : kids) pairs.push_back({k, c.b, {}, c.clear});
           break;
         case Step::kSplitB:
           ++refined;
           ChildrenOf(c.b, kids);
-          for (NodeId k : kids) pairs.push_back({c.a, k, {}});
+          for (NodeId k : kids) pairs.push_back({c.a, k, {}, c.clear});
           break;
       }
     }
     pool_->ParallelFor(pairs.size(), 16, [&](size_t begin, size_t end) {
       for (size_t i = begin; i < end; ++i)
-        if (pairs[i].a != pairs[i].b) pairs[i].transfer = transfer_.Evaluate(pairs[i].a, pairs[i].b);
+        if (pairs[i].a != pairs[i].b) pairs[i].transfer = transfer_.Evaluate(pairs[i].a, pairs[i].b, pairs[i].clear);
     });
     push_blocks(pairs);
     // Transient memory: the work lists and the stack, the links being built and the old ones.

@@ -75,7 +75,8 @@ class HrcSolver {
 
  private:
   enum class Step;
-  Step Decide(NodeId a, NodeId b, const Transfer& transfer) const;
+  // `excess` (may be null): the link's power over its threshold.
+  Step Decide(NodeId a, NodeId b, const Transfer& transfer, double* excess = nullptr) const;
   // The children of `node`, subdividing a leaf element first.
   void ChildrenOf(NodeId node, std::vector<NodeId>& kids);
   // Irradiance the link brings to its b end (to_b) or its a end.

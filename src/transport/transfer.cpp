@@ -274,7 +274,7 @@ float TransferEvaluator::LeafUnoccluded(const Leaf& leaf, NodeId emitter) const 
   return ff > 0.0 ? static_cast<float>(ff) : 0.f;
 }
 
-Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
+Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter, bool shaft_clear) const {
   Transfer t;
   const float area_r = hierarchy_.NodeArea(receiver);
 
@@ -284,7 +284,7 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter) const {
     t.kernel_evaluations = static_cast<uint32_t>(f.evaluations);
     const float ff = f.value > 0.0 ? static_cast<float>(f.value) : 0.f;
     if (!(ff > 0.f)) return t;
-    t.visibility = Visibility(receiver, emitter, &t.rays);
+    t.visibility = shaft_clear ? 1.f : Visibility(receiver, emitter, &t.rays);
     t.unoccluded = ff;
     t.coefficient = t.unoccluded * t.visibility;
     t.coupling_area = area_r * ff;

@@ -106,7 +106,10 @@ class TransferEvaluator {
   // Surface pairs use the accurate kernel once, for this direction; callers
   // derive the other by reciprocity (see EffectiveArea).
   // Thread-safe (reads the hierarchy, which must not change meanwhile).
-  Transfer Evaluate(NodeId receiver, NodeId emitter) const;
+  // `shaft_clear`: the caller proved that nothing stands between the two
+  // (surface) ends (ShaftIsClear, transport/clear_shaft.h): visibility 1,
+  // no ray cast.
+  Transfer Evaluate(NodeId receiver, NodeId emitter, bool shaft_clear = false) const;
 
   // Evaluate()'s coefficient without visibility (Transfer::unoccluded), for
   // any pair, the same kernel at the same settings. Thread-safe.

@@ -166,3 +166,31 @@ TEST(HrcInvariantsTest, VariationToleranceRefinesFurther) {
 
 }  // namespace
 }  // namespace hrad
+
+namespace hrad {
+namespace {
+
+// The links below a link whose shaft is proven empty take visibility 1
+// without rays: what their rays would have found, so the solution is the
+// same bit for bit, with fewer rays (transport/clear_shaft.h).
+TEST(HrcInvariantsTest, ClearShaftsChangeTheRaysNotTheSolution) {
+  Scene scene = MakeCornellBox();
+  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
+  SolverOptions proven, cast;
+  proven.epsilon = cast.epsilon = 5e-5;
+  cast.clear_shafts = false;
+  SolveStats sp, sc;
+  auto a = Solve(scene, proven, &sp), b = Solve(scene, cast, &sc);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(sp.links, sc.links);
+  EXPECT_EQ(sp.elements, sc.elements);
+  EXPECT_LT(sp.rays, sc.rays * 3 / 4);
+  std::vector<glm::vec3> ra, rb;
+  (*a)->ForEachLeaf([&](const LeafPatch& l) { ra.push_back(l.radiosity); });
+  (*b)->ForEachLeaf([&](const LeafPatch& l) { rb.push_back(l.radiosity); });
+  ASSERT_EQ(ra.size(), rb.size());
+  for (size_t i = 0; i < ra.size(); ++i) ASSERT_EQ(ra[i], rb[i]) << "leaf " << i;
+}
+
+}  // namespace
+}  // namespace hrad
