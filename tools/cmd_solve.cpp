@@ -16,6 +16,7 @@
 #include "util/byte_size.h"
 #include "util/memory.h"
 #include "util/path.h"
+#include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
 #include "output/direct_light.h"
 #include "output/lit_scene_writer.h"
@@ -382,6 +383,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   // The lit scene's vertices get their own direct light (output/direct_light.h),
   // against a visibility structure of their own: the solve's is gone.
   std::unique_ptr<Visibility> output_visibility;
+  std::unique_ptr<Hierarchy> occluders;
   std::unique_ptr<DirectLight> direct;
   if (args.direct_rays > 0 && (args.output_path || args.image_path)) {
     ReturnFreeMemory();  // the solve's links and clusters, before Embree maps its build
@@ -391,6 +393,13 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     DirectLightOptions o;
     o.rays = args.direct_rays;
     o.seed = args.options.seed;
+    // In core, clusters over the polygons prove some emitters' shafts
+    // empty, and their rays are not cast (DirectLight::ClearMask; about 20
+    // bytes a polygon). Under --memory the output keeps to the budget.
+    if (args.options.memory_budget_bytes == 0) {
+      occluders = std::make_unique<Hierarchy>(*scene);
+      o.occluders = occluders.get();
+    }
     direct = std::make_unique<DirectLight>(*scene, *output_visibility, o);
   }
   nlohmann::ordered_json stats_json = StatsJson(stats);

@@ -13,6 +13,7 @@
 #include <glm/geometric.hpp>
 
 #include "geometry/polygon.h"
+#include "transport/clear_shaft.h"
 #include "transport/form_factor.h"
 #include "util/max_channel.h"
 
@@ -157,8 +158,20 @@ void DirectLight::Select(uint32_t polygon, float scale, std::vector<uint32_t>& o
   for (const Scored& s : best) out.push_back(s.second);
 }
 
+uint32_t DirectLight::ClearMask(uint32_t polygon, std::span<const uint32_t> emitters) const {
+  if (options_.occluders == nullptr) return 0;
+  // Touching allowed to a tenth of the offset that moves the rays' ends:
+  // above the corners' rounding, far below what a ray resolves.
+  const float tolerance = 0.1f * visibility_.offset();
+  uint32_t mask = 0;
+  for (size_t i = 0; i < emitters.size() && i < 32; ++i)
+    if (ShaftIsClear(*options_.occluders, polygon, emitters_[emitters[i]].polygon, tolerance, Across::kProve))
+      mask |= 1u << i;
+  return mask;
+}
+
 void DirectLight::Gather(uint32_t polygon, std::span<const uint32_t> emitters, std::span<const glm::vec3> points,
-                         std::span<glm::vec3> out) const {
+                         std::span<glm::vec3> out, uint32_t clear) const {
   const std::array<glm::vec3, 4> corners = scene_.Corners(polygon);
   const glm::dvec3 n(geometry::Normal({corners.data(), static_cast<size_t>(scene_.VertexCount(polygon))}));
   // A penumbra (some of the first rays blocked, some not) is sampled again
@@ -184,10 +197,15 @@ void DirectLight::Gather(uint32_t polygon, std::span<const uint32_t> emitters, s
   for (size_t k = 0; k < points.size(); ++k) {
     glm::vec3 h(0.f);
     const glm::dvec3 x(points[k]);
-    for (uint32_t i : emitters) {
-      const Emitter& e = emitters_[i];
+    for (size_t j = 0; j < emitters.size(); ++j) {
+      const Emitter& e = emitters_[emitters[j]];
       const double f = transport::PointToPolygonFormFactor(x, n, {e.corners.data(), static_cast<size_t>(e.n)});
       if (!(f > 0.0)) continue;
+      if (j < 32 && (clear >> j & 1u) != 0) {  // every ray would pass: seen = count = rays, as below
+        const double all = static_cast<double>(rays);
+        h += static_cast<float>(f * all / all) * e.emission;
+        continue;
+      }
       const uint64_t seed = PointSeed(options_.seed, points[k], e.polygon);
       auto [seen, count] = visible_fraction(points[k], e, rays, seed);
       if (seen > 0 && seen < count) std::tie(seen, count) = visible_fraction(points[k], e, rays * kPenumbraFactor, seed + 1);

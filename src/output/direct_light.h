@@ -45,6 +45,9 @@ struct DirectLightOptions {
   int max_emitters = 4;      // per receiving polygon, the strongest bounds
   double cutoff = 1e-2;      // an emitter's bound against the receiver's scale
   uint64_t seed = 1;
+  // Clusters over the same scene's polygons (a Hierarchy built on it, its
+  // clusters kept), for ClearMask's proofs; null: every ray is cast.
+  const class Hierarchy* occluders = nullptr;
 };
 
 class DirectLight {
@@ -61,11 +64,19 @@ class DirectLight {
   // Thread-safe.
   void Select(uint32_t polygon, float scale, std::vector<uint32_t>& out) const;
 
+  // Which of `emitters` (bit i for emitters[i], at most 32) nothing can
+  // hide from any point of `polygon`: no polygon but the two enters the
+  // hull of their corners (transport/clear_shaft.h). Their rays would all
+  // pass; Gather casts none for them. 0 without DirectLightOptions::occluders.
+  // Thread-safe.
+  uint32_t ClearMask(uint32_t polygon, std::span<const uint32_t> emitters) const;
+
   // Direct irradiance (W/m^2, RGB) at `points` of `polygon` from
   // `emitters`. Serial and thread-safe; deterministic (a point's rays are
-  // seeded by the point and the emitter). REQUIRES: out.size() == points.size().
+  // seeded by the point and the emitter). `clear`: ClearMask's answer for
+  // them (or less). REQUIRES: out.size() == points.size().
   void Gather(uint32_t polygon, std::span<const uint32_t> emitters, std::span<const glm::vec3> points,
-              std::span<glm::vec3> out) const;
+              std::span<glm::vec3> out, uint32_t clear = 0) const;
 
   // Segments tested so far, by every thread.
   uint64_t rays() const { return rays_.load(std::memory_order_relaxed); }

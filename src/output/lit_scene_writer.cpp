@@ -233,10 +233,11 @@ class LitSceneWriter {
       direct_->Select(p.polygon, scale, emitters);
     }
     if (emitters.empty() && !near) return;
+    const uint32_t clear = emitters.empty() ? 0u : direct_->ClearMask(p.polygon, emitters);
     auto direct_at = [&](const Key& key, glm::vec3 x) {
       auto [it, fresh] = at.emplace(key, glm::vec3(0.f));
       if (fresh) {
-        if (!emitters.empty()) direct_->Gather(p.polygon, emitters, {&x, 1}, {&it->second, 1});
+        if (!emitters.empty()) direct_->Gather(p.polygon, emitters, {&x, 1}, {&it->second, 1}, clear);
         if (near) it->second += near->At(x);
       }
       return it->second;

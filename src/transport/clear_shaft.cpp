@@ -73,11 +73,12 @@ bool OutOfShaft(const Shaft& s, std::span<const glm::dvec3> q, double tolerance)
     }
     if (below || above) return true;
   }
-  // Wholly beyond a face plane of the hull.
+  // Wholly beyond a face plane of the hull, or on it (a lamp's housing
+  // rising from the lamp's edge, a box's side from its top's).
   for (size_t k = 0; k < s.plane_count; ++k) {
     const Plane& f = s.planes[k];
     bool beyond = true;
-    for (const glm::dvec3& p : q) beyond = beyond && glm::dot(f.n, p) - f.d > tolerance;
+    for (const glm::dvec3& p : q) beyond = beyond && glm::dot(f.n, p) - f.d >= -tolerance;
     if (beyond) return true;
   }
   return false;
@@ -100,7 +101,7 @@ bool BoxOutOfShaft(const Shaft& s, const glm::vec3& lo, const glm::vec3& hi, dou
 
 }  // namespace
 
-bool ShaftIsClear(const Hierarchy& hierarchy, uint32_t a, uint32_t b, float tolerance_m) {
+bool ShaftIsClear(const Hierarchy& hierarchy, uint32_t a, uint32_t b, float tolerance_m, Across across) {
   const double tolerance = static_cast<double>(tolerance_m);
   std::array<glm::vec3, 4> ca, cb;
   const int na = hierarchy.Corners(a, ca), nb = hierarchy.Corners(b, cb);
@@ -139,7 +140,7 @@ bool ShaftIsClear(const Hierarchy& hierarchy, uint32_t a, uint32_t b, float tole
     }
     return front && back;
   };
-  if (straddles(sa, sb) || straddles(sb, sa)) return false;
+  if (across == Across::kRefuse && (straddles(sa, sb) || straddles(sb, sa))) return false;
 
   const uint32_t own_a = hierarchy.polygon_of(a), own_b = hierarchy.polygon_of(b);
   std::array<uint32_t, 128> stack;

@@ -13,7 +13,8 @@
 // A polygon is out of the shaft when the hull lies on one side of its plane
 // (touching allowed, to `tolerance`: a wall beside a floor element, the
 // element's own neighbours in its plane), or when the polygon lies wholly
-// beyond one face plane of the hull (by more than `tolerance`). Anything
+// beyond one face plane of the hull or on it (to `tolerance`: a lamp's
+// housing rising from the lamp's edge). Anything
 // else counts as in the shaft: the test is conservative (a polygon beside
 // the hull that only an edge-edge axis would separate is taken as
 // blocking, and the rays are cast as before). The polygons are found by
@@ -35,7 +36,13 @@ namespace hrad {
 // Whether no input polygon but those of elements `a` and `b` enters their
 // shaft. REQUIRES: a and b are elements of different polygons, and the
 // hierarchy's clusters are built (not released). Thread-safe (reads only).
-// `tolerance`: metres, the touching allowance (the visibility offset).
-bool ShaftIsClear(const Hierarchy& hierarchy, uint32_t a, uint32_t b, float tolerance);
+// `tolerance`: metres, the touching allowance (a tenth of the visibility
+// offset). `across`: what to answer where one element lies across the
+// other's plane. The solver's links answer no (their visibility samples
+// may then lie behind that plane and their rays meet the other's own
+// polygon); the output's direct light, whose points behind the emitter's
+// plane take no light whatever the rays say, answers as for any shaft.
+enum class Across { kRefuse, kProve };
+bool ShaftIsClear(const Hierarchy& hierarchy, uint32_t a, uint32_t b, float tolerance, Across across = Across::kRefuse);
 
 }  // namespace hrad

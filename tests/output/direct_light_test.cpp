@@ -17,6 +17,7 @@
 
 #include <glm/common.hpp>
 
+#include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
 #include "hrad/scene_io.h"
 #include "fake_solution.h"
@@ -120,6 +121,42 @@ TEST(DirectLightTest, ABlockerCastsItsShadowAndHalvesTheLightUnderItsEdge) {
   EXPECT_EQ(GatherOne(shaded, blocked, {-1.5f, 0, 0}).x, 0.f);
   EXPECT_EQ(GatherOne(shaded, blocked, {1.5f, 0, 0}).x, GatherOne(lit, open, {1.5f, 0, 0}).x);
   EXPECT_GT(shaded.rays(), 0u);
+}
+
+// With clusters over the scene, an emitter whose shaft to the receiving
+// polygon is proven empty gets no ray and the light its rays would give,
+// bit for bit; a blocker in the shaft leaves it to the rays.
+TEST(DirectLightTest, AProvenShaftCastsNoRaysAndGivesTheSameLight) {
+  const Room open = MakeRoom();
+  Room blocked = MakeRoom();
+  AddBlocker(blocked);
+  auto vis_open = Build(open.scene), vis_blocked = Build(blocked.scene);
+  const Hierarchy clusters_open(open.scene), clusters_blocked(blocked.scene);
+  DirectLightOptions cast, proven;
+  cast.rays = proven.rays = 6;  // not a power of two: f x 6 / 6 is not always f
+  proven.occluders = &clusters_open;
+  DirectLight with_rays(open.scene, *vis_open, cast), with_proof(open.scene, *vis_open, proven);
+  std::vector<uint32_t> emitters;
+  with_proof.Select(open.floor, 1.f, emitters);
+  ASSERT_EQ(emitters.size(), 1u);
+  const uint32_t clear = with_proof.ClearMask(open.floor, emitters);
+  EXPECT_EQ(clear, 1u);
+  EXPECT_EQ(with_rays.ClearMask(open.floor, emitters), 0u);  // no clusters: nothing proven
+  for (glm::vec3 x : {glm::vec3(0.f), glm::vec3(1.5f, 0.f, -0.7f), glm::vec3(-1.9f, 0.f, 1.3f)}) {
+    glm::vec3 a(-1.f), b(-1.f);
+    with_rays.Gather(open.floor, emitters, {&x, 1}, {&a, 1});
+    with_proof.Gather(open.floor, emitters, {&x, 1}, {&b, 1}, clear);
+    EXPECT_EQ(a, b) << x.x << " " << x.z;
+    EXPECT_GT(a.x, 0.f);
+  }
+  EXPECT_GT(with_rays.rays(), 0u);
+  EXPECT_EQ(with_proof.rays(), 0u);
+  proven.occluders = &clusters_blocked;
+  DirectLight shaded(blocked.scene, *vis_blocked, proven);
+  std::vector<uint32_t> blocked_emitters;
+  shaded.Select(blocked.floor, 1.f, blocked_emitters);
+  ASSERT_EQ(blocked_emitters.size(), 1u);
+  EXPECT_EQ(shaded.ClearMask(blocked.floor, blocked_emitters), 0u);
 }
 
 TEST(DirectLightTest, SelectsTheStrongestEmittersThatCanReachTheReceiver) {

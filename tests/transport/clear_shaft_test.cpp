@@ -81,13 +81,31 @@ TEST(ClearShaftTest, WallsTouchingTheShaftDoNotBlockIt) {
   EXPECT_FALSE(Clear(b.scene, 0, 1));
 }
 
-TEST(ClearShaftTest, AnElementAcrossTheOthersPlaneIsNotProven) {
+TEST(ClearShaftTest, APolygonOnAFacePlaneOutsideDoesNotBlockIt) {
+  // A recessed lamp's housing: walls rising from the ceiling's edges away
+  // from the floor touch the hull along those edges only.
+  Builder b = FloorAndCeiling();
+  b.Quad({0.5f, 1.f, -0.5f}, {0.5f, 1.1f, -0.5f}, {0.5f, 1.1f, 0.5f}, {0.5f, 1.f, 0.5f});
+  b.Quad({-0.5f, 1.f, 0.5f}, {-0.5f, 1.1f, 0.5f}, {-0.5f, 1.1f, -0.5f}, {-0.5f, 1.f, -0.5f});
+  EXPECT_TRUE(Clear(b.scene, 0, 1));
+  // The same walls hanging down into the room enter it.
+  b.Quad({0.5f, 0.9f, -0.5f}, {0.5f, 1.f, -0.5f}, {0.5f, 1.f, 0.5f}, {0.4f, 0.9f, 0.5f});
+  EXPECT_FALSE(Clear(b.scene, 0, 1));
+}
+
+TEST(ClearShaftTest, AnElementAcrossTheOthersPlaneIsProvenOnlyWhenAsked) {
   // A floor and a wall standing on its middle: the floor's points behind
-  // the wall cannot see it, and their rays would meet the wall itself.
+  // the wall cannot see it, and a link's rays from them would meet the wall
+  // itself; a point's exact form factor is 0 there whatever the rays say.
   Builder b;
   b.Horizontal(0.f, 0.f, 0.f, 1.f, true);
   b.Quad({0.f, 0.f, 0.5f}, {0.f, 1.f, 0.5f}, {0.f, 1.f, -0.5f}, {0.f, 0.f, -0.5f});  // facing +x
   EXPECT_FALSE(Clear(b.scene, 0, 1));
+  Hierarchy h(b.scene);
+  EXPECT_TRUE(ShaftIsClear(h, 0, 1, kTolerance, Across::kProve));
+  b.Horizontal(0.2f, 0.3f, 0.f, 0.1f, true);  // a tile in front of the wall
+  Hierarchy cluttered(b.scene);
+  EXPECT_FALSE(ShaftIsClear(cluttered, 0, 1, kTolerance, Across::kProve));
 }
 
 // Random clutter between random pairs: wherever the proof says clear, 256
