@@ -394,7 +394,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     o.rays = args.direct_rays;
     o.seed = args.options.seed;
     // In core, clusters over the polygons prove some emitters' shafts
-    // empty, and their rays are not cast (DirectLight::ClearMask; about 20
+    // empty, and their rays are not cast (DirectLight::ClearMask; about 30
     // bytes a polygon). Under --memory the output keeps to the budget.
     if (args.options.memory_budget_bytes == 0) {
       occluders = std::make_unique<Hierarchy>(*scene);
