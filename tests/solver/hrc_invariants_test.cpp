@@ -3,6 +3,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <memory>
 
 #include <gtest/gtest.h>
 
@@ -18,6 +19,32 @@ namespace {
 // the form factors on the paths, sum over links of A_R F_RS, equals the
 // polygon's area (to the quadrature's tolerance). A wrong coefficient, a link
 // lost or duplicated in refinement, or a bad push would break it.
+// The two solutions' leaves, in order, hold the same radiosity bit for bit.
+void ExpectSameLeaves(const Solution& a, const Solution& b) {
+  std::vector<glm::vec3> ra, rb;
+  a.ForEachLeaf([&](const LeafPatch& l) { ra.push_back(l.radiosity); });
+  b.ForEachLeaf([&](const LeafPatch& l) { rb.push_back(l.radiosity); });
+  ASSERT_EQ(ra.size(), rb.size());
+  for (size_t i = 0; i < ra.size(); ++i) ASSERT_EQ(ra[i], rb[i]) << "leaf " << i;
+}
+
+// The Cornell box solved with each of two option sets (null where a solve
+// failed). Built in place: the solutions refer to the scene.
+struct CornellTwice {
+  CornellTwice(const SolverOptions& options_a, const SolverOptions& options_b) {
+    EXPECT_TRUE(ValidateScene(scene, "cornell").ok());
+    auto sa = Solve(scene, options_a, &stats_a);
+    auto sb = Solve(scene, options_b, &stats_b);
+    if (sa.ok()) a = std::move(*sa);
+    if (sb.ok()) b = std::move(*sb);
+  }
+  CornellTwice(const CornellTwice&) = delete;
+  CornellTwice& operator=(const CornellTwice&) = delete;
+  Scene scene = MakeCornellBox();
+  SolveStats stats_a, stats_b;
+  std::unique_ptr<Solution> a, b;
+};
+
 // The coefficient integral over each polygon (see the next test), against
 // its area: the largest difference.
 double WorstIntegralError(const HrcSolver& solver, const Scene& scene, size_t* leaves) {
@@ -124,22 +151,15 @@ namespace {
 // Refinement evaluates transfers in parallel: the answer must not depend on
 // how many threads did it.
 TEST(HrcInvariantsTest, SolutionDoesNotDependOnThreadCount) {
-  Scene scene = MakeCornellBox();
-  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
   SolverOptions one, three;
   one.threads = 1;
   three.threads = 3;
-  SolveStats s1, s3;
-  auto a = Solve(scene, one, &s1), b = Solve(scene, three, &s3);
-  ASSERT_TRUE(a.ok() && b.ok());
-  EXPECT_EQ(s1.links, s3.links);
-  EXPECT_EQ(s1.elements, s3.elements);
-  EXPECT_EQ(s1.rays, s3.rays);
-  std::vector<glm::vec3> ra, rb;
-  (*a)->ForEachLeaf([&](const LeafPatch& l) { ra.push_back(l.radiosity); });
-  (*b)->ForEachLeaf([&](const LeafPatch& l) { rb.push_back(l.radiosity); });
-  ASSERT_EQ(ra.size(), rb.size());
-  for (size_t i = 0; i < ra.size(); ++i) ASSERT_EQ(ra[i], rb[i]) << "leaf " << i;
+  const CornellTwice two(one, three);
+  ASSERT_TRUE(two.a && two.b);
+  EXPECT_EQ(two.stats_a.links, two.stats_b.links);
+  EXPECT_EQ(two.stats_a.elements, two.stats_b.elements);
+  EXPECT_EQ(two.stats_a.rays, two.stats_b.rays);
+  ExpectSameLeaves(*two.a, *two.b);
 }
 
 }  // namespace
@@ -174,22 +194,15 @@ namespace {
 // without rays: what their rays would have found, so the solution is the
 // same bit for bit, with fewer rays (transport/clear_shaft.h).
 TEST(HrcInvariantsTest, ClearShaftsChangeTheRaysNotTheSolution) {
-  Scene scene = MakeCornellBox();
-  ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
   SolverOptions proven, cast;
   proven.epsilon = cast.epsilon = 5e-5;
   cast.clear_shafts = false;
-  SolveStats sp, sc;
-  auto a = Solve(scene, proven, &sp), b = Solve(scene, cast, &sc);
-  ASSERT_TRUE(a.ok() && b.ok());
-  EXPECT_EQ(sp.links, sc.links);
-  EXPECT_EQ(sp.elements, sc.elements);
-  EXPECT_LT(sp.rays, sc.rays * 3 / 4);
-  std::vector<glm::vec3> ra, rb;
-  (*a)->ForEachLeaf([&](const LeafPatch& l) { ra.push_back(l.radiosity); });
-  (*b)->ForEachLeaf([&](const LeafPatch& l) { rb.push_back(l.radiosity); });
-  ASSERT_EQ(ra.size(), rb.size());
-  for (size_t i = 0; i < ra.size(); ++i) ASSERT_EQ(ra[i], rb[i]) << "leaf " << i;
+  const CornellTwice two(proven, cast);
+  ASSERT_TRUE(two.a && two.b);
+  EXPECT_EQ(two.stats_a.links, two.stats_b.links);
+  EXPECT_EQ(two.stats_a.elements, two.stats_b.elements);
+  EXPECT_LT(two.stats_a.rays, two.stats_b.rays * 3 / 4);
+  ExpectSameLeaves(*two.a, *two.b);
 }
 
 }  // namespace
