@@ -124,7 +124,7 @@ TEST(HrcInvariantsTest, RefinementKeepsEveryLinkOnceUntilItSettles) {
     std::map<std::pair<uint32_t, uint32_t>, double> cover;
     for (const Link& l : links) {
       const ElementNode &a = h.element(l.a.index()), &b = h.element(l.b.index());
-      const double sa = a.s, sb = b.s, share = sa * sa * sb * sb;
+      const double sa = static_cast<double>(a.s), sb = static_cast<double>(b.s), share = sa * sa * sb * sb;
       cover[{std::min(a.polygon, b.polygon), std::max(a.polygon, b.polygon)}] += share;
     }
     ASSERT_EQ(cover.size(), 15u) << "iteration " << it;
