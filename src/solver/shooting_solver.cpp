@@ -38,7 +38,10 @@ uint64_t DecodeCost(uint8_t code) { return static_cast<uint64_t>(std::exp2(code 
 ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options)
     : scene_(scene),
       options_(options),
-      hierarchy_(scene, HierarchyOptions{.seed = options.seed}),
+      // In core the polygons' normals come from a table (12 bytes a polygon;
+      // the corners' Newell sum was 4% of SH's shooting solve); under a
+      // budget those bytes go to links and textures instead.
+      hierarchy_(scene, HierarchyOptions{.seed = options.seed, .cached_normals = options.memory_budget_bytes == 0}),
       transfer_(hierarchy_, &visibility, MakeTransferOptions(options)),
       textures_(hierarchy_),
       cache_(options.memory_budget_bytes > 0 ? 0 : size_t{1} << 20) {
