@@ -326,30 +326,41 @@ void HrcSolver::Gather() {
   std::fill(state_.element_irradiance.begin(), state_.element_irradiance.end(), glm::vec3(0.f));
   // Each link arrives at both ends. Count the arrivals per cluster and per
   // element, then place them (CSR): clusters get directional irradiance,
-  // elements (for Gauss-Seidel) the link and side to gather during the push.
+  // elements the link and side to gather during the push (Gauss-Seidel) or
+  // to correct (the leaf correction). A Jacobi gather without the leaf
+  // correction needs no element list: SH's default solve placed 6 M
+  // arrivals an iteration for nothing (24 MB, written at random).
+  const bool arrivals = !jacobi || options_.leaf_correction;
   const size_t ne = hierarchy_.element_count(), nc = hierarchy_.cluster_count();
-  element_link_first_.assign(ne + 1, 0);
+  if (arrivals) {
+    element_link_first_.assign(ne + 1, 0);
+  } else if (!element_link_first_.empty() || !element_link_arrivals_.empty()) {
+    element_link_first_ = {};
+    element_link_arrivals_ = {};
+  }
   state_.cluster_first.assign(nc + 1, 0);
   auto count = [&](NodeId n) {
     if (n.is_cluster()) {
       ++state_.cluster_first[n.index() + 1];
-    } else {
+    } else if (arrivals) {
       ++element_link_first_[n.index() + 1];
     }
   };
   for (const Link& l : links_) count(l.a), count(l.b);
-  for (size_t e = 0; e < ne; ++e) element_link_first_[e + 1] += element_link_first_[e];
+  if (arrivals)
+    for (size_t e = 0; e < ne; ++e) element_link_first_[e + 1] += element_link_first_[e];
   for (size_t c = 0; c < nc; ++c) state_.cluster_first[c + 1] += state_.cluster_first[c];
   state_.cluster_irradiance.resize(state_.cluster_first[nc]);
-  element_link_arrivals_.resize(element_link_first_[ne]);
+  element_link_arrivals_.resize(arrivals ? element_link_first_[ne] : 0);
   std::vector<uint32_t> fill_c(state_.cluster_first.begin(), state_.cluster_first.end() - 1);
-  std::vector<uint32_t> fill_e(element_link_first_.begin(), element_link_first_.end() - 1);
+  std::vector<uint32_t> fill_e;
+  if (arrivals) fill_e.assign(element_link_first_.begin(), element_link_first_.end() - 1);
   for (uint32_t i = 0; i < links_.size(); ++i) {
     const Link& l = links_[i];
     for (bool to_b : {false, true}) {
       const NodeId receiver = to_b ? l.b : l.a, emitter = to_b ? l.a : l.b;
       if (!receiver.is_cluster()) {
-        element_link_arrivals_[fill_e[receiver.index()]++] = i << 1 | (to_b ? 1u : 0u);
+        if (arrivals) element_link_arrivals_[fill_e[receiver.index()]++] = i << 1 | (to_b ? 1u : 0u);
         if (jacobi) state_.element_irradiance[receiver.index()] += Contribution(l, to_b);
         continue;
       }

@@ -115,8 +115,9 @@ class HrcSolver {
   TransferEvaluator transfer_;
   RadiosityState state_;
   std::vector<Link> links_;  // by first node, but for the few new ones a Refine() may append (see there)
-  // Links arriving at element e (Gauss-Seidel): element_link_arrivals_[i] for
-  // i in [first[e], first[e + 1]), each link index << 1 | (1 if e is its b).
+  // Links arriving at element e (Gauss-Seidel, the leaf correction; empty
+  // for a Jacobi gather without it): element_link_arrivals_[i] for i in
+  // [first[e], first[e + 1]), each link index << 1 | (1 if e is its b).
   std::vector<uint32_t> element_link_first_;
   std::vector<uint32_t> element_link_arrivals_;
   double epsilon_watts_ = 0.0;  // absolute BFA threshold

@@ -172,14 +172,15 @@ TEST_F(CheckpointStoreTest, DamagedPageIsRefusedOnResume) {
 
 // The real store: a map of 1 MiB grows as the checkpoints need; a map
 // that may not grow enough gives NoSpace, and the store reopened resumes.
-// The standard solver on the Cornell box: its state (all its links) is
-// several MiB, more than the smallest map.
+// The standard solver on the Cornell box at 1e-4: its state (all its
+// links) is several MiB, more than the smallest map.
 TEST(CheckpointLmdbTest, MapGrowsAndAFullMapResumes) {
   Scene scene = MakeCornellBox();
   ASSERT_TRUE(ValidateScene(scene, "cornell").ok());
   auto visibility = Visibility::Build(scene);
   ASSERT_TRUE(visibility.ok());
-  const SolverOptions options;
+  SolverOptions options;
+  options.epsilon = 1e-4;
   auto bits = [](const HrcSolver& solver) {
     const auto& b = solver.state().element_radiosity;
     return std::vector<uint8_t>(reinterpret_cast<const uint8_t*>(b.data()),

@@ -346,9 +346,10 @@ TEST(StatsTest, MemoryFiguresMatchAnIndependentCountAndStayBelowPeakRss) {
   SolveStats s;
   auto solution = Solve(scene, SolverOptions{}, &s);
   ASSERT_TRUE(solution.ok());
-  // Links: 20 bytes each and 8 of arrival index, at most the growth slack on top.
-  EXPECT_GE(s.mem_links_bytes, s.links * (sizeof(Link) + 2 * sizeof(uint32_t)));
-  EXPECT_LE(s.mem_links_bytes, 2 * s.links * (sizeof(Link) + 2 * sizeof(uint32_t)) + 4 * s.elements + 64);
+  // Links: 20 bytes each (a Jacobi gather without the leaf correction
+  // keeps no arrival index), at most the growth slack on top.
+  EXPECT_GE(s.mem_links_bytes, s.links * sizeof(Link));
+  EXPECT_LE(s.mem_links_bytes, 2 * s.links * sizeof(Link) + 64);
   // Elements: radiosity + irradiance each, and a node record and an area
   // (an input polygon: its first child and area, 8 bytes).
   const uint64_t subdivided = s.elements - scene.polygon_count();
