@@ -174,7 +174,7 @@ uint64_t HrcSolver::Refine() {
   std::vector<Candidate> work, pairs;
   std::vector<Step> steps;
   // The old links kept stay in links_, moved down in place over those that
-  // were split (`kept` of them; in order, so still by first node). The new
+  // were split (`kept` of them, in their order). The new
   // links kept go to `fresh`, in blocks: growing it copies nothing, and
   // what it reserves past its size is not resident (util/block_vector.h).
   // Why: once refinement settles, an iteration keeps nearly every link;
@@ -298,6 +298,8 @@ uint64_t HrcSolver::Refine() {
       std::vector<Link> larger;
       larger.reserve(total + total / 4);
       larger.assign(links_.begin(), links_.end());
+      refine_peak_bytes_ =
+          std::max(refine_peak_bytes_, (links_.capacity() + larger.capacity() + fresh.capacity()) * sizeof(Link));
       links_ = std::move(larger);
     }
     for (size_t i = 0; i < fresh.size(); ++i) links_.push_back(fresh[i]);
@@ -311,6 +313,8 @@ uint64_t HrcSolver::Refine() {
     links_ = {};
     links_.reserve(total + total / 4);
   }
+  refine_peak_bytes_ =
+      std::max(refine_peak_bytes_, (old.capacity() + fresh.capacity() + links_.capacity()) * sizeof(Link));
   PlaceByFirstNode({&old, &fresh}, hierarchy_.element_count(), hierarchy_.cluster_count(), links_);
   return refined;
 }
