@@ -110,18 +110,6 @@ bool ShaftIsClear(const Hierarchy& hierarchy, uint32_t a, uint32_t b, float tole
   for (int i = 0; i < na; ++i) pa[static_cast<size_t>(i)] = glm::dvec3(ca[static_cast<size_t>(i)]);
   for (int i = 0; i < nb; ++i) pb[static_cast<size_t>(i)] = glm::dvec3(cb[static_cast<size_t>(i)]);
   const std::span<const glm::dvec3> sa(pa.data(), static_cast<size_t>(na)), sb(pb.data(), static_cast<size_t>(nb));
-  for (const glm::dvec3& p : sa) s.points[s.point_count++] = p;
-  for (const glm::dvec3& p : sb) s.points[s.point_count++] = p;
-  s.lo = s.hi = s.points[0];
-  for (const glm::dvec3& p : s.hull()) s.lo = glm::min(s.lo, p), s.hi = glm::max(s.hi, p);
-  // Faces found to within a rounding's slack of the corners' own size.
-  const double size = glm::length(s.hi - s.lo);
-  if (!(size > 0.0)) return false;
-  const double slack = 1e-9 * size;
-  AddIfFace(s, pa[0], pa[1], pa[2], slack);
-  AddIfFace(s, pb[0], pb[1], pb[2], slack);
-  AddSides(s, sa, sb, slack);
-  AddSides(s, sb, sa, slack);
 
   // An element across the other's plane: its visibility samples may fall
   // behind that plane (TransferEvaluator redraws them only a few times),
@@ -141,6 +129,19 @@ bool ShaftIsClear(const Hierarchy& hierarchy, uint32_t a, uint32_t b, float tole
     return front && back;
   };
   if (across == Across::kRefuse && (straddles(sa, sb) || straddles(sb, sa))) return false;
+
+  for (const glm::dvec3& p : sa) s.points[s.point_count++] = p;
+  for (const glm::dvec3& p : sb) s.points[s.point_count++] = p;
+  s.lo = s.hi = s.points[0];
+  for (const glm::dvec3& p : s.hull()) s.lo = glm::min(s.lo, p), s.hi = glm::max(s.hi, p);
+  // Faces found to within a rounding's slack of the corners' own size.
+  const double size = glm::length(s.hi - s.lo);
+  if (!(size > 0.0)) return false;
+  const double slack = 1e-9 * size;
+  AddIfFace(s, pa[0], pa[1], pa[2], slack);
+  AddIfFace(s, pb[0], pb[1], pb[2], slack);
+  AddSides(s, sa, sb, slack);
+  AddSides(s, sb, sa, slack);
 
   const uint32_t own_a = hierarchy.polygon_of(a), own_b = hierarchy.polygon_of(b);
   std::array<uint32_t, 128> stack;
