@@ -71,6 +71,12 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   fixed_bytes_ = FixedBytes();
   if (options.memory_budget_bytes > 0) {
     budget_bytes_ = options.memory_budget_bytes > fixed_bytes_ ? options.memory_budget_bytes - fixed_bytes_ : 1;
+    // The link branches' log takes its share off the pools whether or not
+    // pages are attached: the same decisions with and without a store.
+    if (options.page_branches) {
+      paging_reserve_bytes_ = TransferPages::ReservedBytes(budget_bytes_);
+      budget_bytes_ = std::max<size_t>(1, budget_bytes_ - paging_reserve_bytes_);
+    }
     cache_ = TransferCache(budget_bytes_ / 8 / kCacheSlotBytes);
   }
   HierLink root;
@@ -274,10 +280,7 @@ void ShootingSolver::Expand(uint32_t id, Step step, std::vector<std::pair<uint32
         }
       }
       found = NewLink(l);
-      if (!l.is_self()) {
-        fresh.push_back(found);
-        if (pages_) fresh_parent_.push_back({NodeKey(r), NodeKey(s)});
-      }
+      if (!l.is_self()) fresh.push_back(found);
     }
     ids.push_back(found);
     out.push_back({found, index});
@@ -313,8 +316,10 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     l.set_overlap_measured(t.overlap_measured);
   };
   const bool paging = pages_ != nullptr && pages_->enabled();
-  std::vector<uint32_t>& todo_parent = scratch_todo_parent_;  // per todo link, its index in fresh
-  todo_parent.clear();
+  auto log = [&](uint64_t kr, uint64_t ke, const HierLink& l, uint64_t cost) {
+    pages_->Record({kr, ke, l.unoccluded, l.visibility, static_cast<uint32_t>(std::min<uint64_t>(cost, UINT32_MAX)),
+                    static_cast<uint8_t>(l.must_refine() ? 1 : 0)});
+  };
   std::vector<std::pair<uint64_t, uint64_t>>& keys = scratch_keys_;  // per fresh link, (receiver, emitter)
   keys.resize(fresh.size());
   for (size_t f = 0; f < fresh.size(); ++f) {
@@ -341,7 +346,6 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     } else {
       batch.Insert(pair_key(kr, ke), id);
       todo.push_back(id);
-      if (paging) todo_parent.push_back(static_cast<uint32_t>(f));
     }
   }
   std::atomic<uint64_t> rays{0};
@@ -351,7 +355,18 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   // would give (the same values, the same cost recorded), without the rays.
   std::vector<uint8_t>& found = scratch_found_;
   found.assign(paging ? todo.size() : 0, 0);
-  if (paging) ReadPagedTransfers(todo, todo_parent, cost, found);
+  if (paging) {
+    for (size_t i = 0; i < todo.size(); ++i) {
+      HierLink& l = links_[todo[i]];
+      const PagedTransfer* t = pages_->Find(NodeKey(l.receiver), NodeKey(l.emitter));
+      if (!t) continue;
+      l.unoccluded = t->unoccluded;
+      l.visibility = t->visibility;
+      l.set_must_refine(t->must_refine != 0);
+      cost[i] = t->cost;
+      found[i] = 1;
+    }
+  }
   auto body = [&](size_t begin, size_t end) {
     uint64_t local = 0;
     for (size_t i = begin; i < end; ++i) {
@@ -379,12 +394,15 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   for (size_t i = 0; i < todo.size(); ++i) {
     cost_[todo[i]] = EncodeCost(cost[i]);
     const HierLink& l = links_[todo[i]];
-    cache_.Store(NodeKey(l.receiver), NodeKey(l.emitter), {l.unoccluded, l.visibility, l.must_refine()}, cost[i]);
+    const uint64_t kr = NodeKey(l.receiver), ke = NodeKey(l.emitter);
+    cache_.Store(kr, ke, {l.unoccluded, l.visibility, l.must_refine()}, cost[i]);
+    // Only a transfer as its evaluation gives it is logged: one from the
+    // cache may be its reverse's, or a measured overlap's, which differ in
+    // their last bits from the evaluation that a shot without the log makes.
+    if (paging) log(kr, ke, l, cost[i]);
   }
-  if (paging) WritePagedTransfers(todo, todo_parent, cost, found);
   rays_ += rays.load();
   fresh.clear();
-  fresh_parent_.clear();
 }
 
 void ShootingSolver::GatherLink(const HierLink& l, Gathered& g) const {
@@ -556,6 +574,7 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
 void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vector<DirectionalIrradiance>& dirs,
                                   glm::vec3 uniform) {
   if (IsSimplified(c)) return ShootSimplified(c, work, dirs, uniform);
+  EnterPosition();
   const ClusterNode& cl = hierarchy_.cluster(c);
   const std::span<const NodeId> kids = hierarchy_.children(cl);
   std::vector<std::vector<Item>> down(kids.size());
@@ -586,6 +605,7 @@ void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vect
 }
 
 bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3 inherited) {
+  if (e < polygons_) EnterPosition();  // its elements share its position
   std::vector<std::vector<Item>> down(4);
   Gathered g;
   Arrive(NodeId::Element(e), work, down, g);
@@ -620,6 +640,7 @@ bool ShootingSolver::ShootElement(uint32_t e, std::vector<Item>& work, glm::vec3
 
 void ShootingSolver::ShootSimplified(uint32_t c, std::vector<Item>& work,
                                      const std::vector<DirectionalIrradiance>& dirs, glm::vec3 uniform) {
+  EnterPosition();
   std::vector<std::vector<Item>> down;  // no receiver splits: the cluster is a leaf
   Gathered g;
   Arrive(NodeId::Cluster(c), work, down, g);
@@ -697,6 +718,8 @@ double ShootingSolver::Iterate() {
   if (options_.conserve_delivery) delivery_.Begin(sent);
   std::vector<Item> work{{root_link_, 0}};
   std::vector<DirectionalIrradiance> dirs;
+  position_ = 0;
+  if (pages_) pages_->BeginShot();
   ShootCluster(0, work, dirs, glm::vec3(0.f));
   if (options_.conserve_delivery) delivery_.End(sent, delivered_power_);
   // Cluster simplification once the direct light and its first bounce were

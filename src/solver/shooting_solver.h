@@ -59,7 +59,11 @@ class ShootingSolver {
   // Link branches out of core (solver/transfer_pages.h): evaluated
   // transfers are written there and read back instead of evaluated again.
   // `pages` must outlive the solver; null: none.
+  // With SolverOptions::page_branches and a budget, the log's share of the
+  // pools' budget (TransferPages::ReservedBytes) is taken off
+  // budget_bytes() whether or not pages are attached.
   void set_pages(TransferPages* pages) { pages_ = pages; }
+  size_t paging_reserve_bytes() const { return paging_reserve_bytes_; }
   // Radiosity textures out of core (solver/texture_pager.h): at most
   // cap_bytes of them resident, the others in `store` (which must outlive
   // the solver). Call before LoadState() and CommittedBytes().
@@ -184,13 +188,12 @@ class ShootingSolver {
   // of the link's receiver (-1 for an emitter split).
   void Expand(uint32_t id, Step step, std::vector<std::pair<uint32_t, int>>& out, std::vector<uint32_t>& fresh);
   void EvaluateFresh(std::vector<uint32_t>& fresh);
-  // Paging (transfer_pages.h), for EvaluateFresh's links to evaluate: the
-  // ones found in their parent's page get its transfer and cost (found[i]);
-  // then each parent's evaluated ones worth it are written back.
-  void ReadPagedTransfers(const std::vector<uint32_t>& todo, const std::vector<uint32_t>& todo_parent,
-                          std::vector<uint32_t>& cost, std::vector<uint8_t>& found);
-  void WritePagedTransfers(const std::vector<uint32_t>& todo, const std::vector<uint32_t>& todo_parent,
-                           const std::vector<uint32_t>& cost, const std::vector<uint8_t>& found);
+  // The traversal enters its next position (a cluster, a simplified one
+  // or an input polygon): the log's order (transfer_pages.h).
+  void EnterPosition() {
+    if (pages_) pages_->Enter(position_);
+    ++position_;
+  }
   uint64_t NodeKey(NodeId n) const;  // for the transfer cache
   void Arrive(NodeId receiver, std::vector<Item>& work, std::vector<std::vector<Item>>& down, Gathered& g);
   void GatherLink(const HierLink& link, Gathered& g) const;
@@ -319,15 +322,12 @@ class ShootingSolver {
   size_t resident_peak_ = 0;
   size_t fixed_bytes_ = 0;   // FixedBytes() once the clusters' state is made
   size_t budget_bytes_ = 0;  // budget_bytes()
+  size_t paging_reserve_bytes_ = 0;
   RunProgress run_;
   TransferPages* pages_ = nullptr;
   std::unique_ptr<TexturePager> texture_pager_;
-  // With pages_: per entry of the `fresh` list, its parent link's two place
-  // keys (Expand appends both in step); EvaluateFresh's page scratch.
-  std::vector<std::pair<uint64_t, uint64_t>> fresh_parent_;
-  std::vector<uint32_t> scratch_todo_parent_;
-  std::vector<uint8_t> scratch_found_;
-  std::vector<PagedTransfer> scratch_page_;
+  uint32_t position_ = 0;  // the traversal's next position this shot
+  std::vector<uint8_t> scratch_found_;  // per todo link, whether a page gave it
 };
 
 }  // namespace hrad

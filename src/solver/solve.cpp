@@ -230,16 +230,14 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     auto store = PrepareStore(scene, options, checkpoint, solver, stats);
     if (!store.ok()) return store.status();
     resumed_elapsed_s = solver.progress().elapsed_s;
-    // Link branches go beside the run's store (a store of their own: not
-    // flushed, and never in the checkpoints' way), or to a temporary one.
+    // The link branches' log goes in a folder beside the run's store (never
+    // in the checkpoints' way), or in a temporary one.
     std::unique_ptr<ScratchStore> branches;
     std::unique_ptr<TransferPages> pages;
     if (options.page_branches && options.memory_budget_bytes > 0) {
       branches = *store ? ScratchStore::InRun(checkpoint.store, "branches") : ScratchStore::Make("hrad-pages-");
       if (branches) {
-        // A sixteenth of the budget, at least 2 MiB, may stay mapped.
-        const uint64_t mapped = std::max<uint64_t>(solver.budget_bytes() / 16, uint64_t{2} << 20);
-        pages = std::make_unique<TransferPages>(branches->paged(), mapped);
+        pages = std::make_unique<TransferPages>(branches->folder(), solver.paging_reserve_bytes());
       } else {
         stats.paging_failure = "no store for link branches could be made: the solve runs in core";
       }
@@ -251,11 +249,9 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
       AddStorageStats(texture_store->paged().stats(), stats);
       stats.store_bytes += texture_store->bytes();
     }
-    if (branches) {
-      AddStorageStats(branches->paged().stats(), stats);
-      stats.store_bytes += branches->bytes();
-    }
     if (pages) {
+      AddStorageStats(pages->storage_stats(), stats);
+      stats.store_bytes += pages->file_bytes();
       stats.paged_branch_lookups = pages->stats().lookups;
       stats.paged_branch_hits = pages->stats().hits;
       stats.paged_transfers_read = pages->stats().transfers_read;

@@ -1,31 +1,39 @@
-// The shooting solver's link branches out of core (doc/storage.md,
-// "Link branches"): the transfers of the links a refinement made below a
-// link, written to the page store when they were evaluated, and read back
-// instead of evaluated again when the link is refined once more after its
-// children left memory (below the memory cut-off, or removed and needed
-// again). A transfer depends only on the places of its two ends (the
-// transfer cache's premise), so a branch read back gives exactly what its
-// evaluation would: paging changes the rays cast and the time, never the
-// radiosity.
+// The shooting solver's link branches out of core (doc/storage.md, "Link
+// branches"): under a budget the links below the cut-off are made and
+// evaluated again in every shot; their transfers are written to the page
+// store as a log of the shot, in the traversal's order, and the next shot
+// reads that log back in the same order instead of evaluating them again.
 //
-// A page holds the children of one link, keyed by a 32-bit hash of the
-// link's two place keys (both recorded in the page: a page of another link
-// under the same hash is a miss and is overwritten). Only branches whose
-// evaluation costs more than reading them back are written (kMinCost).
+// A transfer depends only on the places of its two ends (the transfer
+// cache's premise), so one read back is exactly what its evaluation would
+// give: paging changes the rays cast and the time, never the radiosity.
+// Any entry is valid wherever it is found; a miss only costs the
+// evaluation.
 //
-// Pages are written in transactions of about kTransactionBytes, the last
-// one committed at the end of each iteration (Commit()), before a
-// checkpoint's: one write transaction at a time. A store that fails (full, damaged) turns paging
-// off for the rest of the solve with a warning: the solve goes on in core,
-// with the same result.
+// The log's order: the traversal enters a position for every cluster and
+// every input polygon it walks (the same sequence in every shot, since the
+// cluster tree and the polygons do not change), and a link's children are
+// evaluated while the traversal is at the position of their parent's
+// receiver (its cluster or input polygon). Where the refinement goes is
+// geometry (which end is split) and power (how deep), so a link is
+// evaluated at the same position in every shot that makes it. The reader
+// keeps only the current position's entries (the group), indexed by the
+// ends' place keys; the log is read once per shot, front to back, and
+// written once, front to back: pages of a few thousand transfers, no
+// look-up that misses the disk. Two files (storage/page_log.h) take turns:
+// the one the last shot wrote is read while the other is written.
+//
+// A file that fails (full, damaged) turns paging off for the rest of the
+// solve with a warning: the solve goes on evaluating, with the same result.
 #pragma once
 
 #include <cstdint>
-#include <span>
 #include <string>
 #include <vector>
 
-#include "storage/paged_store.h"
+#include <memory>
+
+#include "storage/page_log.h"
 
 namespace hrad {
 
@@ -37,66 +45,89 @@ struct PagedTransfer {
 };
 
 struct PagingStats {
-  uint64_t lookups = 0, hits = 0;     // branch pages asked for, found
-  uint64_t transfers_read = 0;        // transfers taken from pages
+  uint64_t lookups = 0, hits = 0;  // transfers asked for, found
+  uint64_t transfers_read = 0;     // transfers decoded from pages
   uint64_t pages_written = 0;
-  uint64_t failures = 0;              // store errors (paging then stops)
+  uint64_t failures = 0;  // store errors (paging then stops)
 };
 
 class TransferPages {
  public:
-  // Reading a page back (an LMDB look-up and a small zstd frame) costs
-  // about as much as evaluating this many cost units (measured: see
-  // doc/storage.md); cheaper branches are evaluated again.
-  static constexpr uint64_t kMinCost = 64;
+  // Transfers cheaper than this (point kernels + kRayCost x rays) are
+  // evaluated again rather than logged: reading one back costs about a
+  // point kernel.
+  static constexpr uint32_t kMinCost = 4;
+  // What a paging solve sets aside of its pools' budget for the log: the
+  // group read back and the pages being decoded and encoded. A fixed share, so that the budget's decisions do not
+  // depend on what the log holds (a resumed run starts with none).
+  static uint64_t ReservedBytes(uint64_t pools_budget_bytes) { return pools_budget_bytes / 32; }
 
-  // mapped_limit_bytes: how much of the store may stay mapped in the
-  // process (its share of the memory budget) before it is given back.
-  TransferPages(storage::PagedStore& store, uint64_t mapped_limit_bytes);
+  // The two files in `folder` (which must exist; its owner removes them).
+  // reserved_bytes: ReservedBytes() of the solve's pools' budget.
+  // max_file_bytes: the most each file may hold (0: the disk's space).
+  // Files that cannot be made leave paging off (failure() says why).
+  TransferPages(const std::string& folder, uint64_t reserved_bytes, uint64_t max_file_bytes = 0);
 
-  // The stored children of the link with these ends' place keys; false if
-  // none (or paging is off).
-  bool Find(uint64_t parent_receiver, uint64_t parent_emitter, std::vector<PagedTransfer>& out);
-  // Writes (replaces) the page of that link's children, in the iteration's
-  // transaction.
-  void Write(uint64_t parent_receiver, uint64_t parent_emitter, std::span<const PagedTransfer> children);
-  // Commits the iteration's pages. Never fails the solve.
+  // A new shot: the pages the last one wrote are read from the start, and
+  // this one's are written from id 0.
+  void BeginShot();
+  // The traversal is at `position` (increasing within a shot): the group
+  // read back is this position's entries of the last shot's log.
+  void Enter(uint32_t position);
+  // The transfer of the link with these ends' place keys in the group, or
+  // null.
+  const PagedTransfer* Find(uint64_t receiver_key, uint64_t emitter_key);
+  // Logs a transfer found at the current position.
+  void Record(const PagedTransfer& t);
+  // Writes what is pending and commits the shot's pages. Never fails the solve.
   void Commit();
 
-  // The caller found this many of the transfers it asked for in a page.
-  void NoteTransfersRead(uint64_t n) { stats_.transfers_read += n; }
   bool enabled() const { return enabled_; }
   const PagingStats& stats() const { return stats_; }
+  // Both files' pages and bytes, and the time spent in them.
+  storage::StorageStats storage_stats() const;
+  uint64_t file_bytes() const;
   // The first failure, for a warning ("" if none).
   const std::string& failure() const { return failure_; }
+  // Entries a page holds (from the reserve), and the most a group keeps.
+  size_t page_entries() const { return page_entries_; }
+  size_t group_limit() const { return group_limit_; }
+
+  // A page's bytes: the count, then the entries column by column (so that
+  // the codec finds the columns' runs). Decode returns false on a page
+  // whose size does not match its count.
+  struct Entry {
+    uint32_t position = 0;
+    PagedTransfer t;
+  };
+  static void Encode(const std::vector<Entry>& entries, std::vector<uint8_t>& out);
+  static bool Decode(const std::vector<uint8_t>& bytes, std::vector<Entry>& out);
 
  private:
-  static uint32_t PageId(uint64_t r, uint64_t e);
   void Fail(const Status& status);
+  void ClearGroup();
+  bool ReadNextPage();  // false: no more pages this shot
+  void WritePage();
+  static uint64_t Slot(uint64_t r, uint64_t e);
 
-  // Commits and gives the store's mapped memory back every so often: the
-  // pages read and written stay mapped in the process until then (LMDB's
-  // map counts in the RSS the budget bounds).
-  // Pages go to random places of the store's B-tree, so a transaction
-  // dirties about a 4 KiB leaf per page it puts, and look-ups map the
-  // B-tree's pages: both stay mapped (in the RSS) until given back. So
-  // transactions are small, and every kLookupsPerCheck look-ups or commits
-  // the mapped bytes are read (/proc/self/statm) and given back past the
-  // limit (SH at 6 MiB with 4 MiB transactions and a release every 2,048
-  // look-ups: 137 MiB peak RSS against 29 MiB in core).
-  static constexpr uint64_t kTransactionBytes = 1 << 20;
-  static constexpr uint64_t kLookupsPerCheck = 256;
-  void CommitTransaction();
-  void BoundMappedMemory();
-
-  storage::PagedStore& store_;
+  // files_[reading_] is read this shot, the other written.
+  std::unique_ptr<storage::PageLog> files_[2];
+  int reading_ = 0;
   bool enabled_ = true;
-  uint64_t transaction_bytes_ = 0, lookups_since_check_ = 0;
-  uint64_t mapped_limit_ = 0, shared_baseline_ = 0;
-  bool in_transaction_ = false;
+  size_t page_entries_ = 0, group_limit_ = 0;
+  // Reading: the decoded page and where in it the reader is.
+  std::vector<Entry> page_;
+  size_t at_ = 0;
+  uint32_t position_ = 0;
+  // The group and its open-addressing index (entry + 1; 0 empty).
+  std::vector<PagedTransfer> group_;
+  std::vector<uint32_t> index_;
+  std::vector<uint32_t> used_slots_;  // the index's slots in use, to clear
+  // Writing: the pending entries and their bytes.
+  std::vector<Entry> out_;
+  std::vector<uint8_t> raw_;
   PagingStats stats_;
   std::string failure_;
-  std::vector<uint8_t> raw_;
 };
 
 }  // namespace hrad
