@@ -76,20 +76,17 @@ Status PageLog::Restart() {
 Status PageLog::Append(PageKind kind, std::span<const uint8_t> raw) {
   Timer t(stats_.io_seconds);
   if (raw.size() > kMaxPageRawBytes) return Status::InvalidInput(path_ + ": a page of " + std::to_string(raw.size()) + " bytes");
-  encoded_.resize(kLengthBytes);
-  std::vector<uint8_t> page;
-  EncodePage(kind, pages_, raw, options_, page);
-  const uint32_t length = static_cast<uint32_t>(page.size());
-  std::memcpy(encoded_.data(), &length, kLengthBytes);
-  encoded_.insert(encoded_.end(), page.begin(), page.end());
-  if (max_bytes_ > 0 && write_offset_ + encoded_.size() > max_bytes_)
+  EncodePage(kind, pages_, raw, options_, encoded_);
+  const uint32_t length = static_cast<uint32_t>(encoded_.size());
+  if (max_bytes_ > 0 && write_offset_ + kLengthBytes + length > max_bytes_)
     return Status::NoSpace(path_ + ": no space left: the log's limit of " + std::to_string(max_bytes_) + " bytes");
-  HRAD_RETURN_IF_ERROR(WriteAll(fd_, encoded_.data(), encoded_.size(), write_offset_, path_));
-  write_offset_ += encoded_.size();
+  HRAD_RETURN_IF_ERROR(WriteAll(fd_, reinterpret_cast<const uint8_t*>(&length), kLengthBytes, write_offset_, path_));
+  HRAD_RETURN_IF_ERROR(WriteAll(fd_, encoded_.data(), length, write_offset_ + kLengthBytes, path_));
+  write_offset_ += kLengthBytes + length;
   ++pages_;
   stats_.pages_written++;
   stats_.raw_bytes_written += raw.size();
-  stats_.stored_bytes_written += page.size();
+  stats_.stored_bytes_written += length;
   return Status::Ok();
 }
 

@@ -48,6 +48,8 @@ class PageLog {
   Expected<bool> Next(PageKind kind, std::vector<uint8_t>& raw);
 
   const StorageStats& stats() const { return stats_; }
+  // Its buffers' bytes (a page encoded, a page read).
+  size_t buffer_bytes() const { return encoded_.capacity() + read_buffer_.capacity(); }
   uint64_t bytes() const { return write_offset_; }
   const std::string& path() const { return path_; }
 

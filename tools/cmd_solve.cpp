@@ -97,6 +97,9 @@ nlohmann::ordered_json StatsJson(const SolveStats& s) {
   j["paged_branch_hits"] = s.paged_branch_hits;
   j["paged_transfers_read"] = s.paged_transfers_read;
   j["paged_branches_written"] = s.paged_branches_written;
+  j["paged_full_shots"] = s.paged_full_shots;
+  j["paged_log_peak_bytes"] = s.paged_log_peak_bytes;
+  j["paged_log_reserve_bytes"] = s.paged_log_reserve_bytes;
   j["paged_textures"] = s.paged_textures;
   j["texture_resident_peak_bytes"] = s.texture_resident_peak_bytes;
   j["texture_chunks_read"] = s.texture_chunks_read;
@@ -470,10 +473,11 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
       ->capture_default_str();
   sub->add_option("--memory", args->memory,
                   "shoot: budget for links, elements and textures, e.g. 512MiB, 2GiB (default: none)");
-  sub->add_flag("--page-branches", args->options.page_branches,
-                "shoot --memory: page the transfers of link branches that leave memory to a store and read them "
-                "back instead of evaluating them again: the same radiosity, fewer rays, slower today "
-                "(doc/storage.md)");
+  sub->add_flag("--no-page-branches", [args](int64_t) { args->options.page_branches = false; },
+                "shoot --memory: evaluate the links below the cut-off again every shot instead of reading back "
+                "the last shot's transfers from a log on disk (the log takes 1/32 of the budget; doc/storage.md, "
+                "\"Link branches\")");
+  sub->add_flag("--page-branches", args->options.page_branches, "shoot --memory: the default (see --no-page-branches)");
   sub->add_flag("--no-page-textures", [args](int64_t) { args->options.page_textures = false; },
                 "shoot --memory: keep every polygon's radiosity texture in memory (and in the budget) instead of "
                 "paging chunks of them to a store (doc/storage.md, \"Radiosity textures\")");

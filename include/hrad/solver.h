@@ -107,16 +107,16 @@ struct SolverOptions {
   // hierarchy estimated from it (used on the fly below), no link is stored
   // and no element made while the resident bytes exceed it.
   uint64_t memory_budget_bytes = 0;
-  // Shooting under a budget: link branches out of core. The transfers of
-  // the links a refinement makes are written to a page store (beside the
-  // run's --store, or a temporary one) and read back instead of evaluated
-  // again when their parent is refined once more after they left memory.
-  // The radiosity is the same bit for bit, and fewer rays are cast, but
-  // today it is slower: SH at 6 MiB casts 4.6 M rays instead of 11.2 M in
-  // 109 s instead of 38 s, at 139 MiB peak RSS instead of 37 (pages of one
-  // link each, at random places of the store: doc/storage.md, "Link
-  // branches"). Off until pages are made large enough to pay.
-  bool page_branches = false;
+  // Shooting under a budget: link branches out of core. The links below
+  // the cut-off are made again every shot; the transfers a shot evaluates
+  // are logged to a file in the traversal's order (beside the run's
+  // --store, or in a temporary folder) and the next shot reads them back
+  // instead of evaluating them again (solver/transfer_pages.h). The log
+  // takes 1/32 of the pools' budget; the radiosity is the same with or
+  // without its files. SH at 6 MiB: 31.6 -> 22.5 s, 60.8 M -> 18.8 M
+  // rays; MH at 16 MiB: 74.6 -> 59.4 s, 130 M -> 46.8 M rays, the same
+  // peak RSS (doc/storage.md, "Link branches").
+  bool page_branches = true;
   // Shooting under a budget: the radiosity textures out of core
   // (doc/storage.md, "Radiosity textures"). They are kept in chunks of
   // 1,024 polygons; the roots' unshot radiosity (24 bytes a polygon, read
@@ -249,11 +249,16 @@ struct SolveStats {
   uint64_t store_raw_bytes_read = 0, store_stored_bytes_read = 0;
   double store_io_s = 0.0;
   uint64_t store_bytes = 0;
-  // Link branches out of core (SolverOptions::page_branches): pages asked
-  // for and found, the transfers read back (each an evaluation saved), the
-  // pages written, and the store failure that stopped paging ("": none).
+  // Link branches out of core (SolverOptions::page_branches): transfers
+  // asked for and found in the log (each an evaluation saved), transfers
+  // read back from it, its pages written, and the failure that stopped
+  // paging ("": none).
   uint64_t paged_branch_lookups = 0, paged_branch_hits = 0;
   uint64_t paged_transfers_read = 0, paged_branches_written = 0;
+  // Shots whose log reached its files' limit (a quarter of the disk's free
+  // space each), the most the log held in memory and its share of the
+  // budget (TransferPages::ReservedBytes), which holds it.
+  uint64_t paged_full_shots = 0, paged_log_peak_bytes = 0, paged_log_reserve_bytes = 0;
   // Radiosity textures out of core (SolverOptions::page_textures): whether
   // they were paged, the most of them in memory (bytes), and the chunks
   // read back from and written to the store, and the emitters' values

@@ -258,7 +258,7 @@ class ShootingSolver {
   // Per link slot: what its transfer cost to find when it was last found
   // (point kernels + kRayCost x rays; a cache hit its class's cost); for
   // a link refined this iteration, its children's together: the cache
-  // ranks by it. Encoded in a byte (EncodeCost in the .cpp).
+  // ranks by it. Encoded in a byte (solver/link_cost.h).
   BlockVector<uint8_t> cost_;
   // Per element slot past the input polygons (polygon p is element p and
   // texture node p): its texture node, and how many links name it.

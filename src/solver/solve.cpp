@@ -234,10 +234,16 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
     // in the checkpoints' way), or in a temporary one.
     std::unique_ptr<ScratchStore> branches;
     std::unique_ptr<TransferPages> pages;
-    if (options.page_branches && options.memory_budget_bytes > 0) {
+    if (options.page_branches && options.memory_budget_bytes > 0 && solver.paging_reserve_bytes() > 0) {
       branches = *store ? ScratchStore::InRun(checkpoint.store, "branches") : ScratchStore::Make("hrad-pages-");
       if (branches) {
-        pages = std::make_unique<TransferPages>(branches->folder(), solver.paging_reserve_bytes());
+        // Each of its two files may take a quarter of the disk's free space:
+        // a huge hall's log must not fill the disk (a full file only ends
+        // that shot's log).
+        std::error_code ec;
+        const std::filesystem::space_info space = std::filesystem::space(branches->folder(), ec);
+        const uint64_t max_file_bytes = ec ? 0 : std::max<uint64_t>(space.available / 4, 1);
+        pages = std::make_unique<TransferPages>(branches->folder(), solver.paging_reserve_bytes(), max_file_bytes);
       } else {
         stats.paging_failure = "no store for link branches could be made: the solve runs in core";
       }
@@ -256,6 +262,9 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
       stats.paged_branch_hits = pages->stats().hits;
       stats.paged_transfers_read = pages->stats().transfers_read;
       stats.paged_branches_written = pages->stats().pages_written;
+      stats.paged_full_shots = pages->stats().full_shots;
+      stats.paged_log_peak_bytes = pages->stats().peak_bytes;
+      stats.paged_log_reserve_bytes = solver.paging_reserve_bytes();
       if (!pages->failure().empty()) stats.paging_failure = pages->failure();
     }
     if (!run.ok()) return run;

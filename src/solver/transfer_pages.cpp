@@ -29,9 +29,12 @@ T TakeColumn(const uint8_t*& p) {
 
 TransferPages::TransferPages(const std::string& folder, uint64_t reserved_bytes, uint64_t max_file_bytes) {
   // Half for the page buffers (the decoded page read, the entries pending,
-  // their raw and encoded bytes), half for the group with its index.
-  constexpr size_t kBufferBytesPerEntry = 2 * sizeof(Entry) + 2 * kEntryRawBytes;
-  page_entries_ = std::clamp<size_t>(reserved_bytes / 2 / kBufferBytesPerEntry, 64, 8192);
+  // a page's raw bytes, and each file's encoded page and page read: an
+  // entry's raw bytes each at most, with the codec's header and a frame's
+  // overhead in the 2 KiB kept aside), half for the group with its index.
+  constexpr size_t kBufferBytesPerEntry = 2 * sizeof(Entry) + 5 * kEntryRawBytes + 8;
+  const size_t buffers = reserved_bytes / 2 > 2048 ? reserved_bytes / 2 - 2048 : 0;
+  page_entries_ = std::clamp<size_t>(buffers / kBufferBytesPerEntry, 64, 8192);
   // An entry: the transfer, its slot in the index (at most 4 an entry: a
   // power of two at least twice the group) and the slot's record.
   group_limit_ = std::max<size_t>(16, reserved_bytes / 2 / (sizeof(PagedTransfer) + 5 * sizeof(uint32_t)));
@@ -43,7 +46,11 @@ TransferPages::TransferPages(const std::string& folder, uint64_t reserved_bytes,
     }
     files_[k] = std::move(*log);
   }
+  // Reserved now: grown by doubling they could pass the reserve.
   out_.reserve(page_entries_);
+  page_.reserve(page_entries_);
+  group_.reserve(group_limit_);
+  used_slots_.reserve(group_limit_);
 }
 
 storage::StorageStats TransferPages::storage_stats() const {
@@ -57,6 +64,14 @@ storage::StorageStats TransferPages::storage_stats() const {
     sum.io_seconds += s.io_seconds;
   }
   return sum;
+}
+
+size_t TransferPages::bytes() const {
+  size_t b = group_.capacity() * sizeof(PagedTransfer) + (index_.capacity() + used_slots_.capacity()) * sizeof(uint32_t) +
+             (page_.capacity() + out_.capacity()) * sizeof(Entry) + raw_.capacity();
+  for (const auto& f : files_)
+    if (f) b += f->buffer_bytes();
+  return b;
 }
 
 uint64_t TransferPages::file_bytes() const {
@@ -114,6 +129,7 @@ void TransferPages::BeginShot() {
   page_.clear();
   at_ = 0;
   position_ = 0;
+  full_ = false;
   ClearGroup();
 }
 
@@ -137,6 +153,7 @@ bool TransferPages::ReadNextPage() {
     return false;
   }
   stats_.transfers_read += page_.size();
+  NotePeak();
   return true;
 }
 
@@ -170,6 +187,7 @@ void TransferPages::Enter(uint32_t position) {
     index_[s] = static_cast<uint32_t>(i + 1);
     used_slots_.push_back(static_cast<uint32_t>(s));
   }
+  NotePeak();
 }
 
 const PagedTransfer* TransferPages::Find(uint64_t receiver_key, uint64_t emitter_key) {
@@ -188,7 +206,7 @@ const PagedTransfer* TransferPages::Find(uint64_t receiver_key, uint64_t emitter
 }
 
 void TransferPages::Record(const PagedTransfer& t) {
-  if (!enabled_ || t.cost < kMinCost) return;
+  if (!enabled_ || full_ || t.cost < kMinCost) return;
   out_.push_back({position_, t});
   if (out_.size() >= page_entries_) WritePage();
 }
@@ -197,7 +215,14 @@ void TransferPages::WritePage() {
   if (out_.empty()) return;
   Encode(out_, raw_);
   out_.clear();
-  if (Status st = files_[1 - reading_]->Append(storage::PageKind::kLinkBranch, raw_); !st.ok()) return Fail(st);
+  Status st = files_[1 - reading_]->Append(storage::PageKind::kLinkBranch, raw_);
+  NotePeak();
+  if (st.code() == StatusCode::kNoSpace) {
+    full_ = true;
+    ++stats_.full_shots;
+    return;
+  }
+  if (!st.ok()) return Fail(st);
   ++stats_.pages_written;
 }
 

@@ -12,7 +12,9 @@
 //
 // The log's order: the traversal enters a position for every cluster and
 // every input polygon it walks (the same sequence in every shot, since the
-// cluster tree and the polygons do not change), and a link's children are
+// cluster tree and the polygons do not change; a simplification view's
+// clusters, simplified after the second shot, shift the positions after
+// them: misses, not errors), and a link's children are
 // evaluated while the traversal is at the position of their parent's
 // receiver (its cluster or input polygon). Where the refinement goes is
 // geometry (which end is split) and power (how deep), so a link is
@@ -23,10 +25,12 @@
 // look-up that misses the disk. Two files (storage/page_log.h) take turns:
 // the one the last shot wrote is read while the other is written.
 //
-// A file that fails (full, damaged) turns paging off for the rest of the
-// solve with a warning: the solve goes on evaluating, with the same result.
+// A file that fails (damaged, unwritable) turns paging off for the rest of
+// the solve with a warning: the solve goes on evaluating, with the same
+// result. A full one (its limit, or the disk) only ends that shot's log.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -48,7 +52,9 @@ struct PagingStats {
   uint64_t lookups = 0, hits = 0;  // transfers asked for, found
   uint64_t transfers_read = 0;     // transfers decoded from pages
   uint64_t pages_written = 0;
-  uint64_t failures = 0;  // store errors (paging then stops)
+  uint64_t full_shots = 0;  // shots whose log reached its file's limit (the rest evaluated next shot)
+  uint64_t failures = 0;    // file errors (paging then stops)
+  uint64_t peak_bytes = 0;  // the most the log held in memory (bytes(); within the reserve)
 };
 
 class TransferPages {
@@ -60,7 +66,13 @@ class TransferPages {
   // What a paging solve sets aside of its pools' budget for the log: the
   // group read back and the pages being decoded and encoded. A fixed share, so that the budget's decisions do not
   // depend on what the log holds (a resumed run starts with none).
-  static uint64_t ReservedBytes(uint64_t pools_budget_bytes) { return pools_budget_bytes / 32; }
+  // At least kMinReserveBytes (the smallest pages and group); none, and no
+  // paging, where that would be more than an eighth of the pools.
+  static constexpr uint64_t kMinReserveBytes = 32 << 10;
+  static uint64_t ReservedBytes(uint64_t pools_budget_bytes) {
+    if (pools_budget_bytes < 8 * kMinReserveBytes) return 0;
+    return std::max(pools_budget_bytes / 32, kMinReserveBytes);
+  }
 
   // The two files in `folder` (which must exist; its owner removes them).
   // reserved_bytes: ReservedBytes() of the solve's pools' budget.
@@ -77,7 +89,9 @@ class TransferPages {
   // The transfer of the link with these ends' place keys in the group, or
   // null.
   const PagedTransfer* Find(uint64_t receiver_key, uint64_t emitter_key);
-  // Logs a transfer found at the current position.
+  // Logs a transfer found at the current position. A file past its limit
+  // (max_file_bytes, or the disk full) logs nothing more this shot: the
+  // next shot reads what fit and evaluates the rest.
   void Record(const PagedTransfer& t);
   // Writes what is pending and commits the shot's pages. Never fails the solve.
   void Commit();
@@ -87,6 +101,9 @@ class TransferPages {
   // Both files' pages and bytes, and the time spent in them.
   storage::StorageStats storage_stats() const;
   uint64_t file_bytes() const;
+  // What the log holds in memory now: the group and its index, the pages
+  // being read and written, the files' buffers.
+  size_t bytes() const;
   // The first failure, for a warning ("" if none).
   const std::string& failure() const { return failure_; }
   // Entries a page holds (from the reserve), and the most a group keeps.
@@ -106,6 +123,7 @@ class TransferPages {
  private:
   void Fail(const Status& status);
   void ClearGroup();
+  void NotePeak() { stats_.peak_bytes = std::max<uint64_t>(stats_.peak_bytes, bytes()); }
   bool ReadNextPage();  // false: no more pages this shot
   void WritePage();
   static uint64_t Slot(uint64_t r, uint64_t e);
@@ -123,9 +141,10 @@ class TransferPages {
   std::vector<PagedTransfer> group_;
   std::vector<uint32_t> index_;
   std::vector<uint32_t> used_slots_;  // the index's slots in use, to clear
-  // Writing: the pending entries and their bytes.
+  // Writing: the pending entries; a page's raw bytes (read or written).
   std::vector<Entry> out_;
   std::vector<uint8_t> raw_;
+  bool full_ = false;  // this shot's file reached its limit: nothing more is logged
   PagingStats stats_;
   std::string failure_;
 };

@@ -20,7 +20,7 @@ else
 fi
 opts=(--algorithm "$algorithm" --epsilon "$epsilon" --max-iterations 60)
 [ -n "$memory" ] && opts+=(--memory "$memory")
-[ -n "$memory" ] && [ "$scene" = cornell ] && opts+=(--page-branches)
+[ -n "$memory" ] && [ "$scene" = cornell ] && opts+=(--page-branches)  # the default, named
 
 now() { date +%s.%N; }
 # delay FRACTION_PER_MILLE DIVISOR: that share of the uninterrupted time.

@@ -45,7 +45,7 @@ class PagingTest : public ::testing::Test {
     scene_ = MakeCornellBox();
     ASSERT_TRUE(ValidateScene(scene_, "cornell").ok());
     options_.algorithm = Algorithm::kShoot;
-    options_.memory_budget_bytes = 250'000;  // links below a cut-off, evaluated again each shot
+    options_.memory_budget_bytes = 400'000;  // links below a cut-off, evaluated again each shot
     options_.page_branches = true;           // the log's share off the budget, with or without pages
     auto v = Visibility::Build(scene_);
     ASSERT_TRUE(v.ok());
@@ -61,7 +61,8 @@ class PagingTest : public ::testing::Test {
   SolveStats SolvePaged(const std::string& folder, TransferPages** pages_out = nullptr, uint64_t max_file_bytes = 0,
                         const SolveCallbacks& callbacks = {}) {
     ShootingSolver solver(scene_, *visibility_, options_);
-    pages_ = std::make_unique<TransferPages>(folder, solver.paging_reserve_bytes(), max_file_bytes);
+    reserve_ = solver.paging_reserve_bytes();
+    pages_ = std::make_unique<TransferPages>(folder, reserve_, max_file_bytes);
     if (pages_out) *pages_out = pages_.get();
     solver.set_pages(pages_.get());
     SolveStats s;
@@ -76,6 +77,7 @@ class PagingTest : public ::testing::Test {
   SolveStats in_core_stats_;
   std::vector<float> expected_, bits_;
   std::unique_ptr<TransferPages> pages_;
+  size_t reserve_ = 0;
 };
 
 TEST_F(PagingTest, PagedSolveIsTheInCoreOneWithFewerRays) {
@@ -90,6 +92,12 @@ TEST_F(PagingTest, PagedSolveIsTheInCoreOneWithFewerRays) {
   EXPECT_LE(pages->stats().hits, pages->stats().transfers_read);
   EXPECT_LT(s.rays, in_core_stats_.rays);
   EXPECT_TRUE(pages->failure().empty());
+  EXPECT_EQ(pages->stats().full_shots, 0u);
+  // Within its share of the budget, which the pools do without.
+  EXPECT_GT(pages->stats().peak_bytes, 0u);
+  EXPECT_LE(pages->stats().peak_bytes, reserve_);
+  std::printf("log peak %llu of its %llu bytes\n", static_cast<unsigned long long>(pages->stats().peak_bytes),
+              static_cast<unsigned long long>(reserve_));
   std::printf("in core %llu rays, paged %llu rays (%llu of %llu look-ups found, %llu pages written)\n",
               static_cast<unsigned long long>(in_core_stats_.rays), static_cast<unsigned long long>(s.rays),
               static_cast<unsigned long long>(pages->stats().hits),
@@ -104,15 +112,18 @@ TEST_F(PagingTest, PagedSolveIsTheInCoreOneWithFewerRays) {
   EXPECT_EQ(again.rays, s.rays);
 }
 
-TEST_F(PagingTest, AFailingFileTurnsPagingOffWithTheSameResult) {
-  // Full: each file may hold 4 KB.
+TEST_F(PagingTest, AFullOrFailingFileKeepsTheResult) {
+  // Full: each file may hold 4 KB. Each shot logs what fits; paging goes on.
   Folder full("full");
   TransferPages* pages = nullptr;
   SolvePaged(full.str(), &pages, 4'000);
   EXPECT_TRUE(SameBits(bits_, expected_));
-  EXPECT_FALSE(pages->enabled());
-  EXPECT_GT(pages->stats().failures, 0u);
-  EXPECT_NE(pages->failure().find("no space"), std::string::npos) << pages->failure();
+  EXPECT_TRUE(pages->enabled());
+  EXPECT_TRUE(pages->failure().empty());
+  EXPECT_GT(pages->stats().full_shots, 0u);
+  EXPECT_GT(pages->stats().pages_written, 0u);
+  EXPECT_GT(pages->stats().hits, 0u);
+  EXPECT_LE(fs::file_size(full.str() + "/transfers.0"), 4'000u);
 
   // Damaged on the disk after the second shot: the page read back is
   // refused, paging stops, the result is the same.

@@ -17,6 +17,7 @@
 #include "scene/mesh_builder.h"
 #include "scene/procedural.h"
 #include "solver/shooting_solver.h"
+#include "solver/transfer_pages.h"
 #include "visibility/visibility.h"
 
 namespace hrad {
@@ -336,12 +337,16 @@ TEST(ShootingTest, TheBudgetHoldsTheClustersToo) {
   // The budget bound: the unbudgeted solve's pools alone are past what the
   // clusters leave of it.
   EXPECT_GT(free_run.mem_links_bytes + free_run.mem_hierarchy_bytes, o.memory_budget_bytes - clusters);
-  // The solver's own view: the pools get the budget less the fixed part.
+  // The solver's own view: the pools get the budget less the fixed part,
   Expected<std::unique_ptr<Visibility>> vis = Visibility::Build(scene);
   ASSERT_TRUE(vis.ok());
   ShootingSolver solver(scene, **vis, o);
   EXPECT_GE(solver.FixedBytes(), clusters);
-  EXPECT_EQ(solver.budget_bytes(), o.memory_budget_bytes - solver.FixedBytes());
+  // less the link branches' log's share of them (on by default).
+  const size_t pools = o.memory_budget_bytes - solver.FixedBytes();
+  EXPECT_EQ(solver.paging_reserve_bytes(), TransferPages::ReservedBytes(pools));
+  EXPECT_GT(solver.paging_reserve_bytes(), 0u);
+  EXPECT_EQ(solver.budget_bytes(), pools - solver.paging_reserve_bytes());
 }
 
 // A long room (8 x 3 x 8 m) lit from the ceiling, with a 4 x 4 grid of
