@@ -4,8 +4,9 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <chrono>
 #include <cstring>
+
+#include "storage/io_timer.h"
 
 namespace hrad::storage {
 
@@ -14,18 +15,6 @@ namespace {
 // Each page is its encoded length (4 bytes, little-endian as the build
 // writes it) then the encoded page.
 constexpr size_t kLengthBytes = sizeof(uint32_t);
-
-class Timer {
- public:
-  explicit Timer(double& seconds) : seconds_(seconds), start_(std::chrono::steady_clock::now()) {}
-  ~Timer() { seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
-  Timer(const Timer&) = delete;
-  Timer& operator=(const Timer&) = delete;
-
- private:
-  double& seconds_;
-  std::chrono::steady_clock::time_point start_;
-};
 
 Status WriteAll(int fd, const uint8_t* data, size_t size, uint64_t offset, const std::string& path) {
   while (size > 0) {
@@ -66,7 +55,7 @@ PageLog::~PageLog() {
 }
 
 Status PageLog::Restart() {
-  Timer t(stats_.io_seconds);
+  IoTimer t(stats_.io_seconds);
   if (::ftruncate(fd_, 0) != 0) return Status::IoError(path_ + ": cannot empty: " + std::strerror(errno));
   write_offset_ = 0, pages_ = 0;
   Rewind();
@@ -74,7 +63,7 @@ Status PageLog::Restart() {
 }
 
 Status PageLog::Append(PageKind kind, std::span<const uint8_t> raw) {
-  Timer t(stats_.io_seconds);
+  IoTimer t(stats_.io_seconds);
   if (raw.size() > kMaxPageRawBytes) return Status::InvalidInput(path_ + ": a page of " + std::to_string(raw.size()) + " bytes");
   EncodePage(kind, pages_, raw, options_, encoded_);
   const uint32_t length = static_cast<uint32_t>(encoded_.size());
@@ -91,7 +80,7 @@ Status PageLog::Append(PageKind kind, std::span<const uint8_t> raw) {
 }
 
 Expected<bool> PageLog::Next(PageKind kind, std::vector<uint8_t>& raw) {
-  Timer t(stats_.io_seconds);
+  IoTimer t(stats_.io_seconds);
   if (read_next_ >= pages_) return false;
   const std::string label = path_ + ": " + PageKindName(kind) + " page " + std::to_string(read_next_);
   uint32_t length = 0;

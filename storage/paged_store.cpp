@@ -1,36 +1,20 @@
 #include "storage/paged_store.h"
 
-#include <chrono>
+#include "storage/io_timer.h"
 
 namespace hrad::storage {
-namespace {
-
-// Adds the time from construction to destruction to `seconds`.
-class Timer {
- public:
-  explicit Timer(double& seconds) : seconds_(seconds), start_(std::chrono::steady_clock::now()) {}
-  ~Timer() { seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
-  Timer(const Timer&) = delete;
-  Timer& operator=(const Timer&) = delete;
-
- private:
-  double& seconds_;
-  std::chrono::steady_clock::time_point start_;
-};
-
-}  // namespace
 
 PagedStore::PagedStore(PageStore& store, CodecOptions options) : store_(store), options_(options) {}
 
 Status PagedStore::BeginWrite(uint64_t expected_raw_bytes) {
-  Timer t(stats_.io_seconds);
+  IoTimer t(stats_.io_seconds);
   // Stored bytes never exceed raw bytes plus a header per page (>= 4 KiB raw
   // a page in practice), so 1/128 more covers the headers.
   return store_.BeginWrite(expected_raw_bytes + expected_raw_bytes / 128 + 4096);
 }
 
 Status PagedStore::PutPage(PageKind kind, uint32_t id, std::span<const uint8_t> raw) {
-  Timer t(stats_.io_seconds);
+  IoTimer t(stats_.io_seconds);
   if (raw.size() > kMaxPageRawBytes) {
     store_.Abort();
     return Status::InvalidInput(StoreLabel(store_) + ": " + PageLabel(kind, id) + ": " +
@@ -45,19 +29,19 @@ Status PagedStore::PutPage(PageKind kind, uint32_t id, std::span<const uint8_t> 
 }
 
 Status PagedStore::Erase(PageKind kind, uint32_t id) {
-  Timer t(stats_.io_seconds);
+  IoTimer t(stats_.io_seconds);
   return store_.Erase(kind, id);
 }
 
 Status PagedStore::Commit() {
-  Timer t(stats_.io_seconds);
+  IoTimer t(stats_.io_seconds);
   return store_.Commit();
 }
 
 void PagedStore::Abort() { store_.Abort(); }
 
 Expected<std::optional<std::vector<uint8_t>>> PagedStore::GetPage(PageKind kind, uint32_t id) const {
-  Timer t(stats_.io_seconds);
+  IoTimer t(stats_.io_seconds);
   auto got = store_.Get(kind, id);
   if (!got.ok() || !got->has_value()) return got;
   std::vector<uint8_t> raw;
