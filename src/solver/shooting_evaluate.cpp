@@ -20,7 +20,7 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   // then the other direction in this batch (a self-link's split makes both
   // directions of every pair of children at once).
   // Scratch kept across calls (this runs once per round of every node).
-  std::vector<uint32_t>& todo = scratch_todo_;
+  std::vector<uint32_t>& todo = scratch_todo_;  // the links to evaluate, as places in `fresh` (and `keys`)
   std::vector<std::pair<uint32_t, uint32_t>>& mirrored = scratch_mirrored_;  // (link, the link it reverses)
   BatchPairs& batch = scratch_batch_;                                       // pair key -> link, for the batch
   todo.clear(), mirrored.clear();
@@ -34,10 +34,6 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     l.set_overlap_measured(t.overlap_measured);
   };
   const bool paging = pages_ != nullptr && pages_->enabled();
-  auto log = [&](uint64_t kr, uint64_t ke, const HierLink& l, uint64_t cost) {
-    pages_->Record({kr, ke, l.unoccluded, l.visibility, static_cast<uint32_t>(std::min<uint64_t>(cost, UINT32_MAX)),
-                    static_cast<uint8_t>(l.must_refine() ? 1 : 0)});
-  };
   std::vector<std::pair<uint64_t, uint64_t>>& keys = scratch_keys_;  // per fresh link, (receiver, emitter)
   keys.resize(fresh.size());
   for (size_t f = 0; f < fresh.size(); ++f) {
@@ -63,7 +59,7 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
       mirrored.push_back({id, *other});
     } else {
       batch.Insert(pair_key(kr, ke), id);
-      todo.push_back(id);
+      todo.push_back(static_cast<uint32_t>(f));
     }
   }
   std::atomic<uint64_t> rays{0};
@@ -75,8 +71,8 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   found.assign(paging ? todo.size() : 0, 0);
   if (paging) {
     for (size_t i = 0; i < todo.size(); ++i) {
-      HierLink& l = links_[todo[i]];
-      const PagedTransfer* t = pages_->Find(NodeKey(l.receiver), NodeKey(l.emitter));
+      HierLink& l = links_[fresh[todo[i]]];
+      const PagedTransfer* t = pages_->Find(keys[todo[i]].first, keys[todo[i]].second);
       if (!t) continue;
       l.unoccluded = t->unoccluded;
       l.visibility = t->visibility;
@@ -89,7 +85,7 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     uint64_t local = 0;
     for (size_t i = begin; i < end; ++i) {
       if (!found.empty() && found[i]) continue;
-      HierLink& l = links_[todo[i]];
+      HierLink& l = links_[fresh[todo[i]]];
       const Transfer t = transfer_.Evaluate(l.receiver, l.emitter);
       l.unoccluded = t.unoccluded;
       l.visibility = t.visibility;
@@ -110,14 +106,16 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     reverse_of(links_[id], {o.unoccluded, o.visibility, o.must_refine(), o.overlap_measured()});
   }
   for (size_t i = 0; i < todo.size(); ++i) {
-    cost_[todo[i]] = EncodeCost(cost[i]);
-    const HierLink& l = links_[todo[i]];
-    const uint64_t kr = NodeKey(l.receiver), ke = NodeKey(l.emitter);
+    const uint32_t id = fresh[todo[i]];
+    cost_[id] = EncodeCost(cost[i]);
+    const HierLink& l = links_[id];
+    const auto [kr, ke] = keys[todo[i]];
     cache_.Store(kr, ke, {l.unoccluded, l.visibility, l.must_refine()}, cost[i]);
     // Only a transfer as its evaluation gives it is logged: one from the
     // cache may be its reverse's, or a measured overlap's, which differ in
     // their last bits from the evaluation that a shot without the log makes.
-    if (paging) log(kr, ke, l, cost[i]);
+    if (paging)
+      pages_->Record({kr, ke, l.unoccluded, l.visibility, cost[i], static_cast<uint8_t>(l.must_refine() ? 1 : 0)});
   }
   rays_ += rays.load();
   fresh.clear();

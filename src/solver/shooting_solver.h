@@ -312,8 +312,8 @@ class ShootingSolver {
   size_t live_peak_ = 0, transient_links_ = 0;
   uint64_t rays_ = 0;
   uint64_t overlap_gathers_ = 0;
-  // EvaluateFresh()'s scratch (the links to evaluate, the reverses of
-  // others in the batch, the batch's pairs).
+  // EvaluateFresh()'s scratch (the links to evaluate, as places in its
+  // fresh list; the reverses of others in the batch; the batch's pairs).
   std::vector<uint32_t> scratch_todo_;
   std::vector<uint32_t> scratch_cost_;  // per todo link, what its evaluation cost (TransferCache::Store)
   std::vector<std::pair<uint32_t, uint32_t>> scratch_mirrored_;
