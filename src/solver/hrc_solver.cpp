@@ -234,6 +234,12 @@ uint64_t HrcSolver::Refine() {
       }
     });
     pairs.clear();
+    // Two surfaces facing away from each other (TransferEvaluator::FacesAway)
+    // would be evaluated to exactly 0 and dropped: they are not made.
+    auto pair = [&](NodeId a, NodeId b, bool clear) {
+      if (a != b && !a.is_cluster() && !b.is_cluster() && transfer_.FacesAway(a.index(), b.index())) return;
+      pairs.push_back({a, b, {}, clear});
+    };
     for (size_t w = 0; w < work.size(); ++w) {
       const Candidate& c = work[w];
       rays_ += c.transfer.rays;
@@ -253,17 +259,17 @@ uint64_t HrcSolver::Refine() {
           ++refined;
           ChildrenOf(c.a, kids);
           for (size_t i = 0; i < kids.size(); ++i)
-            for (size_t j = i; j < kids.size(); ++j) pairs.push_back({kids[i], kids[j], {}});
+            for (size_t j = i; j < kids.size(); ++j) pair(kids[i], kids[j], false);
           break;
         case Step::kSplitA:
           ++refined;
           ChildrenOf(c.a, kids);
-          for (NodeId k : kids) pairs.push_back({k, c.b, {}, c.clear});
+          for (NodeId k : kids) pair(k, c.b, c.clear);
           break;
         case Step::kSplitB:
           ++refined;
           ChildrenOf(c.b, kids);
-          for (NodeId k : kids) pairs.push_back({c.a, k, {}, c.clear});
+          for (NodeId k : kids) pair(c.a, k, c.clear);
           break;
       }
     }

@@ -217,7 +217,14 @@ void ShootingSolver::Expand(uint32_t id, Step step, std::vector<std::pair<uint32
   std::vector<NodeId> kids_r, kids_s;
   // The pairs the split makes, each with its receiver's index among r's children.
   std::vector<std::pair<HierLink, int>> pairs;
+  // Two surfaces that face away from each other (the children of a split
+  // that lie behind the other end, or coplanar polygons of a floor) make no
+  // link: their coefficient is exactly 0 (TransferEvaluator::FacesAway),
+  // gathered as nothing and never stored, and on halls most of a split's
+  // pairs are such (MH under a budget: 69% of the evaluations cost
+  // nothing), each costing a link made, looked up, decided and freed.
   auto pair = [&](NodeId a, NodeId b, int index) {
+    if (!a.is_cluster() && !b.is_cluster() && transfer_.FacesAway(a.index(), b.index())) return;
     HierLink l;
     l.receiver = a, l.emitter = b;
     pairs.push_back({l, index});

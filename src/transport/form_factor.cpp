@@ -492,10 +492,41 @@ int GradedRuleOrder(double gap) {
   return 0;
 }
 
+namespace {
+
+// Whether some corner of `polygon` lies in front of the plane through `o`
+// of normal `n` by more than `slack` (ClipToFront's test of a corner).
+bool AnyInFront(std::span<const glm::vec3> polygon, const glm::dvec3& n, const glm::dvec3& o, double slack) {
+  for (const glm::vec3& p : polygon)
+    if (glm::dot(n, glm::dvec3(p) - o) > slack) return true;
+  return false;
+}
+
+bool FacesAwayWithin(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter, double size) {
+  if (receiver.size() < 3 || emitter.size() < 3) return true;
+  const double slack = 1e-6 * size;
+  return !AnyInFront(emitter, glm::dvec3(geometry::Normal(receiver)), glm::dvec3(receiver[0]), slack) ||
+         !AnyInFront(receiver, glm::dvec3(geometry::Normal(emitter)), glm::dvec3(emitter[0]), slack);
+}
+
+}  // namespace
+
+bool FacesAway(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter) {
+  return FacesAwayWithin(receiver, emitter, std::max(Diameter(receiver), Diameter(emitter)));
+}
+
 FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
                             const FormFactorOptions& options) {
-  // The larger diameter, found once for the far-field test and the clip's slack.
+  // The larger diameter, found once for the facing and far-field tests and the clip's slack.
   const double size = std::max(Diameter(receiver), Diameter(emitter));
+  // Nothing of one in front of the other (FacesAway): exactly 0 on every
+  // path below, the far field's too (its centroids could have left a
+  // sliver of the slack as a tiny value).
+  if (FacesAwayWithin(receiver, emitter, size)) {
+    FormFactorResult none;
+    none.rule_order = -1;
+    return none;
+  }
   if (options.far_field_ratio > 0.0 && receiver.size() >= 3 && emitter.size() >= 3) {
     double d = glm::length(glm::dvec3(geometry::Centroid(emitter)) - glm::dvec3(geometry::Centroid(receiver)));
     if (d > options.far_field_ratio * size) {

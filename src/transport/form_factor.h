@@ -142,6 +142,14 @@ int GradedRuleOrder(double gap);
 FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter,
                             const FormFactorOptions& options = {});
 
+// True when the two exchange no light by their planes alone: no corner of
+// one lies in front of the other's plane (by more than 1e-6 of the larger
+// diameter, the slack of FormFactor's clip), as for coplanar polygons or
+// a pair back to back. FormFactor is then exactly 0 (it asks this first),
+// so a caller may skip the pair unevaluated. Either polygon degenerate
+// (no normal) counts as facing away.
+bool FacesAway(std::span<const glm::vec3> receiver, std::span<const glm::vec3> emitter);
+
 // Largest distance between two corners.
 double Diameter(std::span<const glm::vec3> polygon);
 

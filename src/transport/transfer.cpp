@@ -214,6 +214,13 @@ float TransferEvaluator::Unoccluded(NodeId receiver, NodeId emitter) const {
   return ff > 0.0 ? static_cast<float>(ff) : 0.f;
 }
 
+bool TransferEvaluator::FacesAway(uint32_t receiver, uint32_t emitter) const {
+  if (hierarchy_.element(receiver).polygon == hierarchy_.element(emitter).polygon) return true;
+  std::array<glm::vec3, 4> cr, ce;
+  const int nr = hierarchy_.Corners(receiver, cr), ne = hierarchy_.Corners(emitter, ce);
+  return transport::FacesAway(Span(cr, nr), Span(ce, ne));
+}
+
 transport::FormFactorResult TransferEvaluator::SurfaceFormFactor(uint32_t receiver, uint32_t emitter) const {
   if (hierarchy_.element(receiver).polygon == hierarchy_.element(emitter).polygon) return {};
   std::array<glm::vec3, 4> cr, ce;

@@ -111,6 +111,12 @@ class TransferEvaluator {
   // no ray cast.
   Transfer Evaluate(NodeId receiver, NodeId emitter, bool shaft_clear = false) const;
 
+  // Whether two elements exchange no light by their planes alone (the
+  // same polygon, or transport::FacesAway): Evaluate() would give them a
+  // coefficient of exactly 0 at no cost, so a refinement need not make the
+  // link. Thread-safe.
+  bool FacesAway(uint32_t receiver_element, uint32_t emitter_element) const;
+
   // Evaluate()'s coefficient without visibility (Transfer::unoccluded), for
   // any pair, the same kernel at the same settings. Thread-safe.
   float Unoccluded(NodeId receiver, NodeId emitter) const;

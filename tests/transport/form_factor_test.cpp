@@ -578,3 +578,65 @@ TEST(FormFactorTest, CoplanarPairsExchangeNothingAtOnce) {
 
 }  // namespace
 }  // namespace hrad::transport
+
+namespace hrad::transport {
+namespace {
+
+// FacesAway is FormFactor's first test, and a refinement skips the pairs it
+// names unevaluated: it must name only pairs that exchange nothing. Random
+// pairs at random placements: every pair it names has no form factor by the
+// adaptive quadrature either (which has no such test), and the pairs it
+// does not name that partly face each other do exchange light.
+TEST(FormFactorTest, FacesAwayNamesOnlyPairsThatExchangeNothing) {
+  Rng rng(7);
+  int away = 0, facing = 0;
+  for (int i = 0; i < 400; ++i) {
+    std::vector<glm::vec3> a = RandomPolygon(rng, {0, 0, 0});
+    glm::vec3 offset(rng.Range(-1.5f, 1.5f), rng.Range(-1.5f, 1.5f), rng.Range(-1.5f, 1.5f));
+    std::vector<glm::vec3> b = RandomPolygon(rng, offset);
+    const float gap = glm::length(geometry::Centroid(b) - geometry::Centroid(a));
+    if (!(gap > 0.51f * static_cast<float>(Diameter(a) + Diameter(b)))) continue;
+    ASSERT_EQ(FacesAway(a, b), FacesAway(b, a));
+    if (FacesAway(a, b)) {
+      ++away;
+      EXPECT_LE(PolygonToPolygonFormFactor(a, b).value, 1e-9) << "pair " << i;
+      EXPECT_LE(PolygonToPolygonFormFactor(b, a).value, 1e-9) << "pair " << i;
+      EXPECT_EQ(FormFactor(a, b).value, 0.0);
+      EXPECT_EQ(FormFactor(a, b).evaluations, 0);
+    } else if (PolygonToPolygonFormFactor(a, b).value > 1e-6) {
+      ++facing;
+      EXPECT_GT(FormFactor(a, b).value, 0.0) << "pair " << i;
+    }
+  }
+  // Both kinds were drawn often enough to mean something.
+  EXPECT_GT(away, 50);
+  EXPECT_GT(facing, 50);
+}
+
+TEST(FormFactorTest, FacesAwayAtTheEdgesOfItsTest) {
+  const Quad floor = Rect({0, 0, 0}, {1, 0, 0}, {0, 1, 0});  // faces +z
+  const Quad ceiling = Rect({0, 0, 1}, {0, 1, 0}, {1, 0, 0});  // above it, facing -z
+  const Quad back = {floor[3], floor[2], floor[1], floor[0]};  // the floor's back
+  const Quad below = Rect({0, 0, -1}, {1, 0, 0}, {0, 1, 0});   // under the floor, facing +z (at its back)
+  EXPECT_FALSE(FacesAway(floor, ceiling));
+  EXPECT_TRUE(FacesAway(floor, back));
+  EXPECT_TRUE(FacesAway(floor, below));
+  EXPECT_TRUE(FacesAway(below, floor));
+  // A wall standing on the floor's edge at x = 1 and facing away from it
+  // (+x): the floor is behind its plane (its near edge on it, within the
+  // slack). Let the floor reach 1 cm past the wall and that centimetre sees it.
+  const Quad wall = Rect({1, 0, 0}, {0, 1, 0}, {0, 0, 1});
+  ASSERT_GT(geometry::Normal(wall).x, 0.99f);
+  EXPECT_TRUE(FacesAway(floor, wall));
+  EXPECT_TRUE(FacesAway(wall, floor));
+  const Quad longer = Rect({0, 0, 0}, {1.01f, 0, 0}, {0, 1, 0});
+  EXPECT_FALSE(FacesAway(longer, wall));
+  EXPECT_GT(FormFactor(longer, wall).value, 0.0);
+  EXPECT_GT(FormFactor(wall, longer).value, 0.0);
+  // A degenerate polygon (no normal) faces nothing.
+  const Tri sliver = {glm::vec3(0.f, 0.f, 1.f), glm::vec3(1.f, 0.f, 1.f), glm::vec3(2.f, 0.f, 1.f)};
+  EXPECT_TRUE(FacesAway(floor, sliver));
+}
+
+}  // namespace
+}  // namespace hrad::transport

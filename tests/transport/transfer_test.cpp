@@ -43,6 +43,41 @@ TEST(TransferTest, ClusterKernelIsFiniteWhenCentresCoincide) {
   EXPECT_TRUE(std::isfinite(evaluator.Unoccluded(h.root(), NodeId::Element(1))));
 }
 
+// The elements a refinement skips unevaluated (TransferEvaluator::
+// FacesAway): those of one polygon, and those behind the other end's plane,
+// which Evaluate() gives exactly 0 at no cost; the ones in front exchange light.
+TEST(TransferTest, ElementsFacingAwayAreThoseEvaluatedToNothing) {
+  Scene scene = MakeCross();
+  Hierarchy h(scene);
+  TransferEvaluator evaluator(h, nullptr, TransferOptions{});
+  const uint32_t first = h.Subdivide(0);  // the floor's quarters
+  int behind = 0, in_front = 0;
+  for (uint32_t k = 0; k < 4; ++k) {
+    const uint32_t quarter = first + k;
+    for (uint32_t other = 0; other < 4; ++other) {
+      if (other != k) {
+        EXPECT_TRUE(evaluator.FacesAway(quarter, first + other));
+      }
+    }
+    EXPECT_TRUE(evaluator.FacesAway(quarter, 0));  // its own polygon
+    // The wall faces +x: the quarters at x < 0 lie behind it.
+    const bool back = h.Center(NodeId::Element(quarter)).x < 0.f;
+    EXPECT_EQ(evaluator.FacesAway(quarter, 1), back);
+    EXPECT_EQ(evaluator.FacesAway(1, quarter), back);
+    const Transfer t = evaluator.Evaluate(NodeId::Element(quarter), NodeId::Element(1));
+    if (back) {
+      ++behind;
+      EXPECT_EQ(t.unoccluded, 0.f);
+      EXPECT_EQ(t.kernel_evaluations, 0u);
+    } else {
+      ++in_front;
+      EXPECT_GT(t.unoccluded, 0.f);
+    }
+  }
+  EXPECT_EQ(behind, 2);
+  EXPECT_EQ(in_front, 2);
+}
+
 // A link's near field on surfaces that touch or nearly touch, both
 // directions, against the adaptive quadrature alone run tight over the
 // smaller surface (over a floor it steps over the layer along a face
