@@ -1,6 +1,7 @@
 #include "hierarchy/hierarchy.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -29,10 +30,15 @@ glm::vec2 DrawSampleParams(Rng& rng, bool quad) {
 // (Rng::UniformDouble and Uniform take one Next() each.)
 constexpr uint32_t kDrawsPerSample = 3;
 
+std::atomic<uint64_t> g_instances{0};
+
 }  // namespace
 
 Hierarchy::Hierarchy(const Scene& scene, const HierarchyOptions& options)
-    : scene_(&scene), sample_seed_(options.seed), samples_per_cluster_(options.samples_per_cluster) {
+    : scene_(&scene),
+      instance_(g_instances.fetch_add(1, std::memory_order_relaxed) + 1),
+      sample_seed_(options.seed),
+      samples_per_cluster_(options.samples_per_cluster) {
   const auto n = static_cast<uint32_t>(scene.polygon_count());
   // Input polygons are elements 0..n-1 (implicit but for their first child).
   root_child_.assign(n, kNoChild);

@@ -141,6 +141,10 @@ class Hierarchy {
   // Samples 0, 1, ... of `cluster` into `out` (one pass over the draws, for
   // readers of all of them); returns how many: min(sample_count, out.size()).
   uint32_t Samples(uint32_t cluster, std::span<ClusterSample> out) const;
+  // A number no other Hierarchy of this process has (copies share it: the
+  // clusters and their samples never change after construction), for
+  // caches of what the clusters make (ClusterSampleCache).
+  uint64_t instance() const { return instance_; }
 
   // The leaf cluster that holds a node: the cluster itself, or for an
   // element the leaf cluster of its polygon.
@@ -270,6 +274,7 @@ class Hierarchy {
   std::vector<glm::vec3> cluster_normal_area_;
   // Per input polygon, its unit normal (HierarchyOptions::cached_normals; empty otherwise).
   std::vector<glm::vec3> polygon_normal_;
+  uint64_t instance_ = 0;                  // instance()
   uint64_t sample_seed_ = 0;               // HierarchyOptions::seed, for the samples' draws
   uint32_t samples_per_cluster_ = 0;       // HierarchyOptions::samples_per_cluster
   void set_first_child(uint32_t element, uint32_t first);

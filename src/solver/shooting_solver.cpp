@@ -54,6 +54,16 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
   if (options.simplify_view) cluster_b_ = cluster_u_, simplified_next_u_.assign(nc, glm::vec3(0.f));
   self_transfer_.assign(nc, SelfTransfer{});
   if (options.simplify_view) simplified_.assign(nc, 0);
+  // Under a budget the polygons' normals are not kept, and drawing a
+  // cluster's samples again for every link with a cluster end was 9% of a
+  // hall's solve: each thread keeps its last clusters' (ClusterSampleCache),
+  // the slots shared out among the threads, so that their bytes (counted
+  // with the clusters, at most a 64th of the budget) do not depend on the
+  // thread count.
+  if (options.memory_budget_bytes > 0) {
+    sample_cache_slots_ = ClusterSampleCache::TotalSlots(nc, options.memory_budget_bytes);
+    transfer_.UseSampleCache(sample_cache_slots_ / pool_->thread_count());
+  }
   // The budget caps everything resident but the visibility structure: what
   // the clusters and the scene's materials take (fixed for the solve) is
   // taken off it first, and the pools' decisions see the rest. A budget

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "hierarchy/cluster_sample_cache.h"
 #include "hierarchy/hierarchy.h"
 #include "hierarchy/radiosity_texture.h"
 #include "hrad/solver.h"
@@ -135,7 +136,8 @@ class ShootingSolver {
     return (cluster_b_.capacity() + cluster_u_.capacity() + simplified_next_u_.capacity()) * sizeof(glm::vec3) +
            simplified_.capacity() +
            outermost_simplified_.capacity() * sizeof(uint32_t) +
-           self_transfer_.capacity() * sizeof(SelfTransfer);
+           self_transfer_.capacity() * sizeof(SelfTransfer) +
+           sample_cache_slots_ * ClusterSampleCache::SlotBytes();
   }
   // What the pools' budget holds: the bytes allocated for links (with the
   // cache), elements and textures, i.e. links_bytes() + hierarchy_bytes();
@@ -280,6 +282,7 @@ class ShootingSolver {
     float visibility = 1.f;
   };
   std::vector<SelfTransfer> self_transfer_;
+  uint32_t sample_cache_slots_ = 0;  // the clusters' sample cache's, all threads' (under a budget)
   // With a simplification view, per cluster: whether it was simplified.
   std::vector<uint8_t> simplified_;
   std::vector<uint32_t> outermost_simplified_;  // the clusters shot as elements, top down

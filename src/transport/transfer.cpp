@@ -7,6 +7,7 @@
 #include <glm/geometric.hpp>
 
 #include "geometry/polygon.h"
+#include "hierarchy/cluster_sample_cache.h"
 #include "util/random.h"
 
 namespace hrad {
@@ -74,15 +75,18 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
     // a back-facing surface receives nothing by its cosine already, and
     // counting its self-shadowed samples as occluded would darken the
     // front-facing ones (energy loss at every box-shaped cluster).
-    // The samples are made on demand (Hierarchy::Samples), the first 64 at
-    // once; any past those one by one.
+    // The samples are made on demand (Hierarchy::Samples), the first ones
+    // kept in this thread's cache (ClusterSampleCache); any past those one
+    // by one.
     const uint32_t count = hierarchy_.sample_count(node.index());
-    std::array<ClusterSample, 64> samples;
-    const uint32_t made = hierarchy_.Samples(node.index(), samples);
+    std::array<ClusterSample, ClusterSampleCache::kMaxSamples> drawn;
+    const std::span<const ClusterSample> samples =
+        sample_cache_slots_ > 0 ? ClusterSampleCache::Get(hierarchy_, node.index(), sample_cache_slots_)
+                                : std::span<const ClusterSample>(drawn.data(), hierarchy_.Samples(node.index(), drawn));
     std::array<ClusterSample, 64> facing;
     uint32_t n_facing = 0;
     for (uint32_t i = 0; i < count && n_facing < facing.size(); ++i) {
-      const ClusterSample s = i < made ? samples[i] : hierarchy_.Sample(node.index(), i);
+      const ClusterSample s = i < samples.size() ? samples[i] : hierarchy_.Sample(node.index(), i);
       if (glm::dot(s.normal, toward - s.point) > 0.f) facing[n_facing++] = {s.point + lift * s.normal, s.normal};
     }
     if (n_facing == 0) {

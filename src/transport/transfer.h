@@ -117,6 +117,10 @@ class TransferEvaluator {
   // link. Thread-safe.
   bool FacesAway(uint32_t receiver_element, uint32_t emitter_element) const;
 
+  // Clusters' samples from each thread's ClusterSampleCache of
+  // `slots_per_thread` slots (0: drawn every time). The results do not change.
+  void UseSampleCache(uint32_t slots_per_thread) { sample_cache_slots_ = slots_per_thread; }
+
   // Evaluate()'s coefficient without visibility (Transfer::unoccluded), for
   // any pair, the same kernel at the same settings. Thread-safe.
   float Unoccluded(NodeId receiver, NodeId emitter) const;
@@ -156,6 +160,7 @@ class TransferEvaluator {
   const Hierarchy& hierarchy_;
   const class Visibility* visibility_;
   TransferOptions options_;
+  uint32_t sample_cache_slots_ = 0;  // UseSampleCache
 };
 
 }  // namespace hrad

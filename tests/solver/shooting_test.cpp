@@ -14,6 +14,7 @@
 #include "reference/path_tracer.h"
 #include "reference/reference_points.h"
 #include "geometry/polygon.h"
+#include "hierarchy/cluster_sample_cache.h"
 #include "scene/mesh_builder.h"
 #include "scene/procedural.h"
 #include "solver/shooting_solver.h"
@@ -331,7 +332,6 @@ TEST(ShootingTest, TheBudgetHoldsTheClustersToo) {
               static_cast<unsigned long long>(s.mem_resident_peak_bytes),
               static_cast<double>(s.mem_resident_peak_bytes) / static_cast<double>(o.memory_budget_bytes),
               static_cast<unsigned long long>(free_run.links), static_cast<unsigned long long>(s.links));
-  EXPECT_EQ(s.mem_clusters_bytes, clusters);
   EXPECT_GE(s.mem_resident_peak_bytes, clusters);
   EXPECT_LE(static_cast<double>(s.mem_resident_peak_bytes), 1.1 * static_cast<double>(o.memory_budget_bytes));
   // The budget bound: the unbudgeted solve's pools alone are past what the
@@ -342,6 +342,10 @@ TEST(ShootingTest, TheBudgetHoldsTheClustersToo) {
   ASSERT_TRUE(vis.ok());
   ShootingSolver solver(scene, **vis, o);
   EXPECT_GE(solver.FixedBytes(), clusters);
+  // The same clusters, and under the budget the clusters' sample cache with them.
+  const uint32_t sample_slots = ClusterSampleCache::TotalSlots(solver.hierarchy().cluster_count(), o.memory_budget_bytes);
+  EXPECT_GT(sample_slots, 0u);
+  EXPECT_EQ(s.mem_clusters_bytes, clusters + sample_slots * ClusterSampleCache::SlotBytes());
   // less the link branches' log's share of them (on by default).
   const size_t pools = o.memory_budget_bytes - solver.FixedBytes();
   EXPECT_EQ(solver.paging_reserve_bytes(), TransferPages::ReservedBytes(pools));
