@@ -79,7 +79,7 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
     // kept in this thread's cache (ClusterSampleCache); any past those one
     // by one.
     const uint32_t count = hierarchy_.sample_count(node.index());
-    std::array<ClusterSample, ClusterSampleCache::kMaxSamples> drawn;
+    std::array<ClusterSample, 64> drawn;  // without the cache: the first 64 at once, as before it
     const std::span<const ClusterSample> samples =
         sample_cache_slots_ > 0 ? ClusterSampleCache::Get(hierarchy_, node.index(), sample_cache_slots_)
                                 : std::span<const ClusterSample>(drawn.data(), hierarchy_.Samples(node.index(), drawn));
