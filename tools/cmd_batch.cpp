@@ -30,6 +30,7 @@
 #include "commands.h"
 #include "hrad/solver.h"
 #include "util/byte_size.h"
+#include "util/memory_limit.h"
 
 namespace hrad::cli {
 
@@ -119,8 +120,10 @@ Status WriteJsonFile(const std::string& path, const Json& j) {
   return Status::Ok();
 }
 
+// `memory`: the scene's budget (0: none, the child plans its own, against
+// `memory_limit` where that is not 0: its share of what the batch may use).
 std::vector<std::string> SolveArgv(const BatchEntry& e, const SceneFiles& files, uint64_t memory,
-                                   const GlobalOptions& global) {
+                                   uint64_t memory_limit, const GlobalOptions& global) {
   std::vector<std::string> a{"hrad", "--quiet"};
   if (global.no_merge_quads) a.push_back("--no-merge-quads");
   if (global.mgf_one_sided) a.push_back("--mgf-one-sided");
@@ -134,13 +137,28 @@ std::vector<std::string> SolveArgv(const BatchEntry& e, const SceneFiles& files,
     for (const std::string& o : e.options) algorithm |= o == "--algorithm" || o.rfind("--algorithm=", 0) == 0;
     if (!algorithm) a.insert(a.end(), {"--algorithm", "shoot"});  // a budget is the shooting solver's
     a.insert(a.end(), {"--memory", std::to_string(memory)});
+  } else if (memory_limit > 0) {
+    a.insert(a.end(), {"--memory-limit", std::to_string(memory_limit)});
   }
   // --resume with a store that has no checkpoint starts from the beginning.
   a.insert(a.end(), {"--resume", files.store, "-o", files.output, "--stats", files.stats, "--iteration-log", "-"});
   return a;
 }
 
-Json ArgvJson(const std::vector<std::string>& argv) { return Json(argv); }
+// The command that names a scene's run, to tell a finished or resumable one:
+// without --memory-limit, the share of what the machine has free now, which
+// moves between runs of the batch (the child records the budget it chose).
+Json ArgvJson(const std::vector<std::string>& argv) {
+  Json j = Json::array();
+  for (size_t i = 0; i < argv.size(); ++i) {
+    if (argv[i] == "--memory-limit") {
+      ++i;
+      continue;
+    }
+    j.push_back(argv[i]);
+  }
+  return j;
+}
 
 // Finished in an earlier run with the same command, its output still there.
 bool FinishedBefore(const Job& job, Json& stats) {
@@ -196,12 +214,16 @@ class Batch {
     const fs::path folder = fs::absolute(args_.folder, ec);
     if (Status st = Lock(folder); !st.ok()) return ReportError(st);
 
+    // Scenes without a budget plan their own (hrad solve --memory auto), each
+    // against an equal share of what the batch may use: every one of them
+    // would otherwise count the whole of it as its own.
+    const uint64_t limit_share = total == 0 && args_.jobs > 1 ? FindMemoryLimit().bytes / args_.jobs : 0;
     for (BatchEntry& e : *entries) {
       Job& job = jobs_.emplace_back();
       job.entry = std::move(e);
       job.files = FilesOf(job.entry, folder);
       job.budget = job.entry.memory_bytes > 0 ? job.entry.memory_bytes : total / args_.jobs;
-      job.argv = SolveArgv(job.entry, job.files, job.budget, global_);
+      job.argv = SolveArgv(job.entry, job.files, job.budget, limit_share, global_);
       if (total > 0 && job.budget > total) {
         Fail(job, "its memory (" + std::to_string(job.budget) + " bytes) is more than the batch's --memory");
       } else if (Json stats; FinishedBefore(job, stats)) {

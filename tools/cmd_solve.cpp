@@ -15,6 +15,7 @@
 #include "commands.h"
 #include "util/byte_size.h"
 #include "util/memory.h"
+#include "util/memory_limit.h"
 #include "util/path.h"
 #include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
@@ -22,6 +23,7 @@
 #include "output/lit_scene_writer.h"
 #include "render/lit_shader.h"
 #include "render/raycast.h"
+#include "solver/memory_plan.h"
 #include "util/progress.h"
 #include "visibility/visibility.h"
 
@@ -32,8 +34,10 @@ namespace {
 struct SolveArgs {
   std::string scene;
   std::string algorithm = "hrc";
+  CLI::Option* algorithm_option = nullptr;  // given on the command line, or the default
   std::string gather = "jacobi";
-  std::optional<std::string> memory;
+  std::optional<std::string> memory;        // SIZE, "none" or "auto" (absent: auto)
+  std::optional<std::string> memory_limit;  // what auto plans against, instead of what the process may use
   std::optional<std::string> view, boxes_path, iteration_log;
   std::optional<std::string> stats_path, image_path, camera, output_path;
   std::optional<std::string> store, resume;
@@ -167,17 +171,22 @@ Status CheckOutputs(const SolveArgs& args) {
 
 // The command line without the store's options: what --resume runs again
 // (with --resume added), recorded in the store with the folder it ran in.
-std::string RecordedCommand(const std::vector<std::string>& argv) {
+// `memory`: the budget the run resolved --memory to (bytes, or "none"),
+// in place of what the command said: an automatic budget depends on the
+// machine, and a resume elsewhere must solve under the same one.
+std::string RecordedCommand(const std::vector<std::string>& argv, const std::string& memory) {
   nlohmann::ordered_json argv_json = nlohmann::json::array();
   for (size_t i = 0; i < argv.size(); ++i) {
     const std::string& a = argv[i];
-    if (a == "--store" || a == "--resume") {
+    if (a == "--store" || a == "--resume" || a == "--memory") {
       ++i;  // and its value
       continue;
     }
-    if (a.rfind("--store=", 0) == 0 || a.rfind("--resume=", 0) == 0) continue;
+    if (a.rfind("--store=", 0) == 0 || a.rfind("--resume=", 0) == 0 || a.rfind("--memory=", 0) == 0) continue;
     argv_json.push_back(a);
   }
+  argv_json.push_back("--memory");
+  argv_json.push_back(memory);
   std::error_code ec;
   nlohmann::ordered_json j;
   j["cwd"] = std::filesystem::current_path(ec).string();
@@ -226,6 +235,100 @@ std::string MemorySize(uint64_t bytes) {
   return std::string(text);
 }
 
+// What --memory resolved to (solver/memory_plan.h), for the statistics and
+// for the command a store records.
+struct MemoryChoice {
+  std::string plan;      // "given", "none", "auto: in core", "auto: out of core"
+  std::string recorded;  // the budget in bytes, or "none"
+  MemoryLimit limit;     // what auto planned against (0: none known, or not auto)
+  uint64_t in_core_estimate_bytes = 0;
+};
+
+// Sets args.options' algorithm and budget from --memory, --memory-limit and
+// --algorithm: a size is a budget (the shooting solver's, which an explicit
+// --algorithm hrc refuses); none is in core; auto plans (PlanMemory) and
+// says so when it leaves core, or refuses a scene that fits nowhere.
+Expected<MemoryChoice> ChooseMemory(SolveArgs& args, uint64_t polygons) {
+  MemoryChoice choice;
+  const bool hrc_given = args.algorithm_option && args.algorithm_option->count() > 0 && args.algorithm == "hrc";
+  const std::string memory = args.memory.value_or("auto");
+  if (memory == "none") {
+    choice.plan = "none";
+    choice.recorded = "none";
+    return choice;
+  }
+  if (memory != "auto") {
+    if (hrc_given)
+      return Status::InvalidInput("--memory needs the shooting solver (the standard solver stores every link): "
+                                  "leave out --algorithm hrc, or give --memory none");
+    Expected<uint64_t> bytes = ParseByteSize(memory);
+    if (!bytes.ok()) return bytes.status();
+    args.options.algorithm = Algorithm::kShoot;
+    args.options.memory_budget_bytes = *bytes;
+    choice.plan = "given";
+    choice.recorded = std::to_string(*bytes);
+    return choice;
+  }
+  if (args.resume) {
+    // A resume solves under the budget its run chose, whatever this machine
+    // has: the store's identity holds it, and another would be refused.
+    auto info = ReadStoreCheckpoint(*args.resume);
+    if (info.ok() && *info) {
+      const nlohmann::json j = nlohmann::json::parse((*info)->command, nullptr, false);
+      const nlohmann::json argv = j.is_object() ? j.value("argv", nlohmann::json()) : nlohmann::json();
+      for (size_t i = 0; argv.is_array() && i + 1 < argv.size(); ++i) {
+        if (argv[i] != "--memory" || !argv[i + 1].is_string() || argv[i + 1] == "auto") continue;
+        args.memory = argv[i + 1].get<std::string>();
+        Expected<MemoryChoice> recorded = ChooseMemory(args, polygons);
+        if (recorded.ok()) recorded->plan = "resumed: " + recorded->plan;
+        return recorded;
+      }
+    }
+  }
+  if (args.memory_limit) {
+    Expected<uint64_t> bytes = ParseByteSize(*args.memory_limit);
+    if (!bytes.ok()) return bytes.status();
+    choice.limit = {*bytes, "--memory-limit"};
+  } else {
+    choice.limit = FindMemoryLimit();
+  }
+  const MemoryPlan plan = PlanMemory(polygons, args.options.epsilon, choice.limit.bytes);
+  choice.in_core_estimate_bytes = plan.in_core_bytes;
+  const std::string limit_text = MemorySize(choice.limit.bytes) + " (" + choice.limit.source + ")";
+  const std::string need_text = std::to_string(polygons) + " polygons solved in core need about " +
+                                MemorySize(plan.in_core_bytes) + ", more than the " + limit_text +
+                                " this process may use";
+  choice.plan = "auto: in core";
+  choice.recorded = "none";
+  switch (plan.kind) {
+    case MemoryPlan::Kind::kInCore:
+      break;
+    case MemoryPlan::Kind::kTooLarge:
+      if (hrc_given) {
+        Warn(args.scene + ": " + need_text + "; the solve may be killed");
+        break;
+      }
+      return Status::InvalidInput(args.scene + ": " + need_text + ", and out of core they need at least " +
+                                  MemorySize(plan.least_limit_bytes) +
+                                  " (the visibility structure and what a solve holds before any link); "
+                                  "give it more memory, or --memory none to try in core");
+    case MemoryPlan::Kind::kOutOfCore:
+      if (hrc_given) {
+        Warn(args.scene + ": " + need_text + "; the solve may be killed (without --algorithm hrc it is solved "
+                          "out of core)");
+        break;
+      }
+      args.options.algorithm = Algorithm::kShoot;
+      args.options.memory_budget_bytes = plan.budget_bytes;
+      choice.plan = "auto: out of core";
+      choice.recorded = std::to_string(plan.budget_bytes);
+      std::fprintf(stderr, "hrad: note: %s: %s: solving out of core, --memory %s (--memory none solves in core)\n",
+                   args.scene.c_str(), need_text.c_str(), MemorySize(plan.budget_bytes).c_str());
+      break;
+  }
+  return choice;
+}
+
 int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (args.resume && args.scene.empty()) return ResumeRecorded(*args.resume);
   if (args.scene.empty()) return ReportError(Status::InvalidInput("solve: a scene is required (or --resume DIR)"));
@@ -236,13 +339,8 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (!scene.ok()) return ReportError(scene.status());
   args.options.gather = args.gather == "gauss-seidel" ? GatherMethod::kGaussSeidel : GatherMethod::kJacobi;
   args.options.algorithm = args.algorithm == "shoot" ? Algorithm::kShoot : Algorithm::kHrc;
-  if (args.memory) {
-    if (args.options.algorithm != Algorithm::kShoot)
-      return ReportError(Status::InvalidInput("--memory needs --algorithm shoot (the standard solver stores every link)"));
-    Expected<uint64_t> bytes = ParseByteSize(*args.memory);
-    if (!bytes.ok()) return ReportError(bytes.status());
-    args.options.memory_budget_bytes = *bytes;
-  }
+  Expected<MemoryChoice> memory = ChooseMemory(args, scene->polygon_count());
+  if (!memory.ok()) return ReportError(memory.status());
 
   if (args.view) {
     if (args.options.algorithm != Algorithm::kShoot)
@@ -314,7 +412,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
   if (args.store || args.resume) {
     checkpoint.store = args.resume ? *args.resume : *args.store;
     checkpoint.resume = args.resume.has_value();
-    checkpoint.command = RecordedCommand(global.argv);
+    checkpoint.command = RecordedCommand(global.argv, memory->recorded);
     checkpoint.max_time_share = args.checkpoint_share;
   }
   // The near field serves the lit scene alone: without one, the links are
@@ -406,6 +504,10 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     direct = std::make_unique<DirectLight>(*scene, *output_visibility, o);
   }
   nlohmann::ordered_json stats_json = StatsJson(stats);
+  stats_json["memory_plan"] = memory->plan;
+  stats_json["memory_limit_bytes"] = memory->limit.bytes;
+  stats_json["memory_limit_source"] = memory->limit.source;
+  stats_json["memory_in_core_estimate_bytes"] = memory->in_core_estimate_bytes;
   // The picture is of the lit scene as written (below), so --image alone
   // writes it too, to a temporary file beside the image; output_s is the
   // lit scene's writing, with or without -o.
@@ -466,13 +568,19 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
   auto args = std::make_shared<SolveArgs>();
   CLI::App* sub = app.add_subcommand("solve", "compute the radiosity of a scene");
   sub->add_option("scene", args->scene, "scene file (.glb, .gltf or .mgf); not needed with --resume");
-  sub->add_option("--algorithm", args->algorithm,
+  args->algorithm_option = sub->add_option("--algorithm", args->algorithm,
                   "hrc: standard hierarchical radiosity with clustering; shoot: memory-controlled shooting with a "
                   "link hierarchy and radiosity textures (doc/shooting.md)")
       ->check(CLI::IsMember({"hrc", "shoot"}))
       ->capture_default_str();
   sub->add_option("--memory", args->memory,
-                  "shoot: budget for links, elements and textures, e.g. 512MiB, 2GiB (default: none)");
+                  "SIZE (e.g. 512MiB, 2GiB): solve out of core under this budget, which caps everything resident "
+                  "but the visibility structure (the shooting solver; doc/storage.md); none: in core whatever "
+                  "the scene takes; auto (the default): in core where the scene's in-core solve fits the memory "
+                  "this process may use (its cgroup's limit, its address-space limit, the machine's available "
+                  "memory), else out of core under the budget that memory leaves");
+  sub->add_option("--memory-limit", args->memory_limit,
+                  "--memory auto: plan against this much memory (e.g. 8GiB) instead of what the process may use");
   sub->add_flag("--no-page-branches", [args](int64_t) { args->options.page_branches = false; },
                 "shoot --memory: evaluate the links below the cut-off again every shot instead of reading back "
                 "the last shot's transfers from a log on disk (the log takes 1/32 of the budget; doc/storage.md, "

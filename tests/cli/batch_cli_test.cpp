@@ -135,4 +135,26 @@ TEST_F(BatchTest, AFolderIsABatchAndChangedOptionsSolveAgain) {
   EXPECT_NE(r.err.find("2 scenes: 2 finished"), std::string::npos) << r.err;
 }
 
+// Scenes without a budget at --jobs 2 plan their own, each against half of
+// what the batch may use; the share, which moves with the machine's free
+// memory, does not make a finished scene another command.
+TEST_F(BatchTest, ScenesWithoutABudgetShareTheMemoryTheyPlanAgainst) {
+  std::filesystem::create_directories(Path("scenes"));
+  std::filesystem::copy_file(Path("cornell.glb"), Path("scenes/a.glb"));
+  std::filesystem::copy_file(Path("cornell.glb"), Path("scenes/b.glb"));
+  RunResult r = Run("batch " + Path("scenes") + " -o " + Path("out") + " --jobs 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json one = nlohmann::json::parse(ReadFile(Path("out/a.stats.json")));
+  EXPECT_EQ(one["memory_limit_source"], "--memory-limit");
+  EXPECT_GT(one["memory_limit_bytes"].get<uint64_t>(), 0u);
+  EXPECT_EQ(one["memory_plan"], "auto: in core");
+  r = Run("batch " + Path("scenes") + " -o " + Path("out") + " --jobs 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("2 scenes: 0 finished, 2 skipped"), std::string::npos) << r.err;
+  // One at a time, each scene plans against all of it (its own finding).
+  r = Run("batch " + Path("scenes") + " -o " + Path("one") + " --jobs 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(nlohmann::json::parse(ReadFile(Path("one/a.stats.json")))["memory_limit_source"], "--memory-limit");
+}
+
 }  // namespace

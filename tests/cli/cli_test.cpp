@@ -368,12 +368,79 @@ TEST_F(CliTest, ShootingSolverWithMemoryBudget) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("note"), std::string::npos) << r.err;
-  r = Run("solve " + Path("c.glb") + " --memory 1GiB");
+  // A budget is the shooting solver's: chosen by --memory alone, refused
+  // with the standard solver named.
+  r = Run("-q solve " + Path("c.glb") + " --memory 400KB --stats " + Path("given.json"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json given = nlohmann::json::parse(ReadFile(Path("given.json")));
+  EXPECT_EQ(given["mem_budget_bytes"].get<uint64_t>(), 400000u);
+  EXPECT_EQ(given["memory_plan"], "given");
+  r = Run("solve " + Path("c.glb") + " --algorithm hrc --memory 1GiB");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("--memory needs --algorithm shoot"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--memory needs the shooting solver"), std::string::npos) << r.err;
   r = Run("solve " + Path("c.glb") + " --algorithm shoot --gather gauss-seidel");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no Gauss-Seidel"), std::string::npos) << r.err;
+}
+
+// Without --memory (auto) a scene whose in-core solve would not fit the
+// memory the process may use is solved out of core under the budget that
+// memory leaves, one that fits nowhere is refused before any work, and a
+// resume keeps the budget its run chose whatever the limit now.
+TEST_F(CliTest, TheDefaultBudgetFollowsTheMemoryTheProcessMayUse) {
+  ASSERT_EQ(Run("generate hall --preset SH --rooms 1x1 -o " + Path("room.glb")).exit_code, 0);
+  RunResult r = Run("-q solve " + Path("room.glb") + " --memory-limit 64GiB --max-iterations 1 --stats " +
+                    Path("in.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json in = nlohmann::json::parse(ReadFile(Path("in.json")));
+  EXPECT_EQ(in["memory_plan"], "auto: in core");
+  EXPECT_EQ(in["mem_budget_bytes"].get<uint64_t>(), 0u);
+  EXPECT_EQ(in["memory_limit_source"], "--memory-limit");
+  const uint64_t estimate = in["memory_in_core_estimate_bytes"].get<uint64_t>();
+  // The scene's real in-core peak is below its estimate.
+  EXPECT_LT(in["peak_rss_bytes"].get<uint64_t>(), estimate);
+
+  // A limit of the estimate itself: the estimate passes its share.
+  const std::string limit = std::to_string(estimate);
+  const std::string store = Path("store");
+  r = Run("-q solve " + Path("room.glb") + " --memory-limit " + limit + " --max-iterations 2 --store " + store +
+          " --stats " + Path("out.json") + " -o " + Path("out.glb"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("note: " + Path("room.glb") + ": "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("solving out of core, --memory"), std::string::npos) << r.err;
+  const nlohmann::json out = nlohmann::json::parse(ReadFile(Path("out.json")));
+  EXPECT_EQ(out["memory_plan"], "auto: out of core");
+  const uint64_t budget = out["mem_budget_bytes"].get<uint64_t>();
+  EXPECT_GT(budget, 0u);
+  EXPECT_LT(budget, estimate);
+  EXPECT_LT(out["peak_rss_bytes"].get<uint64_t>(), estimate);
+
+  // Resumed with another limit (the same scene, --resume): the run's budget.
+  r = Run("-q solve " + Path("room.glb") + " --memory-limit 64GiB --max-iterations 2 --resume " + store +
+          " --stats " + Path("resumed.json") + " -o " + Path("resumed.glb"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json resumed = nlohmann::json::parse(ReadFile(Path("resumed.json")));
+  EXPECT_EQ(resumed["memory_plan"], "resumed: given");
+  EXPECT_EQ(resumed["mem_budget_bytes"].get<uint64_t>(), budget);
+  EXPECT_EQ(resumed["resumed_from_iteration"].get<int>(), 2);
+  EXPECT_EQ(ReadFile(Path("resumed.glb")), ReadFile(Path("out.glb")));
+
+  // Too little for even the visibility structure and the floor: refused in
+  // one line, before the solve, naming the least it needs; the standard
+  // solver asked for by name is warned and runs.
+  r = Run("solve " + Path("room.glb") + " --memory-limit 1MiB -o " + Path("none.glb"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("out of core they need at least"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("input polys"), std::string::npos) << "solved before refusing: " << r.err;
+  EXPECT_FALSE(std::filesystem::exists(Path("none.glb")));
+  r = Run("-q solve " + Path("room.glb") + " --algorithm hrc --memory-limit 1MiB --max-iterations 1");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("the solve may be killed"), std::string::npos) << r.err;
+  // --memory none: in core whatever the limit.
+  r = Run("-q solve " + Path("room.glb") + " --memory none --memory-limit 1MiB --max-iterations 1 --stats " +
+          Path("none.json"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(Path("none.json")))["memory_plan"], "none");
 }
 
 // Cluster simplification for a view: one cluster of the Cornell box at an

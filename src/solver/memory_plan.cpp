@@ -1,0 +1,63 @@
+#include "solver/memory_plan.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hrad {
+namespace {
+
+// Measured on 2 cores, 2026-12-25, peak RSS of `hrad solve S.glb -o lit.glb`
+// at the default epsilon (2e-4) per input polygon: the standard solver
+// 2.49 KB on SH, 2.08 KB on MH; the shooting solver 3.08 KB on SH, 2.55 KB
+// on CH. The estimate takes the largest with a third more.
+constexpr double kInCorePerPolygon = 4096.0;
+constexpr double kDefaultEpsilon = 2e-4;
+// A finer epsilon makes more links: peak per polygon ~ epsilon^-0.3 on SH
+// and MH (2e-4 against 5e-5 and 1e-5; doc/storage.md). Coarser than the
+// default, no less than the default's: the structures per polygon stay.
+constexpr double kEpsilonExponent = 0.3;
+// The process beside the solver's structures: the binary, its libraries,
+// thread stacks, the allocator's own, the load's buffers (the Cornell box
+// solves in 27 MB; SH at 6 MiB peaks at 29 MB with 11 MB of budget and
+// visibility structure).
+constexpr double kProcessBytes = 32.0 * 1048576.0;
+// Outside every budget: Embree's BVH and the scene's positions and indices
+// it reads in place, 91 bytes a polygon on XL (61 + 30), 71-75 on the
+// smaller halls.
+constexpr double kVisibilityPerPolygon = 96.0;
+// The budget's resident peak runs a little over it (XL at 1 GiB: 1.013x).
+constexpr double kBudgetOvershoot = 1.05;
+// Below about 1.5x what a solve takes before any link (64 bytes a
+// polygon), it stores almost no link and pages all the time: the least
+// budget it is given (MH solves at 72 bytes a polygon, SH at 94).
+constexpr double kLeastBudgetPerPolygon = 96.0;
+constexpr double kLeastBudget = 4.0 * 1048576.0;
+
+}  // namespace
+
+MemoryPlan PlanMemory(uint64_t input_polygons, double epsilon, uint64_t limit_bytes) {
+  MemoryPlan plan;
+  const double polygons = static_cast<double>(input_polygons);
+  const double finer = epsilon > 0.0 ? std::max(1.0, std::pow(kDefaultEpsilon / epsilon, kEpsilonExponent)) : 1.0;
+  plan.in_core_bytes = static_cast<uint64_t>(kProcessBytes + polygons * kInCorePerPolygon * finer);
+  const double outside = kProcessBytes + polygons * kVisibilityPerPolygon;
+  const double least_budget = std::max(kLeastBudget, polygons * kLeastBudgetPerPolygon);
+  plan.least_limit_bytes = static_cast<uint64_t>(std::ceil((outside + kBudgetOvershoot * least_budget) / kMemoryLimitShare));
+  if (limit_bytes == 0) return plan;
+  const double usable = kMemoryLimitShare * static_cast<double>(limit_bytes);
+  if (static_cast<double>(plan.in_core_bytes) <= usable) return plan;
+  const double budget = (usable - outside) / kBudgetOvershoot;
+  if (budget < least_budget) {
+    plan.kind = MemoryPlan::Kind::kTooLarge;
+    return plan;
+  }
+  plan.kind = MemoryPlan::Kind::kOutOfCore;
+  // Whole MiB: a readable figure, and one that a few pages more or less of
+  // available memory do not move.
+  constexpr uint64_t kMiB = 1048576;
+  plan.budget_bytes = static_cast<uint64_t>(budget) / kMiB * kMiB;
+  if (plan.budget_bytes == 0) plan.budget_bytes = static_cast<uint64_t>(budget);
+  return plan;
+}
+
+}  // namespace hrad
