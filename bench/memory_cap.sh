@@ -4,6 +4,8 @@
 #   (a) the in-core shooting solve under the limit      (expected: killed)
 #   (b) the --memory BUDGET --store solve under it     (expected: finishes)
 #   (c) the in-core solve without a limit               (error reference)
+#   (d) the defaults under it: no --memory, no --algorithm (expected:
+#       finishes, out of core under the budget the limit leaves)
 # For each: exit status, peak RSS (--stats peak_rss_bytes and /usr/bin/time
 # -v), wall time, the limit mechanism's own peak (cgroup v1
 # memory.max_usage_in_bytes, page cache included) and, for (b), the store's
@@ -88,7 +90,7 @@ report() {
     stat_rss=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1])).get("peak_rss_bytes", "-"))' "$name.json")
   fi
   store_b="-"
-  [ "$name" = capped ] && [ -d "$store" ] && store_b=$(du -sb "$store" | cut -f1)
+  { [ "$name" = capped ] || [ "$name" = auto ]; } && [ -d "$store" ] && store_b=$(du -sb "$store" | cut -f1)
   oom=""; [ -f "$name.oom" ] && oom="$(cat "$name.oom")failcnt $(cat "$name.failcnt")"
   printf '%s\n' "$label"
   printf '  limit %s, exit %s (%s) %s\n' "$lim" "$rc" "${status:-no time report}" "$oom"
@@ -108,8 +110,13 @@ report capped "(b) shoot --memory $budget --store $store, limited" "${limit_mib}
 run_free free "$hrad" -q solve "$scene" --algorithm shoot -o free.glb --stats free.json "${extra[@]}"
 report free "(c) in-core shoot, no limit" "none"
 
+rm -rf "$store"
+run_limited auto "$hrad" -q solve "$scene" --store "$store" -o auto.glb --stats auto.json "${extra[@]}"
+report auto "(d) the defaults (no --memory, no --algorithm), limited" "${limit_mib} MiB"
+[ -s auto.json ] && python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print("  plan:", d["memory_plan"], "limit", d["memory_limit_bytes"], "(" + d["memory_limit_source"] + "), budget", d["mem_budget_bytes"], "in-core estimate", d["memory_in_core_estimate_bytes"])' auto.json
+
 if [ -n "${REF:-}" ]; then
-  for f in capped free; do
+  for f in capped free auto; do
     [ -s "$f.glb" ] || continue
     echo "compare $f.glb $REF:"
     "$hrad" compare "$f.glb" "$REF" --json > "$f.compare.json"

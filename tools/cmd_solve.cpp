@@ -223,11 +223,13 @@ int ResumeRecorded(const std::string& folder) {
   return ReportError(Status::Internal("cannot run hrad again to resume (execv failed)"));
 }
 
-// "1.25 MiB" or "3.9 KiB", for messages.
+// "1.50 GiB", "1.25 MiB" or "3.9 KiB", for messages.
 std::string MemorySize(uint64_t bytes) {
   char text[32];
   const double b = static_cast<double>(bytes);
-  if (b >= 1048576.0) {
+  if (b >= 1073741824.0) {
+    std::snprintf(text, sizeof text, "%.2f GiB", b / 1073741824.0);
+  } else if (b >= 1048576.0) {
     std::snprintf(text, sizeof text, "%.2f MiB", b / 1048576.0);
   } else {
     std::snprintf(text, sizeof text, "%.1f KiB", b / 1024.0);

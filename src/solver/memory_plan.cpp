@@ -27,10 +27,12 @@ constexpr double kProcessBytes = 32.0 * 1048576.0;
 constexpr double kVisibilityPerPolygon = 96.0;
 // The budget's resident peak runs a little over it (XL at 1 GiB: 1.013x).
 constexpr double kBudgetOvershoot = 1.05;
-// Below about 1.5x what a solve takes before any link (64 bytes a
-// polygon), it stores almost no link and pages all the time: the least
-// budget it is given (MH solves at 72 bytes a polygon, SH at 94).
-constexpr double kLeastBudgetPerPolygon = 96.0;
+// Just above what a solve takes before any link (60-64 bytes a polygon) it
+// stores almost no link and pages all the time: the least budget it is
+// given is the least a hall was measured to solve under (MH at 12 MiB, 72
+// bytes a polygon: RMS 0.3204 against 0.2818 at 16 MiB and 0.2573 in core;
+// doc/storage.md, "The floor"). A tighter limit is refused.
+constexpr double kLeastBudgetPerPolygon = 72.0;
 constexpr double kLeastBudget = 4.0 * 1048576.0;
 
 }  // namespace
