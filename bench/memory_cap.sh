@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A scene solved under a HARD memory limit smaller than its in-core solve
 # needs (doc/memory_cap.md):
-#   (a) the in-core shooting solve under the limit      (expected: killed)
+#   (a) the in-core shooting solve under the limit, --memory none (expected: killed)
 #   (b) the --memory BUDGET --store solve under it     (expected: finishes)
 #   (c) the in-core solve without a limit               (error reference)
 #   (d) the defaults under it: no --memory, no --algorithm (expected:
@@ -100,14 +100,16 @@ report() {
 
 rm -rf "$store" incore.json capped.json free.json
 
-run_limited incore "$hrad" -q solve "$scene" --algorithm shoot -o incore.glb --stats incore.json "${extra[@]}"
+# --memory none: in core whatever the limit (without it the solve plans
+# against the limit it finds and goes out of core, as (d) shows).
+run_limited incore "$hrad" -q solve "$scene" --algorithm shoot --memory none -o incore.glb --stats incore.json "${extra[@]}"
 report incore "(a) in-core shoot, limited" "${limit_mib} MiB"
 
 run_limited capped "$hrad" -q solve "$scene" --algorithm shoot --memory "$budget" --store "$store" \
   -o capped.glb --stats capped.json "${extra[@]}"
 report capped "(b) shoot --memory $budget --store $store, limited" "${limit_mib} MiB"
 
-run_free free "$hrad" -q solve "$scene" --algorithm shoot -o free.glb --stats free.json "${extra[@]}"
+run_free free "$hrad" -q solve "$scene" --algorithm shoot --memory none -o free.glb --stats free.json "${extra[@]}"
 report free "(c) in-core shoot, no limit" "none"
 
 rm -rf "$store"

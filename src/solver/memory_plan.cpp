@@ -12,10 +12,12 @@ namespace {
 // on CH. The estimate takes the largest with a third more.
 constexpr double kInCorePerPolygon = 4096.0;
 constexpr double kDefaultEpsilon = 2e-4;
-// A finer epsilon makes more links: peak per polygon ~ epsilon^-0.3 on SH
-// and MH (2e-4 against 5e-5 and 1e-5; doc/storage.md). Coarser than the
+// A finer epsilon makes more links: the standard solver's peak on SH was
+// 167, 313 and 1,258 MB at 2e-4, 5e-5 and 1e-5, MH's 364 and 638 MB at
+// 2e-4 and 5e-5; (2e-4 / epsilon)^0.6 on the default's estimate covers
+// each (SH at 1e-5: 18.8 KB a polygon against 24.7). Coarser than the
 // default, no less than the default's: the structures per polygon stay.
-constexpr double kEpsilonExponent = 0.3;
+constexpr double kEpsilonExponent = 0.6;
 // The process beside the solver's structures: the binary, its libraries,
 // thread stacks, the allocator's own, the load's buffers (the Cornell box
 // solves in 27 MB; SH at 6 MiB peaks at 29 MB with 11 MB of budget and
