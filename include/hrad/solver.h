@@ -133,6 +133,13 @@ struct SolverOptions {
   // are copied bit for bit); counting the textures so does (off: all of
   // them in memory and in the budget).
   bool page_textures = true;
+  // Shooting only: a fresh link that will be refined casts no occlusion
+  // rays (its coefficient comes from its children); one refined and then
+  // gathered, or found in the cache or the log, casts them when it needs
+  // them, seeded as before. The radiosity is the same bit for bit (off: for
+  // the test that says so); CH under 64 MiB, two shots: 42% fewer rays
+  // (doc/shooting.md, "Rays only where a link is gathered").
+  bool defer_visibility = true;
   // Shooting only: replace a polygon's subdivision by its radiosity texture
   // once no link refers to it (off: the subdivision stays, for tests).
   bool texture_replacement = true;

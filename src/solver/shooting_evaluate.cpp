@@ -5,6 +5,7 @@
 #include <atomic>
 
 #include "solver/link_cost.h"
+#include "util/check.h"
 #include "solver/shooting_solver.h"
 
 namespace hrad {
@@ -21,15 +22,18 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   // directions of every pair of children at once).
   // Scratch kept across calls (this runs once per round of every node).
   std::vector<uint32_t>& todo = scratch_todo_;  // the links to evaluate, as places in `fresh` (and `keys`)
-  std::vector<std::pair<uint32_t, uint32_t>>& mirrored = scratch_mirrored_;  // (link, the link it reverses)
-  BatchPairs& batch = scratch_batch_;                                       // pair key -> link, for the batch
+  std::vector<std::pair<uint32_t, uint32_t>>& mirrored = scratch_mirrored_;  // (link, place in todo of its reverse)
+  BatchPairs& batch = scratch_batch_;                                       // pair key -> place in todo
   todo.clear(), mirrored.clear();
   batch.Reset(fresh.size());
   auto pair_key = [](uint64_t r, uint64_t e) { return r * 0x9E3779B97F4A7C15ull ^ (e + 0x632BE59BD9B4E019ull); };
-  // Reciprocity: A'_r K_re = A'_e K_er, visibility shared.
+  // Reciprocity: A'_r K_re = A'_e K_er, visibility shared (a deferred one
+  // is found with the reverse's rays).
   auto reverse_of = [&](HierLink& l, const CachedTransfer& t) {
     l.unoccluded = ReverseCoefficient(hierarchy_, t.unoccluded, l.emitter, l.receiver);
-    l.visibility = t.visibility;
+    l.visibility = !Deferred(t.visibility) ? t.visibility
+                   : t.visibility == kDeferredReversed ? TransferEvaluator::kDeferredVisibility
+                                                       : kDeferredReversed;
     l.set_must_refine(t.must_refine);
     l.set_overlap_measured(t.overlap_measured);
   };
@@ -42,6 +46,18 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     cache_.Prefetch(keys[f].first, keys[f].second);
     cache_.Prefetch(keys[f].second, keys[f].first);
   }
+  // What decides whether a fresh link's rays are needed now: the power it
+  // would carry and its threshold (Decide()'s), found by Expand.
+  const std::vector<std::pair<double, double>>& power = fresh_power_;
+  HRAD_CHECK(power.size() == fresh.size());
+  // A link that will be refined (WantsRefinement) gets its coefficient from
+  // its children: its own rays would go unused. Its visibility stays
+  // deferred until a decision needs it (an end that cannot split).
+  auto needs_visibility = [&](size_t f) {
+    return !WantsRefinement(links_[fresh[f]], power[f].first, power[f].second);
+  };
+  std::vector<uint32_t>& resolve = scratch_resolve_;  // fresh places found with a deferred visibility they need
+  resolve.clear();
   for (size_t f = 0; f < fresh.size(); ++f) {
     const uint32_t id = fresh[f];
     HierLink& l = links_[id];
@@ -52,16 +68,25 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
       l.set_must_refine(same->must_refine);
       l.set_overlap_measured(same->overlap_measured);
       cost_[id] = EncodeCost(same->cost);
+      if (Deferred(l.visibility) && needs_visibility(f)) resolve.push_back(static_cast<uint32_t>(f));
     } else if (auto c = cache_.Find(ke, kr)) {
       reverse_of(l, *c);
       cost_[id] = EncodeCost(c->cost);
+      if (Deferred(l.visibility) && needs_visibility(f)) resolve.push_back(static_cast<uint32_t>(f));
     } else if (const auto other = batch.Find(pair_key(ke, kr))) {
       mirrored.push_back({id, *other});
     } else {
-      batch.Insert(pair_key(kr, ke), id);
+      batch.Insert(pair_key(kr, ke), static_cast<uint32_t>(todo.size()));
       todo.push_back(static_cast<uint32_t>(f));
     }
   }
+  // A todo link's rays are cast if it or the link mirroring it needs them:
+  // per todo link, the mirror's place in `fresh` (kNoMirror: none).
+  constexpr uint32_t kNoMirror = ~0u;
+  std::vector<uint32_t>& mirror = scratch_mirror_;
+  mirror.assign(todo.size(), kNoMirror);
+  for (size_t f = 0, m = 0; f < fresh.size() && m < mirrored.size(); ++f)
+    if (fresh[f] == mirrored[m].first) mirror[mirrored[m++].second] = static_cast<uint32_t>(f);
   std::atomic<uint64_t> rays{0};
   std::vector<uint32_t>& cost = scratch_cost_;
   cost.resize(todo.size());
@@ -81,28 +106,55 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
       found[i] = 1;
     }
   }
+  const uint32_t deferred_ray_cost = kRayCost * static_cast<uint32_t>(std::max(options_.visibility_samples, 0));
   auto body = [&](size_t begin, size_t end) {
     uint64_t local = 0;
     for (size_t i = begin; i < end; ++i) {
-      if (!found.empty() && found[i]) continue;
+      if (i >= todo.size()) {  // a cache hit whose deferred visibility is needed
+        uint32_t n = 0;
+        ResolveVisibility(links_[fresh[resolve[i - todo.size()]]], &n);
+        local += n;
+        continue;
+      }
       HierLink& l = links_[fresh[todo[i]]];
-      const Transfer t = transfer_.Evaluate(l.receiver, l.emitter);
-      l.unoccluded = t.unoccluded;
-      l.visibility = t.visibility;
-      l.set_must_refine(t.must_refine);
-      local += t.rays;
-      cost[i] = t.kernel_evaluations + kRayCost * t.rays;
+      if (found.empty() || !found[i]) {
+        const Transfer t = options_.defer_visibility ? transfer_.EvaluateDeferringVisibility(l.receiver, l.emitter)
+                                                     : transfer_.Evaluate(l.receiver, l.emitter);
+        l.unoccluded = t.unoccluded;
+        l.visibility = t.visibility;
+        l.set_must_refine(t.must_refine);
+        // The cost recorded is the evaluation's with its rays, cast or not:
+        // what making it again would cost (the cache keeps the dearer).
+        cost[i] = t.kernel_evaluations + kRayCost * t.rays + (Deferred(t.visibility) ? deferred_ray_cost : 0);
+        local += t.rays;
+      }
+      if (!Deferred(l.visibility)) continue;
+      bool need = !WantsRefinement(l, power[todo[i]].first, power[todo[i]].second);
+      if (!need && mirror[i] != kNoMirror) {
+        // Its mirror copies its visibility: the mirror's need is its own.
+        HierLink m;
+        m.receiver = l.emitter, m.emitter = l.receiver;
+        m.unoccluded = ReverseCoefficient(hierarchy_, l.unoccluded, m.emitter, m.receiver);
+        m.set_must_refine(l.must_refine());
+        need = !WantsRefinement(m, power[mirror[i]].first, power[mirror[i]].second);
+      }
+      if (need) {
+        uint32_t n = 0;
+        ResolveVisibility(l, &n);
+        local += n;
+      }
     }
     rays += local;
   };
   // Small batches (the four children of one link) are not worth a hand-off.
-  if (todo.size() < 8) {
-    body(0, todo.size());
+  const size_t items = todo.size() + resolve.size();
+  if (items < 8) {
+    body(0, items);
   } else {
-    pool_->ParallelFor(todo.size(), 2, body);
+    pool_->ParallelFor(items, 2, body);
   }
   for (const auto& [id, other] : mirrored) {
-    const HierLink& o = links_[other];
+    const HierLink& o = links_[fresh[todo[other]]];
     reverse_of(links_[id], {o.unoccluded, o.visibility, o.must_refine(), o.overlap_measured()});
   }
   for (size_t i = 0; i < todo.size(); ++i) {
@@ -119,6 +171,7 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   }
   rays_ += rays.load();
   fresh.clear();
+  fresh_power_.clear();
 }
 
 }  // namespace hrad

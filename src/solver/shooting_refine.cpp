@@ -24,7 +24,7 @@ double ShootingSolver::EpsilonWatts(uint32_t c) const {
   return epsilon_watts_ * std::min(1.0, power / root_unshot_power_);
 }
 
-ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
+ShootingSolver::Step ShootingSolver::Decide(const HierLink& l, double* threshold) const {
   const NodeId r = l.receiver, s = l.emitter;
   const float rho_r = MaxChannel(hierarchy_.Reflectance(r));
   // A link whose point model does not hold (must_refine) is refined only
@@ -51,26 +51,39 @@ ShootingSolver::Step ShootingSolver::Decide(const HierLink& l) const {
   if (l.is_self()) {
     const double power =
         to_come_ * static_cast<double>(rho_r * MaxChannel(cluster_u_[r.index()]) * hierarchy_.NodeArea(r));
-    const bool want = l.must_refine() || power * static_cast<double>(l.unoccluded) > EpsilonWatts(r, r);
+    const double epsilon_watts = EpsilonWatts(r, r);
+    if (threshold) *threshold = epsilon_watts;
+    const bool want = l.must_refine() || power * static_cast<double>(l.unoccluded) > epsilon_watts;
     return want && Splittable(r, r.index()) ? Step::kSplitSelf : Step::kGather;  // a cluster: no floor
   }
   // BFA on the unshot power that this link would carry.
   const double power = CarriedPower(l);
-  const double bfa = power * static_cast<double>(l.unoccluded);
-  // A simplified cluster is a point by choice: near it the point model does
-  // not hold, and refining the other end could never make it hold (the
-  // other end would be split down to its smallest elements).
   const uint32_t common = hierarchy_.CommonCluster(r, s);
   const double epsilon_watts = EpsilonWatts(common);
-  const bool must_refine = l.must_refine() && power > kUnknownShare * epsilon_watts &&
-                           !(r.is_cluster() && IsSimplified(r.index())) && !(s.is_cluster() && IsSimplified(s.index()));
-  const bool want = must_refine || bfa > epsilon_watts;
+  if (threshold) *threshold = epsilon_watts;
+  const bool must_refine = RefinesBlind(l, power, epsilon_watts);
+  const bool want = WantsRefinement(l, power, epsilon_watts);
   const bool split_r = Splittable(r, common), split_s = Splittable(s, common);
   if (!want || (!split_r && !split_s)) return Step::kGather;
   if (split_r != split_s) return split_r ? Step::kSplitReceiver : Step::kSplitEmitter;
   if ((must_refine || l.overlap_measured()) && r.is_cluster() != s.is_cluster())
     return r.is_cluster() ? Step::kSplitReceiver : Step::kSplitEmitter;
   return hierarchy_.Radius(r) >= hierarchy_.Radius(s) ? Step::kSplitReceiver : Step::kSplitEmitter;
+}
+
+bool ShootingSolver::RefinesBlind(const HierLink& l, double power, double epsilon_watts) const {
+  // A simplified cluster is a point by choice: near it the point model does
+  // not hold, and refining the other end could never make it hold (the
+  // other end would be split down to its smallest elements).
+  const NodeId r = l.receiver, s = l.emitter;
+  return l.must_refine() && power > kUnknownShare * epsilon_watts && !(r.is_cluster() && IsSimplified(r.index())) &&
+         !(s.is_cluster() && IsSimplified(s.index()));
+}
+
+void ShootingSolver::ResolveVisibility(HierLink& l, uint32_t* rays) const {
+  if (!Deferred(l.visibility)) return;
+  l.visibility = l.visibility == kDeferredReversed ? transfer_.DeferredVisibility(l.emitter, l.receiver, rays)
+                                                   : transfer_.DeferredVisibility(l.receiver, l.emitter, rays);
 }
 
 double ShootingSolver::CarriedPower(const HierLink& l) const {

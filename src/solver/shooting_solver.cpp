@@ -220,7 +220,7 @@ ShootingSolver::Step ShootingSolver::StoredSplit(const HierLink& l, Step decided
   return links_[l.first_child].receiver == l.receiver ? Step::kSplitEmitter : Step::kSplitReceiver;
 }
 
-void ShootingSolver::Expand(uint32_t id, Step step, std::vector<std::pair<uint32_t, int>>& out,
+void ShootingSolver::Expand(uint32_t id, Step step, double epsilon_watts, std::vector<std::pair<uint32_t, int>>& out,
                             std::vector<uint32_t>& fresh) {
   out.clear();
   const NodeId r = links_[id].receiver, s = links_[id].emitter;
@@ -287,7 +287,10 @@ void ShootingSolver::Expand(uint32_t id, Step step, std::vector<std::pair<uint32
         }
       }
       found = NewLink(l);
-      if (!l.is_self()) fresh.push_back(found);
+      if (!l.is_self()) {
+        fresh.push_back(found);
+        fresh_power_.push_back({CarriedPower(l), epsilon_watts});
+      }
     }
     ids.push_back(found);
     out.push_back({found, index});
@@ -342,17 +345,26 @@ void ShootingSolver::Arrive(NodeId receiver, std::vector<Item>& work, std::vecto
         visit_[item.link] = kSkipped;
         continue;
       }
-      const Step decided = Decide(link);
+      double epsilon_watts = 0.0;
+      const Step decided = Decide(link, &epsilon_watts);
       if (decided == Step::kGather) {
         // Link removal: a stored refinement this link no longer needs.
         if (link.first_child != kNoLink) FreeChildren(item.link);
-        GatherLink(link, g);
+        // It wanted refinement, but neither end can split: its rays now.
+        HierLink& stored = links_[item.link];
+        if (Deferred(stored.visibility)) {
+          uint32_t n = 0;
+          ResolveVisibility(stored, &n);
+          rays_ += n;
+          ++late_visibility_;
+        }
+        GatherLink(stored, g);
         if (link.overlap_measured()) ++overlap_gathers_;
         visit_[item.link] = kGathered;
         continue;
       }
       visit_[item.link] = kRefined;
-      Expand(item.link, StoredSplit(link, decided), kids, fresh);
+      Expand(item.link, StoredSplit(link, decided), epsilon_watts, kids, fresh);
       for (const auto& [child, index] : kids) {
         if (index < 0) {
           work.push_back({child, item.depth + 1});

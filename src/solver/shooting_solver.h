@@ -177,7 +177,25 @@ class ShootingSolver {
   enum class Step : uint8_t { kGather, kSplitSelf, kSplitReceiver, kSplitEmitter };
   enum Visit : uint8_t { kNotVisited = 0, kGathered = 1, kRefined = 2, kSkipped = 3 };
 
-  Step Decide(const HierLink& link) const;
+  // `epsilon_watts`, if not null: the threshold it compared with (that of
+  // every child the link's split makes, whose ends meet in the same cluster).
+  Step Decide(const HierLink& link, double* epsilon_watts = nullptr) const;
+  // Decide()'s two wishes, apart from whether the ends can split: a link
+  // whose coefficient is not known (must_refine) refined blind, and the
+  // BFA on `link.unoccluded`. `power`: CarriedPower(link); `epsilon_watts`:
+  // EpsilonWatts() of its ends. A link that wants refinement is refined
+  // wherever an end can split, so the visibility of a fresh one is not
+  // needed until it cannot (EvaluateFresh defers its rays).
+  bool RefinesBlind(const HierLink& link, double power, double epsilon_watts) const;
+  bool WantsRefinement(const HierLink& link, double power, double epsilon_watts) const {
+    return RefinesBlind(link, power, epsilon_watts) || power * static_cast<double>(link.unoccluded) > epsilon_watts;
+  }
+  // A link's deferred visibility: TransferEvaluator::kDeferredVisibility,
+  // or kDeferredReversed where the link's transfer is its reverse's (the
+  // rays that one would cast). ResolveVisibility finds it and counts its rays.
+  static constexpr float kDeferredReversed = 3.f;
+  static bool Deferred(float visibility) { return visibility > 1.5f; }
+  void ResolveVisibility(HierLink& link, uint32_t* rays) const;
   // The power a link (not a self-link) would carry per unit coefficient,
   // this shot's and those to come: the BFA oracle is this times unoccluded.
   double CarriedPower(const HierLink& link) const;
@@ -188,7 +206,10 @@ class ShootingSolver {
   // allocated; new ones but self-links appended to `fresh` for evaluation)
   // and returns them with the index of their receiver among the children
   // of the link's receiver (-1 for an emitter split).
-  void Expand(uint32_t id, Step step, std::vector<std::pair<uint32_t, int>>& out, std::vector<uint32_t>& fresh);
+  // `epsilon_watts`: Decide()'s for the link, its children's threshold; each
+  // new link's (CarriedPower, epsilon_watts) goes to fresh_power_ beside it.
+  void Expand(uint32_t id, Step step, double epsilon_watts, std::vector<std::pair<uint32_t, int>>& out,
+              std::vector<uint32_t>& fresh);
   void EvaluateFresh(std::vector<uint32_t>& fresh);
   // The traversal enters its next position (a cluster, a simplified one
   // or an input polygon): the log's order (transfer_pages.h).
@@ -314,6 +335,7 @@ class ShootingSolver {
   // the most beyond those it stored (the links used on the fly).
   size_t live_peak_ = 0, transient_links_ = 0;
   uint64_t rays_ = 0;
+  uint64_t late_visibility_ = 0;  // deferred visibilities found at a gather (Arrive)
   uint64_t overlap_gathers_ = 0;
   // EvaluateFresh()'s scratch (the links to evaluate, as places in its
   // fresh list; the reverses of others in the batch; the batch's pairs).
@@ -331,6 +353,9 @@ class ShootingSolver {
   std::unique_ptr<TexturePager> texture_pager_;
   uint32_t position_ = 0;  // the traversal's next position this shot
   std::vector<uint8_t> scratch_found_;  // per todo link, whether a page gave it
+  std::vector<std::pair<double, double>> fresh_power_;  // per fresh link (Expand), CarriedPower and EpsilonWatts
+  std::vector<uint32_t> scratch_resolve_;                 // fresh cache hits whose deferred visibility is needed
+  std::vector<uint32_t> scratch_mirror_;                  // per todo link, the place in fresh of its mirror
 };
 
 }  // namespace hrad

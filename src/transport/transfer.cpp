@@ -286,6 +286,16 @@ float TransferEvaluator::LeafUnoccluded(const Leaf& leaf, NodeId emitter) const 
 }
 
 Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter, bool shaft_clear) const {
+  return EvaluateImpl(receiver, emitter, shaft_clear, false);
+}
+
+Transfer TransferEvaluator::EvaluateDeferringVisibility(NodeId receiver, NodeId emitter) const {
+  return EvaluateImpl(receiver, emitter, false, true);
+}
+
+Transfer TransferEvaluator::EvaluateImpl(NodeId receiver, NodeId emitter, bool shaft_clear, bool defer) const {
+  // The spread needs the visibility: never deferred with it.
+  defer = defer && !options_.compute_variation && options_.visibility_samples > 0 && visibility_ != nullptr;
   Transfer t;
   const float area_r = hierarchy_.NodeArea(receiver);
 
@@ -295,9 +305,9 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter, bool shaft
     t.kernel_evaluations = static_cast<uint32_t>(f.evaluations);
     const float ff = f.value > 0.0 ? static_cast<float>(f.value) : 0.f;
     if (!(ff > 0.f)) return t;
-    t.visibility = shaft_clear ? 1.f : Visibility(receiver, emitter, &t.rays);
+    t.visibility = shaft_clear ? 1.f : defer ? kDeferredVisibility : Visibility(receiver, emitter, &t.rays);
     t.unoccluded = ff;
-    t.coefficient = t.unoccluded * t.visibility;
+    t.coefficient = defer ? ff : t.unoccluded * t.visibility;
     t.coupling_area = area_r * ff;
     if (options_.compute_variation) {
       std::array<glm::vec3, 4> cr, ce;
@@ -311,9 +321,10 @@ Transfer TransferEvaluator::Evaluate(NodeId receiver, NodeId emitter, bool shaft
   // A cluster on either end.
   const float k = ClusterKernel(receiver, emitter, &t.must_refine);
   if (!(k > 0.f) && !t.must_refine) return t;
-  t.visibility = k > 0.f ? Visibility(receiver, emitter, &t.rays) : 1.f;
+  const bool deferred = defer && k > 0.f;
+  t.visibility = !(k > 0.f) ? 1.f : deferred ? kDeferredVisibility : Visibility(receiver, emitter, &t.rays);
   t.unoccluded = k;
-  t.coefficient = k * t.visibility;
+  t.coefficient = deferred ? k : k * t.visibility;
   t.coupling_area = EffectiveArea(hierarchy_, receiver, emitter) * k;
   // No cheap bound of the spread over a cluster's contents: the whole value.
   t.variation = t.coefficient;

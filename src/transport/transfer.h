@@ -111,6 +111,18 @@ class TransferEvaluator {
   // no ray cast.
   Transfer Evaluate(NodeId receiver, NodeId emitter, bool shaft_clear = false) const;
 
+  // Evaluate() without its occlusion rays: where it would cast them the
+  // visibility is left at kDeferredVisibility (no ray counted), for the
+  // caller to find with DeferredVisibility() only where it needs it. The
+  // value found then is the one Evaluate() gives: rays are seeded by the
+  // ends' places, not by when they are cast. Thread-safe.
+  static constexpr float kDeferredVisibility = 2.f;
+  Transfer EvaluateDeferringVisibility(NodeId receiver, NodeId emitter) const;
+  // The visibility Evaluate(receiver, emitter) finds; adds its rays to *rays.
+  float DeferredVisibility(NodeId receiver, NodeId emitter, uint32_t* rays) const {
+    return Visibility(receiver, emitter, rays);
+  }
+
   // Whether two elements exchange no light by their planes alone (the
   // same polygon, or transport::FacesAway): Evaluate() would give them a
   // coefficient of exactly 0 at no cost, so a refinement need not make the
@@ -152,6 +164,7 @@ class TransferEvaluator {
   // FormFactor between two elements (0 on the same polygon).
   transport::FormFactorResult SurfaceFormFactor(uint32_t receiver, uint32_t emitter) const;
   float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const;
+  Transfer EvaluateImpl(NodeId receiver, NodeId emitter, bool shaft_clear, bool defer_visibility) const;
   // Visibility sample points on `node` that can exchange light with `other`,
   // and the front normal of the surface each lies on (same size as `out`).
   void SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out,

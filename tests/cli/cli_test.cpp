@@ -397,8 +397,11 @@ TEST_F(CliTest, TheDefaultBudgetFollowsTheMemoryTheProcessMayUse) {
   EXPECT_EQ(in["mem_budget_bytes"].get<uint64_t>(), 0u);
   EXPECT_EQ(in["memory_limit_source"], "--memory-limit");
   const uint64_t estimate = in["memory_in_core_estimate_bytes"].get<uint64_t>();
-  // The scene's real in-core peak is below its estimate.
+  // The scene's real in-core peak is below its estimate (not under
+  // AddressSanitizer, whose shadow and quarantine triple the resident set).
+#if !defined(__SANITIZE_ADDRESS__)
   EXPECT_LT(in["peak_rss_bytes"].get<uint64_t>(), estimate);
+#endif
 
   // A limit of the estimate itself: the estimate passes its share.
   const std::string limit = std::to_string(estimate);
@@ -413,7 +416,9 @@ TEST_F(CliTest, TheDefaultBudgetFollowsTheMemoryTheProcessMayUse) {
   const uint64_t budget = out["mem_budget_bytes"].get<uint64_t>();
   EXPECT_GT(budget, 0u);
   EXPECT_LT(budget, estimate);
+#if !defined(__SANITIZE_ADDRESS__)
   EXPECT_LT(out["peak_rss_bytes"].get<uint64_t>(), estimate);
+#endif
 
   // Resumed with another limit (the same scene, --resume): the run's budget.
   r = Run("-q solve " + Path("room.glb") + " --memory-limit 64GiB --max-iterations 2 --resume " + store +

@@ -13,10 +13,12 @@
 
 #include <gtest/gtest.h>
 
+#include "hierarchy/hierarchy.h"
 #include "scene/procedural.h"
 #include "solver/shooting_solver.h"
 #include "solution_bits.h"
 #include "solver/transfer_pages.h"
+#include "transport/transfer.h"
 #include "visibility/visibility.h"
 
 namespace hrad {
@@ -110,6 +112,76 @@ TEST_F(PagingTest, PagedSolveIsTheInCoreOneWithFewerRays) {
   SolveStats again = SolvePaged(folder.str(), &pages);
   EXPECT_TRUE(SameBits(bits_, expected_));
   EXPECT_EQ(again.rays, s.rays);
+}
+
+// Rays only where a link is gathered (SolverOptions::defer_visibility): a
+// fresh link that will be refined casts none, one that needs its
+// visibility later (gathered when its ends cannot split, or found in the
+// cache or the log in a later shot) casts the rays it would have cast. The
+// radiosity is that of the solve that casts them all, bit for bit, in core
+// and under a budget with the log, with fewer rays.
+TEST_F(PagingTest, DeferredVisibilityChangesNothingButTheRays) {
+  SolverOptions eager = options_;
+  eager.defer_visibility = false;
+  for (const uint64_t budget : {uint64_t{0}, options_.memory_budget_bytes}) {
+    eager.memory_budget_bytes = budget;
+    SolverOptions deferred = eager;
+    deferred.defer_visibility = true;
+    ShootingSolver a(scene_, *visibility_, eager), b(scene_, *visibility_, deferred);
+    Folder folder_a("eager" + std::to_string(budget)), folder_b("deferred" + std::to_string(budget));
+    TransferPages pages_a(folder_a.str(), a.paging_reserve_bytes()), pages_b(folder_b.str(), b.paging_reserve_bytes());
+    if (budget > 0) {
+      a.set_pages(&pages_a);
+      b.set_pages(&pages_b);
+    }
+    SolveStats sa, sb;
+    ASSERT_TRUE(a.Run(sa, {}).ok());
+    ASSERT_TRUE(b.Run(sb, {}).ok());
+    EXPECT_TRUE(SameBits(RadiosityBits(a), RadiosityBits(b))) << "budget " << budget;
+    EXPECT_EQ(sa.iterations, sb.iterations);
+    EXPECT_EQ(sa.links, sb.links);
+    EXPECT_LT(sb.rays, sa.rays) << "budget " << budget;
+    if (budget > 0) {
+      EXPECT_GT(pages_b.stats().hits, 0u);
+    }
+    std::printf("budget %llu: %llu rays cast all, %llu deferred\n", static_cast<unsigned long long>(budget),
+                static_cast<unsigned long long>(sa.rays), static_cast<unsigned long long>(sb.rays));
+  }
+}
+
+// The evaluator's half of it: a deferred visibility, found later, is the
+// one Evaluate() gives, for surfaces and clusters, in either direction.
+TEST_F(PagingTest, ADeferredVisibilityIsTheEvaluatedOne) {
+  Hierarchy hierarchy(scene_);
+  TransferOptions o;
+  o.visibility_samples = 4;
+  TransferEvaluator evaluator(hierarchy, visibility_.get(), o);
+  int deferred = 0;
+  std::vector<NodeId> nodes;
+  for (uint32_t p = 0; p < scene_.polygon_count(); ++p) nodes.push_back(NodeId::Element(p));
+  for (uint32_t c = 0; c < hierarchy.cluster_count(); ++c) nodes.push_back(NodeId::Cluster(c));
+  for (NodeId r : nodes) {
+    for (NodeId e : nodes) {
+      if (r == e) continue;
+      if (!r.is_cluster() && !e.is_cluster() && evaluator.FacesAway(r.index(), e.index())) continue;
+      const Transfer full = evaluator.Evaluate(r, e);
+      const Transfer lazy = evaluator.EvaluateDeferringVisibility(r, e);
+      EXPECT_EQ(lazy.rays, 0u);
+      EXPECT_EQ(std::memcmp(&full.unoccluded, &lazy.unoccluded, sizeof(float)), 0);
+      EXPECT_EQ(full.must_refine, lazy.must_refine);
+      if (lazy.visibility != TransferEvaluator::kDeferredVisibility) {
+        EXPECT_EQ(full.rays, 0u);  // nothing to see: no ray either way
+        EXPECT_EQ(lazy.visibility, full.visibility);
+        continue;
+      }
+      ++deferred;
+      uint32_t rays = 0;
+      const float found = evaluator.DeferredVisibility(r, e, &rays);
+      EXPECT_EQ(std::memcmp(&found, &full.visibility, sizeof(float)), 0);
+      EXPECT_EQ(rays, full.rays);
+    }
+  }
+  EXPECT_GT(deferred, 100);
 }
 
 TEST_F(PagingTest, AFullOrFailingFileKeepsTheResult) {
