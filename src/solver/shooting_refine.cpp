@@ -86,10 +86,11 @@ void ShootingSolver::ResolveVisibility(HierLink& l, uint32_t* rays) const {
                                                    : transfer_.DeferredVisibility(l.receiver, l.emitter, rays);
 }
 
-double ShootingSolver::CarriedPower(const HierLink& l) const {
+double ShootingSolver::CarriedPower(const HierLink& l) const { return CarriedPower(l, MaxChannel(Unshot(l.emitter))); }
+
+double ShootingSolver::CarriedPower(const HierLink& l, float emitter_unshot) const {
   const float rho_r = MaxChannel(hierarchy_.Reflectance(l.receiver));
-  return to_come_ *
-         static_cast<double>(rho_r * MaxChannel(Unshot(l.emitter)) * EffectiveArea(hierarchy_, l.receiver, l.emitter));
+  return to_come_ * static_cast<double>(rho_r * emitter_unshot * EffectiveArea(hierarchy_, l.receiver, l.emitter));
 }
 
 }  // namespace hrad

@@ -264,6 +264,9 @@ void ShootingSolver::Expand(uint32_t id, Step step, double epsilon_watts, std::v
   for (uint32_t c = links_[id].first_child; c != kNoLink; c = links_[c].next_sibling()) stored.push_back(c);
   std::vector<uint32_t> ids;
   ids.reserve(pairs.size());
+  // A receiver split's children share the parent's emitter: its unshot
+  // radiosity read once (it may be paged).
+  const float parent_unshot = step == Step::kSplitReceiver ? MaxChannel(Unshot(s)) : 0.f;
   for (auto& [l, index] : pairs) {
     uint32_t found = kNoLink;
     for (uint32_t& c : stored) {
@@ -289,7 +292,8 @@ void ShootingSolver::Expand(uint32_t id, Step step, double epsilon_watts, std::v
       found = NewLink(l);
       if (!l.is_self()) {
         fresh.push_back(found);
-        fresh_power_.push_back({CarriedPower(l), epsilon_watts});
+        fresh_power_.push_back(
+            {step == Step::kSplitReceiver ? CarriedPower(l, parent_unshot) : CarriedPower(l), epsilon_watts});
       }
     }
     ids.push_back(found);

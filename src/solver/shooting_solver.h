@@ -199,6 +199,9 @@ class ShootingSolver {
   // The power a link (not a self-link) would carry per unit coefficient,
   // this shot's and those to come: the BFA oracle is this times unoccluded.
   double CarriedPower(const HierLink& link) const;
+  // The same with MaxChannel(Unshot(link.emitter)) given (read once for a
+  // split's children that share their emitter).
+  double CarriedPower(const HierLink& link, float emitter_unshot) const;
   double ShotRatio() const { return shot_ratio_; }
   // The split that the link's stored children show, or `decided` if none.
   Step StoredSplit(const HierLink& link, Step decided) const;
