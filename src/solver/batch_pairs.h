@@ -18,9 +18,13 @@ namespace hrad {
 class BatchPairs {
  public:
   // Empties the table, with room for `entries` without a growth.
+  // A batch uses the first `want` slots only (a power of two, twice its
+  // entries): a small batch after a large one probes a few cache lines, not
+  // the large one's table (2% of the traversal's thread on CH).
   void Reset(size_t entries) {
     size_t want = 16;
     while (want < 2 * entries) want *= 2;
+    mask_ = want - 1;
     if (slots_.size() < want) {
       slots_.assign(want, Slot{});
       stamp_ = 1;
@@ -33,7 +37,7 @@ class BatchPairs {
   }
   // The link under `key`, if the batch holds one.
   std::optional<uint32_t> Find(uint64_t key) const {
-    for (size_t i = Home(key);; i = (i + 1) & (slots_.size() - 1)) {
+    for (size_t i = Home(key);; i = (i + 1) & mask_) {
       const Slot& s = slots_[i];
       if (s.stamp != stamp_) return std::nullopt;
       if (s.key == key) return s.link;
@@ -43,13 +47,13 @@ class BatchPairs {
   // in the table.
   void Insert(uint64_t key, uint32_t link) {
     size_t i = Home(key);
-    while (slots_[i].stamp == stamp_) i = (i + 1) & (slots_.size() - 1);
+    while (slots_[i].stamp == stamp_) i = (i + 1) & mask_;
     slots_[i] = {key, link, stamp_};
   }
   size_t bytes() const { return slots_.capacity() * sizeof(Slot); }
   // The slots, for checkpoints (which keep what the budget counted).
   size_t slot_count() const { return slots_.size(); }
-  void Reserve(size_t slots) { slots_.assign(slots, Slot{}), stamp_ = 1; }
+  void Reserve(size_t slots) { slots_.assign(slots, Slot{}), stamp_ = 1, mask_ = slots > 0 ? slots - 1 : 0; }
 
  private:
   struct Slot {
@@ -57,9 +61,10 @@ class BatchPairs {
     uint32_t link = 0;
     uint32_t stamp = 0;  // the entry is in the table while it is stamp_
   };
-  size_t Home(uint64_t key) const { return static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 32) & (slots_.size() - 1); }
+  size_t Home(uint64_t key) const { return static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 32) & mask_; }
 
   std::vector<Slot> slots_;
+  size_t mask_ = 0;  // this batch's slots - 1 (Reset)
   uint32_t stamp_ = 1;
 };
 

@@ -27,6 +27,23 @@ TEST(BatchPairsTest, FindsWhatTheBatchHoldsAndForgetsItAtReset) {
   EXPECT_FALSE(t.Find(0).has_value());
 }
 
+// A small batch after a large one probes its own few slots: it finds its
+// entries, none of the large batch's (left in the slots past its own), and
+// fills its share to the full.
+TEST(BatchPairsTest, ASmallBatchAfterALargeOneUsesItsOwnSlots) {
+  BatchPairs t;
+  t.Reset(5000);
+  for (uint64_t k = 0; k < 5000; ++k) t.Insert(k * 7919, static_cast<uint32_t>(k));
+  const size_t slots = t.slot_count();
+  for (int round = 0; round < 4; ++round) {
+    t.Reset(8);  // 16 slots of its own
+    for (uint64_t k = 0; k < 8; ++k) t.Insert(k * 7919 + static_cast<uint64_t>(round), static_cast<uint32_t>(100 + k));
+    for (uint64_t k = 0; k < 8; ++k) EXPECT_EQ(t.Find(k * 7919 + static_cast<uint64_t>(round)), 100u + k);
+    for (uint64_t k = 8; k < 5000; k += 97) EXPECT_FALSE(t.Find(k * 7919).has_value()) << k;
+  }
+  EXPECT_EQ(t.slot_count(), slots);  // nothing given back (the budget counts it)
+}
+
 TEST(BatchPairsTest, AFullBatchOfRandomKeysAndItsGrowth) {
   BatchPairs t;
   t.Reset(4);
