@@ -8,7 +8,10 @@
 #include "commands.h"
 #include "geometry/polygon.h"
 #include "hrad/scene.h"
+#include "hrad/solver.h"
+#include "solver/memory_plan.h"
 #include "util/memory.h"
+#include "util/memory_limit.h"
 
 namespace hrad::cli {
 
@@ -58,6 +61,12 @@ int RunInfo(const InfoArgs& args, const GlobalOptions& global) {
   const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const SceneSummary s = Summarise(*scene);
   const double per_poly = s.polygons ? static_cast<double>(s.geometry_bytes) / static_cast<double>(s.polygons) : 0.0;
+  // What `hrad solve` at the defaults would do with its memory (solver/memory_plan.h).
+  const MemoryLimit limit = FindMemoryLimit();
+  const MemoryPlan plan = PlanMemory(s.polygons, SolverOptions{}.epsilon, Algorithm::kHrc, limit.bytes);
+  const char* plan_name = plan.kind == MemoryPlan::Kind::kInCore      ? "in core"
+                          : plan.kind == MemoryPlan::Kind::kOutOfCore ? "out of core"
+                                                                      : "too large";
   if (args.json) {
     nlohmann::ordered_json j;
     j["scene"] = args.scene;
@@ -81,6 +90,12 @@ int RunInfo(const InfoArgs& args, const GlobalOptions& global) {
     j["bytes_per_polygon"] = per_poly;
     j["load_time_s"] = load_s;
     j["peak_rss_bytes"] = PeakRssBytes();
+    j["solve_in_core_estimate_bytes"] = plan.in_core_bytes;
+    j["solve_least_limit_bytes"] = plan.least_limit_bytes;
+    j["memory_limit_bytes"] = limit.bytes;
+    j["memory_limit_source"] = limit.source;
+    j["memory_plan"] = plan_name;
+    j["memory_plan_budget_bytes"] = plan.budget_bytes;
     std::printf("%s\n", j.dump(2).c_str());
     return kExitOk;
   }
@@ -102,6 +117,14 @@ int RunInfo(const InfoArgs& args, const GlobalOptions& global) {
   std::printf("input geometry     %zu bytes (%.1f bytes per polygon)\n", s.geometry_bytes, per_poly);
   std::printf("load time          %.3f s\n", load_s);
   std::printf("peak RSS           %llu bytes\n", static_cast<unsigned long long>(PeakRssBytes()));
+  const auto mib = [](uint64_t b) { return static_cast<double>(b) / 1048576.0; };
+  std::printf("solve memory       about %.0f MiB in core, at least %.0f MiB out of core; this process may use %.0f MiB (%s)\n",
+              mib(plan.in_core_bytes), mib(plan.least_limit_bytes), mib(limit.bytes), limit.source.c_str());
+  if (plan.kind == MemoryPlan::Kind::kOutOfCore) {
+    std::printf("solve plan         %s, --memory %.0f MiB\n", plan_name, mib(plan.budget_bytes));
+  } else {
+    std::printf("solve plan         %s\n", plan_name);
+  }
   return kExitOk;
 }
 

@@ -294,7 +294,7 @@ Expected<MemoryChoice> ChooseMemory(SolveArgs& args, uint64_t polygons) {
   } else {
     choice.limit = FindMemoryLimit();
   }
-  const MemoryPlan plan = PlanMemory(polygons, args.options.epsilon, choice.limit.bytes);
+  const MemoryPlan plan = PlanMemory(polygons, args.options.epsilon, args.options.algorithm, choice.limit.bytes);
   choice.in_core_estimate_bytes = plan.in_core_bytes;
   const std::string limit_text = MemorySize(choice.limit.bytes) + " (" + choice.limit.source + ")";
   const std::string need_text = std::to_string(polygons) + " polygons solved in core need about " +

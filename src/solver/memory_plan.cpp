@@ -8,14 +8,17 @@ namespace {
 
 // Measured on 2 cores, 2026-12-25, peak RSS of `hrad solve S.glb -o lit.glb`
 // at the default epsilon (2e-4) per input polygon: the standard solver
-// 2.49 KB on SH, 2.08 KB on MH; the shooting solver 3.08 KB on SH, 2.55 KB
-// on CH. The estimate takes the largest with a third more.
-constexpr double kInCorePerPolygon = 4096.0;
+// 2.49 KB on SH, 2.08 on MH, 2.10 on CH; the shooting solver 3.08 KB on SH,
+// 2.61 on MH, 2.49 on CH. Each estimate takes its solver's largest with
+// 40% and 30% more: too low, a solve is killed; too high, one that would
+// have fitted runs out of core, slower.
+constexpr double kInCorePerPolygonHrc = 3584.0;
+constexpr double kInCorePerPolygonShoot = 4096.0;
 constexpr double kDefaultEpsilon = 2e-4;
 // A finer epsilon makes more links: the standard solver's peak on SH was
 // 167, 313 and 1,258 MB at 2e-4, 5e-5 and 1e-5, MH's 364 and 638 MB at
 // 2e-4 and 5e-5; (2e-4 / epsilon)^0.6 on the default's estimate covers
-// each (SH at 1e-5: 18.8 KB a polygon against 24.7). Coarser than the
+// each (SH at 1e-5: 18.8 KB a polygon against 21.6). Coarser than the
 // default, no less than the default's: the structures per polygon stay.
 constexpr double kEpsilonExponent = 0.6;
 // The process beside the solver's structures: the binary, its libraries,
@@ -39,11 +42,12 @@ constexpr double kLeastBudget = 4.0 * 1048576.0;
 
 }  // namespace
 
-MemoryPlan PlanMemory(uint64_t input_polygons, double epsilon, uint64_t limit_bytes) {
+MemoryPlan PlanMemory(uint64_t input_polygons, double epsilon, Algorithm algorithm, uint64_t limit_bytes) {
   MemoryPlan plan;
   const double polygons = static_cast<double>(input_polygons);
   const double finer = epsilon > 0.0 ? std::max(1.0, std::pow(kDefaultEpsilon / epsilon, kEpsilonExponent)) : 1.0;
-  plan.in_core_bytes = static_cast<uint64_t>(kProcessBytes + polygons * kInCorePerPolygon * finer);
+  const double per_polygon = algorithm == Algorithm::kHrc ? kInCorePerPolygonHrc : kInCorePerPolygonShoot;
+  plan.in_core_bytes = static_cast<uint64_t>(kProcessBytes + polygons * per_polygon * finer);
   const double outside = kProcessBytes + polygons * kVisibilityPerPolygon;
   const double least_budget = std::max(kLeastBudget, polygons * kLeastBudgetPerPolygon);
   plan.least_limit_bytes = static_cast<uint64_t>(std::ceil((outside + kBudgetOvershoot * least_budget) / kMemoryLimitShare));

@@ -18,6 +18,8 @@
 
 #include <cstdint>
 
+#include "hrad/solver.h"
+
 namespace hrad {
 
 struct MemoryPlan {
@@ -37,7 +39,8 @@ struct MemoryPlan {
 // which a cgroup counts).
 inline constexpr double kMemoryLimitShare = 0.85;
 
-// `limit_bytes` 0: no limit known, in core.
-MemoryPlan PlanMemory(uint64_t input_polygons, double epsilon, uint64_t limit_bytes);
+// `algorithm`: the solver an in-core solve would use. `limit_bytes` 0: no
+// limit known, in core.
+MemoryPlan PlanMemory(uint64_t input_polygons, double epsilon, Algorithm algorithm, uint64_t limit_bytes);
 
 }  // namespace hrad

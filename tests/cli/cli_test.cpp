@@ -59,6 +59,11 @@ TEST_F(CliTest, CornellBoxGeneratesReadsBackAndRenders) {
   EXPECT_EQ(info["cameras"].get<int>(), 1);
   EXPECT_GE(info["emitter_polygons"].get<int>(), 1);
   EXPECT_NEAR(info["bounds_max"][1].get<double>(), 0.5488, 1e-4);
+  // What a solve at the defaults would do with its memory: the box fits.
+  EXPECT_EQ(info["memory_plan"], "in core");
+  EXPECT_GT(info["memory_limit_bytes"].get<uint64_t>(), 0u);
+  EXPECT_GT(info["solve_least_limit_bytes"].get<uint64_t>(), 0u);
+  EXPECT_GT(info["solve_in_core_estimate_bytes"].get<uint64_t>(), info["peak_rss_bytes"].get<uint64_t>() / 4);
 
   RunResult r = Run("render " + Path("c.glb") + " -o " + Path("c.png") + " --width 64 --height 64 --spp 1");
   ASSERT_EQ(r.exit_code, 0) << r.err;
