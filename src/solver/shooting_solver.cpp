@@ -360,7 +360,6 @@ void ShootingSolver::Arrive(NodeId receiver, std::vector<Item>& work, std::vecto
           uint32_t n = 0;
           ResolveVisibility(stored, &n);
           rays_ += n;
-          ++late_visibility_;
         }
         GatherLink(stored, g);
         if (link.overlap_measured()) ++overlap_gathers_;

@@ -338,7 +338,6 @@ class ShootingSolver {
   // the most beyond those it stored (the links used on the fly).
   size_t live_peak_ = 0, transient_links_ = 0;
   uint64_t rays_ = 0;
-  uint64_t late_visibility_ = 0;  // deferred visibilities found at a gather (Arrive)
   uint64_t overlap_gathers_ = 0;
   // EvaluateFresh()'s scratch (the links to evaluate, as places in its
   // fresh list; the reverses of others in the batch; the batch's pairs).
