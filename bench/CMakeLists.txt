@@ -37,3 +37,5 @@ target_link_libraries(quadrature_accuracy PRIVATE hrad_warnings hrad_transport h
 # The light each kind of link carries against the exact coupling of its ends (issue 15 diagnostic; not Google Benchmark).
 add_executable(link_coupling ${CMAKE_CURRENT_SOURCE_DIR}/link_coupling.cpp)
 target_link_libraries(link_coupling PRIVATE hrad_warnings hrad_solver hrad_transport hrad_visibility hrad_scene)
+add_executable(buried_light ${CMAKE_CURRENT_SOURCE_DIR}/buried_light.cpp)
+target_link_libraries(buried_light PRIVATE hrad_warnings hrad_solver hrad_visibility hrad_scene)

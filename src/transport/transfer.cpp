@@ -8,6 +8,7 @@
 
 #include "geometry/polygon.h"
 #include "hierarchy/cluster_sample_cache.h"
+#include "transport/solid_angle_sampling.h"
 #include "util/random.h"
 
 namespace hrad {
@@ -127,11 +128,83 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
   std::fill(normals.begin(), normals.end(), normal);
 }
 
+float TransferEvaluator::SurfaceVisibility(uint32_t receiver, uint32_t emitter, uint64_t seed, int n,
+                                           uint32_t* rays) const {
+  // Each ray's ends: x_i stratified by area over the receiver's part in
+  // front of the emitter (SamplePoints), y_i drawn from x_i by solid angle
+  // over the emitter with stratified (u1, u2), the strata in a shuffled
+  // order; where the emitter is too small for its distance to be sampled
+  // so, an area sample of it. Either way the weight is an unbiased
+  // estimate of the point form factor at x_i (cos_r x solid angle / pi, or
+  // G x A_E where drawn by area), and the visibility their ratio
+  // sum w_i V_i / sum w_i: on two large polygons meeting at an edge the
+  // rays go where the kernel is (solid_angle_sampling.h says why).
+  const size_t count_n = static_cast<size_t>(n);
+  std::array<glm::vec3, kMaxVisibilitySamples> from, to, from_normal, to_normal;
+  const NodeId r = NodeId::Element(receiver), e = NodeId::Element(emitter);
+  SamplePoints(r, e, seed, std::span(from.data(), count_n), std::span(from_normal.data(), count_n));
+  SamplePoints(e, r, seed + 1, std::span(to.data(), count_n), std::span(to_normal.data(), count_n));
+  std::array<glm::vec3, 4> ce;
+  const int corners_e = hierarchy_.Corners(emitter, ce);
+  const glm::vec3 nr = hierarchy_.Normal(receiver), ne = hierarchy_.Normal(emitter);
+  const float area_e = hierarchy_.Area(emitter);
+  const float lift = visibility_->offset();
+  // The emitter's strata: a jittered grid of n cells, in a shuffled order.
+  std::array<glm::dvec2, kMaxVisibilitySamples> strata;
+  Rng rng(seed + 2);
+  const size_t rows = std::max<size_t>(1, static_cast<size_t>(std::lround(std::sqrt(static_cast<double>(n)))));
+  for (size_t j = 0, k = 0; j < rows; ++j) {
+    const size_t cols = count_n / rows + (j < count_n % rows ? 1 : 0);
+    for (size_t i = 0; i < cols; ++i, ++k)
+      strata[k] = {(static_cast<double>(i) + rng.UniformDouble()) / static_cast<double>(cols),
+                   (static_cast<double>(j) + rng.UniformDouble()) / static_cast<double>(rows)};
+  }
+  for (size_t i = count_n; i-- > 1;) std::swap(strata[i], strata[rng.Below(static_cast<uint32_t>(i + 1))]);
+  std::array<Segment, kMaxVisibilitySamples> segments;
+  std::array<double, kMaxVisibilitySamples> weight;
+  for (size_t i = 0; i < count_n; ++i) {
+    const glm::dvec3 x(from[i]);
+    const transport::SolidAngleSample s = transport::SampleBySolidAngle(x, Span(ce, corners_e), strata[i].x, strata[i].y);
+    glm::vec3 y;
+    double w = 0.0;
+    if (s.solid_angle > 0.0) {
+      y = glm::vec3(s.point) + lift * ne;
+      w = std::max(0.0, glm::dot(glm::dvec3(nr), s.direction)) * s.solid_angle / M_PI;
+    } else {
+      y = to[i];
+      const glm::dvec3 d = glm::dvec3(y) - x;
+      const double r2 = glm::dot(d, d);
+      if (r2 > 0.0) {
+        const double cos_r = std::max(0.0, glm::dot(glm::dvec3(nr), d)), cos_e = std::max(0.0, -glm::dot(glm::dvec3(ne), d));
+        w = cos_r * cos_e / (r2 * r2) * static_cast<double>(area_e) / M_PI;
+      }
+    }
+    // One-sided: nothing leaves the emitter towards a point behind it.
+    if (!(glm::dot(glm::dvec3(ne), x - glm::dvec3(ce[0])) > 0.0)) w = 0.0;
+    segments[i] = {from[i], y};
+    weight[i] = w;
+  }
+  std::array<uint8_t, kMaxVisibilitySamples> visible{};
+  visibility_->TestSegmentsSerial(std::span(segments.data(), count_n), std::span(visible.data(), count_n));
+  *rays += static_cast<uint32_t>(n);
+  double weight_sum = 0.0, visible_sum = 0.0;
+  int count = 0;
+  for (size_t i = 0; i < count_n; ++i) {
+    weight_sum += weight[i];
+    visible_sum += weight[i] * visible[i];
+    count += visible[i];
+  }
+  if (weight_sum > 0.0) return static_cast<float>(visible_sum / weight_sum);
+  return static_cast<float>(count) / static_cast<float>(n);
+}
+
 float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const {
   const int n = std::min(options_.visibility_samples, kMaxVisibilitySamples);
   if (visibility_ == nullptr || n <= 0) return 1.f;
-  std::array<glm::vec3, kMaxVisibilitySamples> from, to, from_normal, to_normal;
   const uint64_t seed = PairSeed(hierarchy_, options_.seed, receiver, emitter);
+  if (!receiver.is_cluster() && !emitter.is_cluster())
+    return SurfaceVisibility(receiver.index(), emitter.index(), seed, n, rays);
+  std::array<glm::vec3, kMaxVisibilitySamples> from, to, from_normal, to_normal;
   const size_t count_n = static_cast<size_t>(n);
   SamplePoints(receiver, emitter, seed, std::span(from.data(), count_n), std::span(from_normal.data(), count_n));
   SamplePoints(emitter, receiver, seed + 1, std::span(to.data(), count_n), std::span(to_normal.data(), count_n));

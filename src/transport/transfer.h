@@ -164,6 +164,9 @@ class TransferEvaluator {
   // FormFactor between two elements (0 on the same polygon).
   transport::FormFactorResult SurfaceFormFactor(uint32_t receiver, uint32_t emitter) const;
   float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const;
+  // Visibility between two elements: the emitter's end of each ray drawn by
+  // solid angle from the receiver's (transport/solid_angle_sampling.h).
+  float SurfaceVisibility(uint32_t receiver, uint32_t emitter, uint64_t seed, int n, uint32_t* rays) const;
   Transfer EvaluateImpl(NodeId receiver, NodeId emitter, bool shaft_clear, bool defer_visibility) const;
   // Visibility sample points on `node` that can exchange light with `other`,
   // and the front normal of the surface each lies on (same size as `out`).

@@ -12,6 +12,7 @@
 #include "hierarchy/hierarchy.h"
 #include "transport/form_factor.h"
 #include "transport/transfer.h"
+#include "visibility/visibility.h"
 
 namespace hrad {
 namespace {
@@ -142,6 +143,52 @@ TEST(TransferTest, ALinksNearFieldQuadratureIsCloseForLessWork) {
   EXPECT_LT(contour_evaluations, 0.1 * link_evaluations);
   EXPECT_LT(link_evaluations, 0.85 * default_evaluations);
   EXPECT_LT(power_error, 0.005 * power);
+}
+
+// A floor and a wall meeting at an edge, and a low wall across the floor
+// halfway out: the floor's far half sees none of the wall, its near half
+// all of it. The link's visibility is the part of F A that the near half
+// carries, most of it near the edge. Its four rays, the emitter's end drawn
+// by solid angle, must find that on average over the pair's seeds; with
+// both ends drawn by area they found the plain fraction of unblocked
+// pairs instead (0.53 and 0.55 against 0.73: the floor and the wall darker for it).
+TEST(TransferTest, ALinksVisibilityIsUnbiasedWhereTheKernelIsConcentrated) {
+  using Quad = std::array<glm::vec3, 4>;
+  const Quad floor = {glm::vec3(0, 0, 0), glm::vec3(0, 0, 1), glm::vec3(1, 0, 1), glm::vec3(1, 0, 0)};  // +y
+  const Quad wall = {glm::vec3(0, 0, 0), glm::vec3(0, 1, 0), glm::vec3(0, 1, 1), glm::vec3(0, 0, 1)};   // +x
+  const Quad low = {glm::vec3(0.5f, 0, -10), glm::vec3(0.5f, 0.5f, -10), glm::vec3(0.5f, 0.5f, 11),
+                    glm::vec3(0.5f, 0, 11)};
+  Scene scene;
+  const uint32_t m = scene.AddMaterial({"grey", glm::vec3(0.5f), glm::vec3(0.f)});
+  for (const Quad& q : {floor, wall, low})
+    scene.AddQuad(scene.AddVertex(q[0]), scene.AddVertex(q[1]), scene.AddVertex(q[2]), scene.AddVertex(q[3]), m);
+  Hierarchy h(scene);
+  auto visibility = Visibility::Build(scene);
+  ASSERT_TRUE(visibility.ok());
+  transport::FormFactorOptions tight;
+  tight.rel_tol = 1e-7;
+  tight.abs_tol = 1e-14;
+  tight.max_evaluations = 20000000;
+  const Quad near_half = {glm::vec3(0, 0, 0), glm::vec3(0, 0, 1), glm::vec3(0.5f, 0, 1), glm::vec3(0.5f, 0, 0)};
+  const double expected =
+      transport::FormFactor(near_half, wall, tight).value * 0.5 / transport::FormFactor(floor, wall, tight).value;
+  ASSERT_GT(expected, 0.6);  // more than the near half's share of the area: the kernel is near the edge
+  for (int dir = 0; dir < 2; ++dir) {
+    const NodeId r = NodeId::Element(dir == 0 ? 0 : 1), e = NodeId::Element(dir == 0 ? 1 : 0);
+    constexpr int kSeeds = 400;
+    double sum = 0.0;
+    for (int seed = 1; seed <= kSeeds; ++seed) {
+      TransferOptions options;
+      options.seed = static_cast<uint64_t>(seed);
+      const Transfer t = TransferEvaluator(h, visibility->get(), options).Evaluate(r, e);
+      ASSERT_GE(t.visibility, 0.f);
+      ASSERT_LE(t.visibility, 1.f);
+      sum += static_cast<double>(t.visibility);
+    }
+    std::printf("  %s: mean visibility %.4f, exact %.4f\n", dir == 0 ? "floor <- wall" : "wall <- floor", sum / kSeeds,
+                expected);
+    EXPECT_NEAR(sum / kSeeds, expected, 0.03) << (dir == 0 ? "floor receiving" : "wall receiving");
+  }
 }
 
 }  // namespace

@@ -1,0 +1,108 @@
+// Light reflected by the parts of leaves that no light reaches and that
+// send to nothing: points of a leaf inside closed geometry (under a box
+// standing on it, inside a wall it meets). A leaf's radiosity is one value
+// over its whole area, so those points reflect it as the rest do, and the
+// rays of every link from them are blocked: that light is lost. Per leaf,
+// the buried fraction is measured by rays (a point is buried when most of
+// its hemisphere's first hits are polygons' backs), and the loss is
+// sum(rho H A x buried) over what the lamps emit, beside 1 - absorbed.
+//   buried_light SCENE [shoot|hrc] [budget MiB] [points per leaf]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include "bench/diagnostic_scene.h"
+#include "hrad/solver.h"
+#include "util/random.h"
+#include "visibility/visibility.h"
+
+int main(int argc, char** argv) {
+  using namespace hrad;
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: buried_light SCENE [shoot|hrc] [budget MiB] [points per leaf]\n");
+    return 2;
+  }
+  auto loaded = LoadDiagnosticScene(argv[1]);
+  if (!loaded) return 1;
+  SolverOptions options;
+  if (argc > 2 && std::strcmp(argv[2], "shoot") == 0) options.algorithm = Algorithm::kShoot;
+  if (argc > 3) options.memory_budget_bytes = static_cast<uint64_t>(std::atof(argv[3]) * 1048576.0);
+  const int points = argc > 4 ? std::max(1, std::atoi(argv[4])) : 16;
+  constexpr int kRays = 8;
+  SolveStats stats;
+  auto solution = Solve(loaded->scene, options, &stats);
+  if (!solution.ok()) {
+    std::fprintf(stderr, "%s\n", solution.status().message().c_str());
+    return 1;
+  }
+  const Scene& scene = loaded->scene;
+  std::vector<glm::vec3> normals(scene.polygon_count());
+  for (size_t p = 0; p < scene.polygon_count(); ++p) {
+    const auto c = scene.Corners(p);
+    const glm::vec3 n = scene.IsQuad(p) ? glm::cross(c[2] - c[0], c[3] - c[1]) : glm::cross(c[1] - c[0], c[2] - c[0]);
+    normals[p] = glm::normalize(n);
+  }
+  const float lift = loaded->visibility->offset();
+  double emitted = 0.0, reflected = 0.0, lost = 0.0, buried_area = 0.0, area_sum = 0.0;
+  uint64_t leaves = 0, leaves_buried = 0;
+  std::vector<Ray> rays;
+  std::vector<Hit> hits;
+  (*solution)->ForEachLeaf([&](const LeafPatch& leaf) {
+    const Material& m = scene.MaterialOf(leaf.polygon);
+    const double a = static_cast<double>(leaf.area);
+    emitted += a * static_cast<double>(m.emission.x + m.emission.y + m.emission.z);
+    const glm::vec3 n = normals[leaf.polygon];
+    Rng rng(0xB0B, leaves++);
+    rays.clear();
+    for (int i = 0; i < points; ++i) {
+      float u = rng.Uniform(), v = rng.Uniform();
+      glm::vec3 x;
+      if (leaf.corners.size() == 4) {
+        x = (1 - u) * (1 - v) * leaf.corners[0] + u * (1 - v) * leaf.corners[1] + u * v * leaf.corners[2] +
+            (1 - u) * v * leaf.corners[3];
+      } else {
+        if (u + v > 1.f) u = 1.f - u, v = 1.f - v;
+        x = leaf.corners[0] + u * (leaf.corners[1] - leaf.corners[0]) + v * (leaf.corners[2] - leaf.corners[0]);
+      }
+      const glm::vec3 t = std::abs(n.x) < 0.9f ? glm::normalize(glm::cross(n, glm::vec3(1, 0, 0)))
+                                               : glm::normalize(glm::cross(n, glm::vec3(0, 1, 0)));
+      const glm::vec3 b = glm::cross(n, t);
+      for (int k = 0; k < kRays; ++k) {
+        const float r1 = rng.Uniform(), r2 = rng.Uniform();
+        const float r = std::sqrt(r1), phi = 2.f * static_cast<float>(M_PI) * r2;
+        const glm::vec3 d = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.f, 1.f - r1)) * n;
+        rays.push_back({x + lift * n, d});
+      }
+    }
+    hits.assign(rays.size(), Hit{});
+    loaded->visibility->IntersectSerial(rays, hits);
+    int buried = 0;
+    for (int i = 0; i < points; ++i) {
+      int back = 0;
+      for (int k = 0; k < kRays; ++k) {
+        const Hit& h = hits[static_cast<size_t>(i * kRays + k)];
+        if (h.hit() && glm::dot(normals[h.polygon], rays[static_cast<size_t>(i * kRays + k)].direction) > 0.f) ++back;
+      }
+      if (2 * back > kRays) ++buried;
+    }
+    const double f = static_cast<double>(buried) / points;
+    const glm::vec3 rh = m.reflectance * leaf.irradiance;
+    const double refl = a * static_cast<double>(rh.x + rh.y + rh.z);
+    reflected += refl;
+    lost += refl * f;
+    buried_area += a * f;
+    area_sum += a;
+    if (buried > 0) ++leaves_buried;
+  });
+  std::printf("leaves %llu (%llu partly buried), buried area %.4f of %.1f m^2\n",
+              static_cast<unsigned long long>(leaves), static_cast<unsigned long long>(leaves_buried),
+              buried_area / area_sum, area_sum);
+  std::printf("absorbed %.4f, reflected %.4f, reflected by buried points %.4f (of the emitted power)\n",
+              stats.absorbed_fraction, reflected / emitted, lost / emitted);
+  return 0;
+}
