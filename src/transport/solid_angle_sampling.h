@@ -10,10 +10,10 @@
 // pairs almost never draw the near part, where the ends see each other
 // best, and the estimate falls towards the plain fraction of unblocked
 // pairs: too dark, the more so the coarser the link (doc/solver.md, "A
-// link's visibility rays"). Drawn by solid angle, a sample's weight
-// G / density is cos_r x solid angle / pi, at most 2.
+// link's visibility rays").
 #pragma once
 
+#include <array>
 #include <span>
 
 #include <glm/vec3.hpp>
@@ -21,29 +21,48 @@
 namespace hrad::transport {
 
 struct SolidAngleSample {
-  glm::dvec3 point{0.0};     // on the polygon
-  glm::dvec3 direction{0.0}; // unit, from x to point
-  double solid_angle = 0.0;  // the whole polygon's, seen from x (0: no sample)
+  glm::dvec3 point{0.0};      // on the polygon
+  glm::dvec3 direction{0.0};  // unit, from x to point
 };
 
-// Below this solid angle (steradians) SampleBySolidAngle draws nothing: the
-// polygon is small for its distance, the kernel is nearly constant over it
-// and an area sample does as well, without the spherical triangle's
-// cancellation.
+// Below this solid angle (steradians) a polygon is not drawn so: it is
+// small for its distance, the kernel is nearly constant over it and an
+// area sample does as well, without the spherical triangle's cancellation.
 inline constexpr double kLeastSampledSolidAngle = 1e-4;
 
-// A point of `polygon` (a triangle or a planar convex quad, whose two
+// Draws points of one polygon (a triangle or a planar convex quad, whose
 // triangles (p0 p1 p2), (p0 p2 p3) are chosen in proportion to their solid
-// angles) drawn from (u1, u2) in [0, 1)^2 with density proportional to solid
-// angle as seen from x; a stratified (u1, u2) gives stratified directions.
-// solid_angle is 0 (and nothing drawn) where x lies in the polygon's plane,
-// the polygon subtends less than kLeastSampledSolidAngle, or rounding
-// leaves no direction.
-// REQUIRES: polygon has 3 or 4 corners.
-SolidAngleSample SampleBySolidAngle(const glm::dvec3& x, std::span<const glm::vec3> polygon, double u1, double u2);
+// angles) seen from one point x. What depends on x alone (the spherical
+// triangles' corners and angles) is found once, so that drawing again, as
+// rejection sampling does, costs a few sines and square roots.
+class SolidAngleSampler {
+ public:
+  // REQUIRES: polygon has 3 or 4 corners.
+  SolidAngleSampler(const glm::dvec3& x, std::span<const glm::vec3> polygon);
 
-// The solid angle of the triangle (a, b, c) seen from x (Van Oosterom and
-// Strackee 1983), in [0, 2 pi].
-double TriangleSolidAngle(const glm::dvec3& x, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c);
+  // The polygon's solid angle seen from x; 0 where nothing can be drawn
+  // (x in the polygon's plane, below kLeastSampledSolidAngle, degenerate).
+  double solid_angle() const { return whole_; }
+
+  // A point drawn from (u1, u2) in [0, 1)^2 with density proportional to
+  // solid angle; a stratified (u1, u2) gives stratified directions.
+  // Returns false where rounding leaves no direction (or solid_angle() is 0).
+  bool Sample(double u1, double u2, SolidAngleSample* out) const;
+
+ private:
+  struct Triangle {
+    glm::dvec3 a, b, c;  // unit directions from x to the corners
+    glm::dvec3 corner;   // a corner, and the plane's normal, for the hit point
+    glm::dvec3 normal;
+    double alpha = 0.0, cos_alpha = 0.0, sin_alpha = 0.0, cos_ab = 0.0;
+    double area = 0.0;  // solid angle
+  };
+  bool Setup(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, Triangle* t) const;
+
+  glm::dvec3 x_;
+  std::array<Triangle, 2> triangles_;
+  int count_ = 0;
+  double whole_ = 0.0;
+};
 
 }  // namespace hrad::transport

@@ -130,28 +130,66 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
 
 float TransferEvaluator::SurfaceVisibility(uint32_t receiver, uint32_t emitter, uint64_t seed, int n,
                                            uint32_t* rays) const {
-  // Each ray's ends: x_i stratified by area over the receiver's part in
-  // front of the emitter (SamplePoints), y_i drawn from x_i by solid angle
-  // over the emitter with stratified (u1, u2), the strata in a shuffled
-  // order; where the emitter is too small for its distance to be sampled
-  // so, an area sample of it. Either way the weight is an unbiased
-  // estimate of the point form factor at x_i (cos_r x solid angle / pi, or
-  // G x A_E where drawn by area), and the visibility their ratio
-  // sum w_i V_i / sum w_i: on two large polygons meeting at an edge the
-  // rays go where the kernel is (solid_angle_sampling.h says why).
+  // The visibility a form factor needs is the mean of V weighted by the
+  // kernel G over both ends. Each ray's ends are drawn so that pairs come
+  // about in proportion to G, and the estimate is nearly the plain fraction
+  // of rays unblocked (solid_angle_sampling.h says why this matters):
+  // - the receiver's end: kCandidates x n points stratified by area over
+  //   its part in front of the emitter (SamplePoints), each with its exact
+  //   point form factor F(x) to the emitter, of which n are chosen in
+  //   proportion to F by systematic resampling (n points weighted by their
+  //   F would leave a ratio of few weights: on the one-room hall's
+  //   strongest pairs 2.6% low at four rays, against 1.9% resampled from 16
+  //   and 0.4% from 64, at 1.15x the time of a default solve of the SH hall);
+  // - the emitter's end: drawn from each chosen x by solid angle with
+  //   stratified (u1, u2) in a shuffled order, and kept with probability
+  //   cos_r (below); where the emitter is too small for its distance to be
+  //   drawn so, an area point of it.
+  // Each ray's weight is near 1 (an area point's: G A_E / F(x)), and the
+  // visibility their ratio sum w_i V_i / sum w_i. On two large polygons
+  // meeting at an edge four rays drawn by area at both ends found the
+  // plain fraction of unblocked pairs instead of the kernel's (TransferTest.
+  // ALinksVisibilityIsUnbiasedWhereTheKernelIsConcentrated): coarse links
+  // lost light (doc/solver.md, "A link's visibility rays").
+  constexpr size_t kCandidates = 4;
   const size_t count_n = static_cast<size_t>(n);
-  std::array<glm::vec3, kMaxVisibilitySamples> from, to, from_normal, to_normal;
   const NodeId r = NodeId::Element(receiver), e = NodeId::Element(emitter);
-  SamplePoints(r, e, seed, std::span(from.data(), count_n), std::span(from_normal.data(), count_n));
+  const size_t count_c = std::min<size_t>(kCandidates * count_n, kMaxVisibilitySamples);
+  std::array<glm::vec3, kMaxVisibilitySamples> candidates, to, candidate_normal, to_normal;
+  SamplePoints(r, e, seed, std::span(candidates.data(), count_c), std::span(candidate_normal.data(), count_c));
   SamplePoints(e, r, seed + 1, std::span(to.data(), count_n), std::span(to_normal.data(), count_n));
   std::array<glm::vec3, 4> ce;
   const int corners_e = hierarchy_.Corners(emitter, ce);
+  const std::span<const glm::vec3> emitter_polygon = Span(ce, corners_e);
   const glm::vec3 nr = hierarchy_.Normal(receiver), ne = hierarchy_.Normal(emitter);
   const float area_e = hierarchy_.Area(emitter);
   const float lift = visibility_->offset();
+  std::array<glm::dvec3, kMaxVisibilitySamples> xs;
+  std::array<double, kMaxVisibilitySamples> point_ff;
+  for (size_t j = 0; j < count_c; ++j) xs[j] = glm::dvec3(candidates[j]);
+  transport::PointToPolygonFormFactors(std::span(xs.data(), count_c), glm::dvec3(nr), emitter_polygon,
+                                       std::span(point_ff.data(), count_c));
+  double ff_sum = 0.0;
+  for (size_t j = 0; j < count_c; ++j) ff_sum += point_ff[j];
+  Rng rng(seed + 2);
+  // The chosen candidates: systematic resampling in proportion to F (all
+  // of them, each weighted by its F, where there are no more than n, as at
+  // 64 rays, or where none sees the emitter).
+  std::array<size_t, kMaxVisibilitySamples> chosen;
+  const bool resampled = count_c > count_n && ff_sum > 0.0;
+  if (resampled) {
+    const double step = ff_sum / static_cast<double>(count_n);
+    double target = rng.UniformDouble() * step, running = 0.0;
+    size_t j = 0;
+    for (size_t i = 0; i < count_n; ++i, target += step) {
+      while (j + 1 < count_c && running + point_ff[j] <= target) running += point_ff[j++];
+      chosen[i] = j;
+    }
+  } else {
+    for (size_t i = 0; i < count_n; ++i) chosen[i] = i;
+  }
   // The emitter's strata: a jittered grid of n cells, in a shuffled order.
   std::array<glm::dvec2, kMaxVisibilitySamples> strata;
-  Rng rng(seed + 2);
   const size_t rows = std::max<size_t>(1, static_cast<size_t>(std::lround(std::sqrt(static_cast<double>(n)))));
   for (size_t j = 0, k = 0; j < rows; ++j) {
     const size_t cols = count_n / rows + (j < count_n % rows ? 1 : 0);
@@ -163,13 +201,32 @@ float TransferEvaluator::SurfaceVisibility(uint32_t receiver, uint32_t emitter, 
   std::array<Segment, kMaxVisibilitySamples> segments;
   std::array<double, kMaxVisibilitySamples> weight;
   for (size_t i = 0; i < count_n; ++i) {
-    const glm::dvec3 x(from[i]);
-    const transport::SolidAngleSample s = transport::SampleBySolidAngle(x, Span(ce, corners_e), strata[i].x, strata[i].y);
+    const glm::dvec3& x = xs[chosen[i]];
+    const double f = point_ff[chosen[i]];
+    // By solid angle, kept with probability cos_r: a kept point is drawn
+    // in proportion to cos_r x solid angle, the point form factor's own
+    // measure, and counts 1. (Weighting solid-angle draws by cos_r instead
+    // left a ratio of weights that favours the directions the receiver sees
+    // at a slant: a wall above a floor blocked far out got 0.750 against
+    // the exact 0.731.) A grazing pair that keeps none of kTries draws
+    // takes its last with the weight cos_r x solid angle / (pi F).
+    constexpr int kTries = 32;
+    const transport::SolidAngleSampler sampler(x, emitter_polygon);
+    transport::SolidAngleSample sample;
     glm::vec3 y;
     double w = 0.0;
-    if (s.solid_angle > 0.0) {
-      y = glm::vec3(s.point) + lift * ne;
-      w = std::max(0.0, glm::dot(glm::dvec3(nr), s.direction)) * s.solid_angle / M_PI;
+    if (sampler.Sample(strata[i].x, strata[i].y, &sample)) {
+      double cos_r = std::max(0.0, glm::dot(glm::dvec3(nr), sample.direction));
+      bool kept = rng.UniformDouble() < cos_r;
+      for (int attempt = 1; attempt < kTries && !kept; ++attempt) {
+        transport::SolidAngleSample again;
+        if (!sampler.Sample(rng.UniformDouble(), rng.UniformDouble(), &again)) break;
+        sample = again;
+        cos_r = std::max(0.0, glm::dot(glm::dvec3(nr), sample.direction));
+        kept = rng.UniformDouble() < cos_r;
+      }
+      y = glm::vec3(sample.point) + lift * ne;
+      w = kept ? f : cos_r * sampler.solid_angle() / M_PI;
     } else {
       y = to[i];
       const glm::dvec3 d = glm::dvec3(y) - x;
@@ -181,8 +238,8 @@ float TransferEvaluator::SurfaceVisibility(uint32_t receiver, uint32_t emitter, 
     }
     // One-sided: nothing leaves the emitter towards a point behind it.
     if (!(glm::dot(glm::dvec3(ne), x - glm::dvec3(ce[0])) > 0.0)) w = 0.0;
-    segments[i] = {from[i], y};
-    weight[i] = w;
+    segments[i] = {candidates[chosen[i]], y};
+    weight[i] = resampled ? w / f : w;  // unresampled: F itself where kept
   }
   std::array<uint8_t, kMaxVisibilitySamples> visible{};
   visibility_->TestSegmentsSerial(std::span(segments.data(), count_n), std::span(visible.data(), count_n));
@@ -202,8 +259,17 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
   const int n = std::min(options_.visibility_samples, kMaxVisibilitySamples);
   if (visibility_ == nullptr || n <= 0) return 1.f;
   const uint64_t seed = PairSeed(hierarchy_, options_.seed, receiver, emitter);
-  if (!receiver.is_cluster() && !emitter.is_cluster())
-    return SurfaceVisibility(receiver.index(), emitter.index(), seed, n, rays);
+  // Two surfaces near for their size (either's radius at least a quarter
+  // of the distance between their centres), where the kernel varies much
+  // over the pair: their own estimate. Farther apart it varies by less than
+  // about a factor 2 and the kernel-weighted pairs drawn by area below do
+  // as well, at a fifth of the cost (SurfaceVisibility for every pair made
+  // a default solve of the SH hall 1.35x slower).
+  if (!receiver.is_cluster() && !emitter.is_cluster()) {
+    const float separation = glm::length(hierarchy_.Center(receiver) - hierarchy_.Center(emitter));
+    if (4.f * std::max(hierarchy_.Radius(receiver), hierarchy_.Radius(emitter)) >= separation)
+      return SurfaceVisibility(receiver.index(), emitter.index(), seed, n, rays);
+  }
   std::array<glm::vec3, kMaxVisibilitySamples> from, to, from_normal, to_normal;
   const size_t count_n = static_cast<size_t>(n);
   SamplePoints(receiver, emitter, seed, std::span(from.data(), count_n), std::span(from_normal.data(), count_n));

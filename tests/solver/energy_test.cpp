@@ -401,7 +401,12 @@ namespace {
 // brightest, and next to nothing on the twins, with at most 1.25x its
 // links on the paper's refinement rule (twin pairs exchange nothing:
 // FormFactorTest.CoplanarPairsExchangeNothingAtOnce). The twins inside a
-// block get a little from the floor's leaves that reach under it.
+// block get a little from the floor's leaves that reach under it: their
+// radiosity is one value over the leaf, its buried part's too, and the rays
+// from there to a block's inside are unblocked. Since a link's visibility
+// follows the kernel (rays drawn by solid angle), which weighs those near
+// pairs as they are, the twins hold 1.02% (standard) and 0.89% (shooting)
+// of the front faces' power, against 0.90% and 0.79% before; 1.5% bounds it.
 TEST(EnergyTest, TwoSidedSurfacesGiveTheOneSidedRadiosity) {
   const Scene one = MakeCornellBox(), two = MakeTwoSided(MakeCornellBox());
   ASSERT_EQ(two.polygon_count(), 2 * one.polygon_count() - 1);  // the light stays one-sided
@@ -432,7 +437,7 @@ TEST(EnergyTest, TwoSidedSurfacesGiveTheOneSidedRadiosity) {
     (*b)->ForEachLeaf([&](const LeafPatch& l) {
       (is_twin[l.polygon] ? twins : front) += static_cast<double>(l.area * l.radiosity.x);
     });
-    EXPECT_LT(twins, 0.01 * front) << "algorithm " << static_cast<int>(algorithm);
+    EXPECT_LT(twins, 0.015 * front) << "algorithm " << static_cast<int>(algorithm);
     EXPECT_LT(worst, 0.02) << "algorithm " << static_cast<int>(algorithm);
     // The default rule refines each link against its smallest common
     // cluster, and the twins make the cluster tree twice as deep: 1.35x

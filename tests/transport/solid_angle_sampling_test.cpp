@@ -25,9 +25,10 @@ TEST(SolidAngleSamplingTest, TheSolidAngleOfARectangleIsTheClosedForm) {
   for (auto [a, b, d] : std::vector<std::array<double, 3>>{{1, 1, 1}, {2, 0.5, 0.1}, {1, 3, 10}, {1, 1, 1e-3}}) {
     const glm::dvec3 x(0, 0, 0);
     const glm::dvec3 p0(-a / 2, -b / 2, d), p1(a / 2, -b / 2, d), p2(a / 2, b / 2, d), p3(-a / 2, b / 2, d);
-    const double omega = TriangleSolidAngle(x, p0, p1, p2) + TriangleSolidAngle(x, p0, p2, p3);
+    const std::array<glm::vec3, 4> rect = {glm::vec3(p0), glm::vec3(p1), glm::vec3(p2), glm::vec3(p3)};
+    const double omega = SolidAngleSampler(x, rect).solid_angle();
     const double expected = 4.0 * std::asin(a * b / std::sqrt((a * a + 4 * d * d) * (b * b + 4 * d * d)));
-    EXPECT_NEAR(omega, expected, 1e-9 * expected) << a << " " << b << " " << d;
+    EXPECT_NEAR(omega, expected, 1e-6 * expected) << a << " " << b << " " << d;
   }
 }
 
@@ -36,14 +37,16 @@ TEST(SolidAngleSamplingTest, TheSolidAngleOfARectangleIsTheClosedForm) {
 void ExpectFormFactorMean(const glm::dvec3& x, const glm::dvec3& n, std::span<const glm::vec3> polygon,
                           double tolerance) {
   constexpr int kSide = 256;
+  const SolidAngleSampler sampler(x, polygon);
+  ASSERT_GT(sampler.solid_angle(), 0.0);
   double sum = 0.0;
   int drawn = 0;
   const glm::dvec3 p0(polygon[0]), p1(polygon[1]), p2(polygon[2]);
   const glm::dvec3 normal = glm::normalize(glm::cross(p1 - p0, p2 - p0));
   for (int i = 0; i < kSide; ++i) {
     for (int j = 0; j < kSide; ++j) {
-      const SolidAngleSample s = SampleBySolidAngle(x, polygon, (i + 0.5) / kSide, (j + 0.5) / kSide);
-      ASSERT_GT(s.solid_angle, 0.0);
+      SolidAngleSample s;
+      ASSERT_TRUE(sampler.Sample((i + 0.5) / kSide, (j + 0.5) / kSide, &s));
       ++drawn;
       // On the polygon's plane, along the direction, inside its corners.
       EXPECT_NEAR(glm::dot(s.point - p0, normal), 0.0, 1e-9);
@@ -52,7 +55,7 @@ void ExpectFormFactorMean(const glm::dvec3& x, const glm::dvec3& n, std::span<co
         const glm::dvec3 a(polygon[k]), b(polygon[(k + 1) % polygon.size()]);
         EXPECT_GE(glm::dot(glm::cross(b - a, s.point - a), normal), -1e-9);
       }
-      sum += std::max(0.0, glm::dot(n, s.direction)) * s.solid_angle / kPi;
+      sum += std::max(0.0, glm::dot(n, s.direction)) * sampler.solid_angle() / kPi;
     }
   }
   const double exact = PointToPolygonFormFactor(x, n, polygon);
@@ -75,9 +78,12 @@ TEST(SolidAngleSamplingTest, TheMeanWeightIsThePointFormFactor) {
 
 TEST(SolidAngleSamplingTest, NothingIsDrawnFromThePolygonsPlaneOrFromAfar) {
   const std::array<glm::vec3, 3> tri = {glm::vec3(0, 0, 0), glm::vec3(1, 0, 0), glm::vec3(0, 1, 0)};
-  EXPECT_EQ(SampleBySolidAngle({2, 2, 0}, tri, 0.5, 0.5).solid_angle, 0.0);
-  EXPECT_EQ(SampleBySolidAngle({0, 0, 1e3}, tri, 0.5, 0.5).solid_angle, 0.0);  // 5e-7 sr
-  EXPECT_GT(SampleBySolidAngle({0, 0, 10}, tri, 0.5, 0.5).solid_angle, 0.0);   // 5e-3 sr
+  SolidAngleSample s;
+  EXPECT_EQ(SolidAngleSampler({2, 2, 0}, tri).solid_angle(), 0.0);
+  EXPECT_FALSE(SolidAngleSampler({2, 2, 0}, tri).Sample(0.5, 0.5, &s));
+  EXPECT_EQ(SolidAngleSampler({0, 0, 1e3}, tri).solid_angle(), 0.0);  // 5e-7 sr
+  EXPECT_GT(SolidAngleSampler({0, 0, 10}, tri).solid_angle(), 0.0);   // 5e-3 sr
+  EXPECT_TRUE(SolidAngleSampler({0, 0, 10}, tri).Sample(0.5, 0.5, &s));
 }
 
 }  // namespace

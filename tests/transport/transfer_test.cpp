@@ -175,7 +175,7 @@ TEST(TransferTest, ALinksVisibilityIsUnbiasedWhereTheKernelIsConcentrated) {
   ASSERT_GT(expected, 0.6);  // more than the near half's share of the area: the kernel is near the edge
   for (int dir = 0; dir < 2; ++dir) {
     const NodeId r = NodeId::Element(dir == 0 ? 0 : 1), e = NodeId::Element(dir == 0 ? 1 : 0);
-    constexpr int kSeeds = 400;
+    constexpr int kSeeds = 4000;
     double sum = 0.0;
     for (int seed = 1; seed <= kSeeds; ++seed) {
       TransferOptions options;
@@ -187,7 +187,7 @@ TEST(TransferTest, ALinksVisibilityIsUnbiasedWhereTheKernelIsConcentrated) {
     }
     std::printf("  %s: mean visibility %.4f, exact %.4f\n", dir == 0 ? "floor <- wall" : "wall <- floor", sum / kSeeds,
                 expected);
-    EXPECT_NEAR(sum / kSeeds, expected, 0.03) << (dir == 0 ? "floor receiving" : "wall receiving");
+    EXPECT_NEAR(sum / kSeeds, expected, 0.012) << (dir == 0 ? "floor receiving" : "wall receiving");
   }
 }
 
