@@ -20,11 +20,6 @@ glm::dvec3 OrthogonalTo(const glm::dvec3& v, const glm::dvec3& a) {
   return len > 0.0 ? o / len : glm::dvec3(0.0);
 }
 
-// The angle between two unit vectors, accurate near 0 and pi.
-double AngleBetween(const glm::dvec3& a, const glm::dvec3& b) {
-  return AngleFromSinCos(glm::length(glm::cross(a, b)), glm::dot(a, b));
-}
-
 }  // namespace
 
 bool SolidAngleSampler::Setup(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, Triangle* t) const {
@@ -32,17 +27,17 @@ bool SolidAngleSampler::Setup(const glm::dvec3& p0, const glm::dvec3& p1, const 
   const double l0 = glm::length(r0), l1 = glm::length(r1), l2 = glm::length(r2);
   if (!(l0 > 0.0 && l1 > 0.0 && l2 > 0.0)) return false;
   t->a = r0 / l0, t->b = r1 / l1, t->c = r2 / l2;
-  // The great circles' normals, and the triangle's angles at its corners.
-  glm::dvec3 n_ab = glm::cross(t->a, t->b), n_bc = glm::cross(t->b, t->c), n_ca = glm::cross(t->c, t->a);
-  const double l_ab = glm::length(n_ab), l_bc = glm::length(n_bc), l_ca = glm::length(n_ca);
-  if (!(l_ab > 0.0 && l_bc > 0.0 && l_ca > 0.0)) return false;
-  n_ab /= l_ab, n_bc /= l_bc, n_ca /= l_ca;
-  t->alpha = AngleBetween(n_ab, -n_ca);
-  const double beta = AngleBetween(n_bc, -n_ab), gamma = AngleBetween(n_ca, -n_bc);
-  t->area = t->alpha + beta + gamma - M_PI;
-  if (!(t->area > 0.0)) return false;
-  t->cos_alpha = std::cos(t->alpha), t->sin_alpha = std::sin(t->alpha);
-  t->cos_ab = glm::dot(t->a, t->b);
+  const double ab = glm::dot(t->a, t->b), bc = glm::dot(t->b, t->c), ca = glm::dot(t->c, t->a);
+  const double triple = std::abs(glm::dot(t->a, glm::cross(t->b, t->c)));
+  // The solid angle (Van Oosterom and Strackee 1983), and the angle at a
+  // between the great circles through (a, b) and (a, c) by its sine and
+  // cosine: (a x b) . (a x c) = b . c - (a . b)(a . c), |(a x b) x (a x c)|
+  // = |a . (b x c)|.
+  t->area = 2.0 * AngleFromSinCos(triple, 1.0 + ab + bc + ca);
+  const double sides = std::sqrt(std::max(0.0, 1.0 - ab * ab) * std::max(0.0, 1.0 - ca * ca));
+  if (!(t->area > 0.0 && sides > 0.0)) return false;
+  t->cos_alpha = (bc - ab * ca) / sides, t->sin_alpha = triple / sides;
+  t->cos_ab = ab;
   t->corner = p0;
   t->normal = glm::cross(p1 - p0, p2 - p0);
   return true;
@@ -64,8 +59,10 @@ bool SolidAngleSampler::Sample(double u1, double u2, SolidAngleSample* out) cons
   u1 *= whole_;
   if (count_ == 2 && u1 >= t->area) u1 -= t->area, t = &triangles_[1];
   const double sub = std::clamp(u1, 0.0, t->area);  // the sub-triangle (a, b, c') of this area
-  // Its corner c' on the arc from a to c, where the angle at b makes that area (Arvo's steps 2-7).
-  const double s = std::sin(sub - t->alpha), c = std::cos(sub - t->alpha);
+  // Its corner c' on the arc from a to c, where the angle at b makes that
+  // area (Arvo's steps 2-7; sin and cos of sub - alpha by the sum rule).
+  const double sin_sub = std::sin(sub), cos_sub = std::cos(sub);
+  const double s = sin_sub * t->cos_alpha - cos_sub * t->sin_alpha, c = cos_sub * t->cos_alpha + sin_sub * t->sin_alpha;
   const double u = c - t->cos_alpha;
   const double v = s + t->sin_alpha * t->cos_ab;
   const double denominator = (v * s + u * c) * t->sin_alpha;

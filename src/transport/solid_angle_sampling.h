@@ -54,7 +54,8 @@ class SolidAngleSampler {
     glm::dvec3 a, b, c;  // unit directions from x to the corners
     glm::dvec3 corner;   // a corner, and the plane's normal, for the hit point
     glm::dvec3 normal;
-    double alpha = 0.0, cos_alpha = 0.0, sin_alpha = 0.0, cos_ab = 0.0;
+    double cos_alpha = 0.0, sin_alpha = 0.0;  // the angle at a
+    double cos_ab = 0.0;
     double area = 0.0;  // solid angle
   };
   bool Setup(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, Triangle* t) const;
