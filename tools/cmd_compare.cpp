@@ -126,7 +126,7 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
       continue;
     }
     points.push_back({InterpolateVertexRadiosity(*lit, radiosity, h.polygon, s.at.point), ref->estimates[i].mean,
-                      ref->estimates[i].standard_error, s.area});
+                      ref->estimates[i].standard_error, s.area, lit->MaterialOf(h.polygon).IsEmitter()});
     sample_of.push_back(i);
   }
   if (missed > ref->samples.size() / 100)
@@ -165,6 +165,7 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
     j["p95_error"] = e.p95_error;
     j["max_error"] = e.max_error;
     j["mean_error"] = e.mean_error;
+    j["power_error"] = e.power_error;
     j["reference_noise"] = e.reference_noise;
     j["below_noise"] = e.below_noise;
     j["points"] = e.points;
@@ -177,6 +178,7 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
       j["patch_rms_error"] = per_patch->rms_error;
       j["patch_p95_error"] = per_patch->p95_error;
       j["patch_mean_error"] = per_patch->mean_error;
+      j["patch_power_error"] = per_patch->power_error;
       j["patch_reference_noise"] = per_patch->reference_noise;
     }
     if (args.worst > 0) {
@@ -206,6 +208,7 @@ int RunCompare(const CompareArgs& args, const GlobalOptions& global) {
                 e.rms_error_rgb.y, e.rms_error_rgb.z);
     std::printf("p95_error        %.4f\nmax_error        %.4f\nmean_error       %+.4f\n", e.p95_error, e.max_error,
                 e.mean_error);
+    std::printf("power_error      %+.4f (the reflected light over every point but the lamps', against the reference's)\n", e.power_error);
     std::printf("reference_noise  %.4f%s\n", e.reference_noise,
                 e.below_noise ? "  (rms_error is within 2x the reference's noise: not resolved)" : "");
     std::printf("points           %zu compared, %zu dark, %zu unresolved in the reference, %zu not on the lit scene\n",

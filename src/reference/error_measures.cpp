@@ -18,12 +18,16 @@ double Luminance(glm::dvec3 rgb) { return 0.2126 * rgb.x + 0.7152 * rgb.y + 0.07
 ErrorReport MeasureError(std::span<const ComparedPoint> points, double dark_fraction, double max_relative_noise,
                          std::vector<PointError>* per_point) {
   ErrorReport r;
-  double area = 0.0, mean_y = 0.0;
+  double area = 0.0, mean_y = 0.0, reflected_y = 0.0, solution_y = 0.0;
   for (const ComparedPoint& p : points) {
     area += static_cast<double>(p.area);
     mean_y += static_cast<double>(p.area) * Luminance(glm::dvec3(p.reference));
+    if (p.emitter) continue;
+    reflected_y += static_cast<double>(p.area) * Luminance(glm::dvec3(p.reference));
+    solution_y += static_cast<double>(p.area) * Luminance(glm::dvec3(p.solution));
   }
   if (!(area > 0.0)) return r;
+  if (reflected_y > 0.0) r.power_error = solution_y / reflected_y - 1.0;
   mean_y /= area;
   const double dark = dark_fraction * mean_y;
   double w_sum = 0.0, sq = 0.0, noise = 0.0, mean = 0.0;
@@ -156,7 +160,8 @@ std::vector<ComparedPoint> GroupIntoPatches(std::span<const ComparedPoint> point
     for (const auto& [cell, s] : grid) {
       if (!(s.area > 0.0)) continue;
       patches.push_back({glm::vec3(s.solution / s.area), glm::vec3(s.reference / s.area),
-                         glm::vec3(glm::sqrt(s.variance) / s.area), static_cast<float>(s.area)});
+                         glm::vec3(glm::sqrt(s.variance) / s.area), static_cast<float>(s.area),
+                         points[members.front()].emitter});
     }
   }
   return patches;

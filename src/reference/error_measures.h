@@ -26,6 +26,15 @@ struct ErrorReport {
   double p95_error = 0.0;            // 95th percentile of |e_i| by area
   double max_error = 0.0;            // largest |e_i|
   double mean_error = 0.0;           // area-weighted mean of e_i (bias: + too bright)
+  // sum of A_i Y(B_i) over sum of A_i Y(R_i), minus 1, over every point
+  // but the lamps', dark and unresolved ones too: the bias in the
+  // reflected light as a whole. Unlike
+  // mean_error it needs no point left out, and leaving points out by the
+  // reference's own noise keeps those where its paths happened to come out
+  // bright (se_i / R_i is smaller where R_i is): MH against a 256-path
+  // reference, 24% of its points unresolved, mean_error -7.8%, against a
+  // 1,024-path one +0.1% (doc/accuracy.md).
+  double power_error = 0.0;
   double reference_noise = 0.0;      // area-weighted RMS of se_i / R_i (luminance)
   bool below_noise = false;          // rms_error < 2 x reference_noise
   size_t points = 0;                 // compared
@@ -38,6 +47,7 @@ struct ComparedPoint {
   glm::vec3 reference;   // W/m^2
   glm::vec3 standard_error;
   float area;
+  bool emitter = false;  // on a lamp: out of power_error (its own emission would dilute the reflected light's)
 };
 
 double Luminance(glm::dvec3 rgb);

@@ -16,6 +16,7 @@
 #include "reference/reference_file.h"
 #include "reference/reference_points.h"
 #include "scene/procedural.h"
+#include "util/random.h"
 
 namespace hrad {
 namespace {
@@ -75,6 +76,12 @@ TEST(ErrorMeasuresTest, HandMadeErrors) {
   EXPECT_NEAR(e.mean_error, (0.1 - 0.1 + 2 * 0.3) / 4, 1e-6);
   EXPECT_NEAR(e.max_error, 0.3, 1e-6);
   EXPECT_NEAR(e.p95_error, 0.3, 1e-6);  // half the area has error 0.3
+  EXPECT_NEAR(e.power_error, (1.1 + 0.9 + 2 * 1.3 + 5.0) / (4.0 + 1e-6) - 1.0, 1e-5);  // the dark point too
+  // A lamp's point is left out of it (its emission is the same on both sides).
+  ComparedPoint lamp = P(10.f, 10.f);
+  lamp.emitter = true;
+  const ComparedPoint lit_room[] = {P(0.9f, 1.f), lamp};
+  EXPECT_NEAR(MeasureError(lit_room).power_error, -0.1, 1e-6);
   EXPECT_EQ(e.reference_noise, 0.0);
   EXPECT_FALSE(e.below_noise);
   // A point whose reference is mostly noise is left out.
@@ -91,6 +98,29 @@ TEST(ErrorMeasuresTest, HandMadeErrors) {
   tail.push_back(P(1.5f, 1.f));
   EXPECT_NEAR(MeasureError(tail).p95_error, 0.01, 1e-6);
   EXPECT_NEAR(MeasureError(tail).max_error, 0.5, 1e-6);
+}
+
+// A solution that is exact, against a reference whose dim points come from
+// few lucky paths (16 paths, each 0 or 5 with probability 0.8 and 0.2:
+// relative standard error about 0.5, most points unresolved). The points
+// kept are those whose paths came out bright, so the mean of B / R - 1
+// over them is well below 0; the light as a whole (power_error) is not.
+TEST(ErrorMeasuresTest, ThePowerErrorIsNotBiasedByThePointsLeftOut) {
+  Rng rng(0xE44);
+  std::vector<ComparedPoint> points;
+  for (int i = 0; i < 20000; ++i) {
+    double sum = 0.0, sq = 0.0;
+    for (int k = 0; k < 16; ++k) {
+      const double v = rng.Uniform() < 0.2f ? 5.0 : 0.0;
+      sum += v, sq += v * v;
+    }
+    const double mean = sum / 16, variance = std::max(0.0, sq / 16 - mean * mean) / 15;
+    points.push_back(P(1.f, static_cast<float>(mean), static_cast<float>(std::sqrt(variance))));
+  }
+  const ErrorReport e = MeasureError(points, 0.0);
+  EXPECT_GT(e.unresolved_points, 10000u);
+  EXPECT_LT(e.mean_error, -0.2);
+  EXPECT_NEAR(e.power_error, 0.0, 0.02);
 }
 
 TEST(ErrorMeasuresTest, PatchesAverageEachPolygonsPointsOverAGrid) {
