@@ -566,6 +566,26 @@ FormFactorResult FormFactor(std::span<const glm::vec3> receiver, std::span<const
   return PolygonToPolygonFormFactor(receiver, emitter, options);
 }
 
+void StratifiedSquare(Rng& rng, std::span<glm::dvec2> out) {
+  const size_t n = out.size();
+  if (n == 0) return;
+  const size_t rows = std::max<size_t>(1, static_cast<size_t>(std::lround(std::sqrt(static_cast<double>(n)))));
+  const bool equal_rows = n % rows == 0;
+  double v0 = 0.0;  // the row's bottom where the rows differ
+  size_t k = 0;
+  for (size_t j = 0; j < rows; ++j) {
+    const size_t cols = n / rows + (j < n % rows ? 1 : 0);
+    const double height = static_cast<double>(cols) / static_cast<double>(n);
+    for (size_t i = 0; i < cols; ++i, ++k) {
+      const double u = (static_cast<double>(i) + rng.UniformDouble()) / static_cast<double>(cols);
+      const double r = rng.UniformDouble();
+      const double v = equal_rows ? (static_cast<double>(j) + r) / static_cast<double>(rows) : v0 + height * r;
+      out[k] = {u, v};
+    }
+    v0 += height;
+  }
+}
+
 void StratifiedPoints(std::span<const glm::vec3> polygon, uint64_t seed, std::span<glm::vec3> out) {
   HRAD_CHECK(polygon.size() == 3 || polygon.size() == 4);
   const size_t n = out.size();
@@ -593,18 +613,13 @@ void StratifiedPoints(std::span<const glm::vec3> polygon, uint64_t seed, std::sp
     return triangle(p0, p2, p3, std::min((u - split) / (1.0 - split), 1.0), v);
   };
 
-  // Rows of strata, one jittered point each.
+  // Strata of the unit square, one jittered point each, mapped.
   Rng rng(seed);
-  const size_t rows = std::max<size_t>(1, static_cast<size_t>(std::lround(std::sqrt(static_cast<double>(n)))));
-  size_t k = 0;
-  for (size_t j = 0; j < rows; ++j) {
-    const size_t cols = n / rows + (j < n % rows ? 1 : 0);
-    for (size_t i = 0; i < cols; ++i, ++k) {
-      double u = (static_cast<double>(i) + rng.UniformDouble()) / static_cast<double>(cols);
-      double v = (static_cast<double>(j) + rng.UniformDouble()) / static_cast<double>(rows);
-      out[k] = glm::vec3(map(u, v));
-    }
-  }
+  std::array<glm::dvec2, 64> small;
+  std::vector<glm::dvec2> large(n > small.size() ? n : 0);
+  const std::span<glm::dvec2> uv = n <= small.size() ? std::span<glm::dvec2>(small.data(), n) : std::span<glm::dvec2>(large);
+  StratifiedSquare(rng, uv);
+  for (size_t k = 0; k < n; ++k) out[k] = glm::vec3(map(uv[k].x, uv[k].y));
 }
 
 std::vector<glm::vec3> StratifiedPoints(std::span<const glm::vec3> polygon, int n, uint64_t seed) {

@@ -24,7 +24,10 @@
 #include <span>
 #include <vector>
 
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+
+#include "util/random.h"
 
 namespace hrad::transport {
 
@@ -153,15 +156,23 @@ bool FacesAway(std::span<const glm::vec3> receiver, std::span<const glm::vec3> e
 // Largest distance between two corners.
 double Diameter(std::span<const glm::vec3> polygon);
 
+// `out.size()` jittered strata of the unit square, one point each, drawn from
+// `rng` (two Uniform() draws a stratum, u first). Pattern: rows =
+// round(sqrt(n)) rows, row j cut into n/rows columns (the first n % rows rows
+// get one more); stratum k (row-major) gets its corner + its size x the two
+// draws. Where the rows' columns differ, a row's height is its share of the
+// points (columns / n), so that every stratum has area 1/n and the points are
+// uniform (equal rows before 2026-12-25: for 8 points the last row's third of
+// the square had 2 of them); where they are equal (4, 16, 64) that is 1/rows.
+void StratifiedSquare(Rng& rng, std::span<glm::dvec2> out);
+
 // `out.size()` jittered stratified points, uniform by area on a triangle or a
-// planar convex quad, the same for the same seed on every platform.
-// Pattern: the unit square is cut into rows = round(sqrt(n)) rows, row j into
-// n/rows columns (the first n % rows rows get one more); stratum k (row-major)
-// gets the point (u, v) = its corner + its size * (two Rng(seed).Uniform()
-// draws, u first). (u, v) is mapped to the polygon by an area-preserving map:
-// a triangle by barycentrics (1 - sqrt(u), sqrt(u) (1 - v), sqrt(u) v); a
-// parallelogram bilinearly; any other quad as the triangles (p0 p1 p2) and
-// (p0 p2 p3), u split between them in proportion to their areas.
+// planar convex quad, the same for the same seed on every platform: the
+// strata of StratifiedSquare (drawn from Rng(seed)) mapped to the polygon by
+// an area-preserving map: a triangle by barycentrics (1 - sqrt(u), sqrt(u)
+// (1 - v), sqrt(u) v); a parallelogram bilinearly; any other quad as the
+// triangles (p0 p1 p2) and (p0 p2 p3), u split between them in proportion to
+// their areas.
 // REQUIRES: polygon has 3 or 4 corners.
 void StratifiedPoints(std::span<const glm::vec3> polygon, uint64_t seed, std::span<glm::vec3> out);
 std::vector<glm::vec3> StratifiedPoints(std::span<const glm::vec3> polygon, int n, uint64_t seed);

@@ -190,13 +190,7 @@ float TransferEvaluator::SurfaceVisibility(uint32_t receiver, uint32_t emitter, 
   }
   // The emitter's strata: a jittered grid of n cells, in a shuffled order.
   std::array<glm::dvec2, kMaxVisibilitySamples> strata;
-  const size_t rows = std::max<size_t>(1, static_cast<size_t>(std::lround(std::sqrt(static_cast<double>(n)))));
-  for (size_t j = 0, k = 0; j < rows; ++j) {
-    const size_t cols = count_n / rows + (j < count_n % rows ? 1 : 0);
-    for (size_t i = 0; i < cols; ++i, ++k)
-      strata[k] = {(static_cast<double>(i) + rng.UniformDouble()) / static_cast<double>(cols),
-                   (static_cast<double>(j) + rng.UniformDouble()) / static_cast<double>(rows)};
-  }
+  transport::StratifiedSquare(rng, std::span(strata.data(), count_n));
   for (size_t i = count_n; i-- > 1;) std::swap(strata[i], strata[rng.Below(static_cast<uint32_t>(i + 1))]);
   std::array<Segment, kMaxVisibilitySamples> segments;
   std::array<double, kMaxVisibilitySamples> weight;

@@ -406,6 +406,25 @@ TEST(StratifiedPointsTest, DeterministicStratifiedAndInside) {
   EXPECT_TRUE(StratifiedPoints(square, 0, 1).empty());
 }
 
+// Counts that are not squares (8 shadow rays an emitter for the lit
+// scene's direct light, --visibility-samples 5) make rows of unequal
+// columns: each row is as tall as its share of the points, so the points
+// stay uniform. With equal rows the last of 8 points' three rows, a third
+// of the square, held 2 of them (a quarter).
+TEST(StratifiedPointsTest, UniformWhereTheRowsDiffer) {
+  const Quad square = Rect({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+  for (auto [n, above] : std::vector<std::pair<int, float>>{{8, 2.f / 3.f}, {5, 0.5f}, {32, 0.75f}}) {
+    double inside = 0.0, total = 0.0;
+    for (uint64_t seed = 1; seed <= 4000; ++seed) {
+      for (const glm::vec3& q : StratifiedPoints(square, n, seed)) {
+        inside += q.y > above ? 1.0 : 0.0;
+        total += 1.0;
+      }
+    }
+    EXPECT_NEAR(inside / total, 1.0 - static_cast<double>(above), 0.01) << n << " points";
+  }
+}
+
 TEST(StratifiedPointsTest, UniformByAreaOnTrianglesAndTrapezoids) {
   Tri tri{glm::vec3(0, 0, 0), glm::vec3(2, 0, 0), glm::vec3(0, 1, 1)};
   Quad trapezoid{glm::vec3(0, 0, 0), glm::vec3(4, 0, 0), glm::vec3(3, 1, 0), glm::vec3(1, 1, 0)};
