@@ -138,9 +138,9 @@ float TransferEvaluator::SurfaceVisibility(uint32_t receiver, uint32_t emitter, 
   //   its part in front of the emitter (SamplePoints), each with its exact
   //   point form factor F(x) to the emitter, of which n are chosen in
   //   proportion to F by systematic resampling (n points weighted by their
-  //   F would leave a ratio of few weights: on the one-room hall's
-  //   strongest pairs 2.6% low at four rays, against 1.9% resampled from 16
-  //   and 0.4% from 64, at 1.15x the time of a default solve of the SH hall);
+  //   F leave a ratio of few weights: on the one-room hall's strongest
+  //   pairs 5.2% low at four rays, resampled from 16 2.6%, from 64 0.9% at
+  //   1.2x the time of a default solve of the SH hall; bench/visibility_bias);
   // - the emitter's end: drawn from each chosen x by solid angle with
   //   stratified (u1, u2) in a shuffled order, and kept with probability
   //   cos_r (below); where the emitter is too small for its distance to be
@@ -254,11 +254,13 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
   if (visibility_ == nullptr || n <= 0) return 1.f;
   const uint64_t seed = PairSeed(hierarchy_, options_.seed, receiver, emitter);
   // Two surfaces near for their size (either's radius at least a quarter
-  // of the distance between their centres), where the kernel varies much
-  // over the pair: their own estimate. Farther apart it varies by less than
-  // about a factor 2 and the kernel-weighted pairs drawn by area below do
-  // as well, at a fifth of the cost (SurfaceVisibility for every pair made
-  // a default solve of the SH hall 1.35x slower).
+  // of the distance between their centres), where the kernel varies most
+  // over the pair: their own estimate. Farther apart their points are at
+  // least twice the larger radius apart, the kernel varies less, and the
+  // kernel-weighted pairs drawn by area below cost less (SurfaceVisibility
+  // for every surface pair made a default solve of the SH hall 1.38x
+  // slower than before it, for the near ones 1.25x, with the same light:
+  // absorbed 0.978 and 0.977).
   if (!receiver.is_cluster() && !emitter.is_cluster()) {
     const float separation = glm::length(hierarchy_.Center(receiver) - hierarchy_.Center(emitter));
     if (4.f * std::max(hierarchy_.Radius(receiver), hierarchy_.Radius(emitter)) >= separation)
