@@ -157,7 +157,7 @@ float TransferEvaluator::SurfaceVisibility(uint32_t receiver, uint32_t emitter, 
   const size_t count_c = std::min<size_t>(kCandidates * count_n, kMaxVisibilitySamples);
   std::array<glm::vec3, kMaxVisibilitySamples> candidates, to, candidate_normal, to_normal;
   SamplePoints(r, e, seed, std::span(candidates.data(), count_c), std::span(candidate_normal.data(), count_c));
-  SamplePoints(e, r, seed + 1, std::span(to.data(), count_n), std::span(to_normal.data(), count_n));
+  bool area_points = false;  // `to`, drawn where a ray first needs one (an emitter too small to draw by solid angle)
   std::array<glm::vec3, 4> ce;
   const int corners_e = hierarchy_.Corners(emitter, ce);
   const std::span<const glm::vec3> emitter_polygon = Span(ce, corners_e);
@@ -222,6 +222,10 @@ float TransferEvaluator::SurfaceVisibility(uint32_t receiver, uint32_t emitter, 
       y = glm::vec3(sample.point) + lift * ne;
       w = kept ? f : cos_r * sampler.solid_angle() / M_PI;
     } else {
+      if (!area_points) {
+        SamplePoints(e, r, seed + 1, std::span(to.data(), count_n), std::span(to_normal.data(), count_n));
+        area_points = true;
+      }
       y = to[i];
       const glm::dvec3 d = glm::dvec3(y) - x;
       const double r2 = glm::dot(d, d);
