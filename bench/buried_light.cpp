@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   }
   const float lift = loaded->visibility->offset();
   double emitted = 0.0, reflected = 0.0, lost = 0.0, buried_area = 0.0, area_sum = 0.0;
+  double on_backs = 0.0, escaped = 0.0;  // reflected light whose first hit is a back, or nothing
   uint64_t leaves = 0, leaves_buried = 0;
   std::vector<Ray> rays;
   std::vector<Hit> hits;
@@ -81,13 +82,15 @@ int main(int argc, char** argv) {
     }
     hits.assign(rays.size(), Hit{});
     loaded->visibility->IntersectSerial(rays, hits);
-    int buried = 0;
+    int buried = 0, backs = 0, misses = 0;
     for (int i = 0; i < points; ++i) {
       int back = 0;
       for (int k = 0; k < kRays; ++k) {
         const Hit& h = hits[static_cast<size_t>(i * kRays + k)];
         if (h.hit() && glm::dot(normals[h.polygon], rays[static_cast<size_t>(i * kRays + k)].direction) > 0.f) ++back;
+        if (!h.hit()) ++misses;
       }
+      backs += back;
       if (2 * back > kRays) ++buried;
     }
     const double f = static_cast<double>(buried) / points;
@@ -95,6 +98,11 @@ int main(int argc, char** argv) {
     const double refl = a * static_cast<double>(rh.x + rh.y + rh.z);
     reflected += refl;
     lost += refl * f;
+    const double all_rays = static_cast<double>(points) * kRays;
+    const glm::vec3 em = m.emission;
+    const double leaving = refl + a * static_cast<double>(em.x + em.y + em.z);
+    on_backs += leaving * backs / all_rays;
+    escaped += leaving * misses / all_rays;
     buried_area += a * f;
     area_sum += a;
     if (buried > 0) ++leaves_buried;
@@ -104,5 +112,9 @@ int main(int argc, char** argv) {
               buried_area / area_sum, area_sum);
   std::printf("absorbed %.4f, reflected %.4f, reflected by buried points %.4f (of the emitted power)\n",
               stats.absorbed_fraction, reflected / emitted, lost / emitted);
+  // What leaves every leaf (emitted and reflected) and lands on a back or
+  // nowhere: with the absorbed fraction, 1 in a scene that conserves.
+  std::printf("leaving onto backs %.4f, escaping %.4f, balance %.4f\n", on_backs / emitted, escaped / emitted,
+              stats.absorbed_fraction + (on_backs + escaped) / emitted);
   return 0;
 }

@@ -46,6 +46,7 @@ using namespace hrad;
 struct PointOn {
   glm::vec3 point;
   glm::vec3 normal;
+  uint32_t polygon;
 };
 
 // A point drawn uniformly by area over a node's contents.
@@ -73,7 +74,7 @@ PointOn Draw(const Hierarchy& h, NodeId node, Rng& rng) {
   }
   float u = rng.Uniform(), v = rng.Uniform();
   if (u + v > 1.f) u = 1.f - u, v = 1.f - v;
-  return {a + u * (b - a) + v * (d - a), h.Normal(node.index())};
+  return {a + u * (b - a) + v * (d - a), h.Normal(node.index()), h.element(node.index()).polygon};
 }
 
 const char* KindName(int k) {
@@ -109,7 +110,7 @@ int main(int argc, char** argv) {
   constexpr int kBins = 5;
   const float edges[kBins] = {1.5f, 2.f, 3.f, 5.f, 1e30f};
   struct Sums {
-    double model[4][kBins] = {}, exact[4][kBins] = {}, model_open[4][kBins] = {}, exact_open[4][kBins] = {}, model_dir[4][kBins] = {}, centre[4][kBins] = {}, centre_j[4][kBins] = {};
+    double model[4][kBins] = {}, exact[4][kBins] = {}, exact_b[4][kBins] = {}, model_open[4][kBins] = {}, exact_open[4][kBins] = {}, model_dir[4][kBins] = {}, centre[4][kBins] = {}, centre_j[4][kBins] = {};
     uint64_t count[4][kBins] = {};
   };
   std::vector<Sums> partial(links.size() / 256 + 1);
@@ -118,6 +119,7 @@ int main(int argc, char** argv) {
     std::vector<Segment> segments(static_cast<size_t>(pairs));
     std::vector<uint8_t> visible(static_cast<size_t>(pairs));
     std::vector<double> g(static_cast<size_t>(pairs));
+    std::vector<double> bx(static_cast<size_t>(pairs)), by(static_cast<size_t>(pairs));  // the leaves' B at the ends
     for (size_t i = begin; i < end; ++i) {
       const Link& l = links[i];
       Rng rng(0x51ED, i);
@@ -137,11 +139,18 @@ int main(int argc, char** argv) {
         const float cx = std::max(0.f, glm::dot(x.normal, d) * inv_r), cy = std::max(0.f, -glm::dot(y.normal, d) * inv_r);
         g[static_cast<size_t>(k)] = r2 > 0.f ? static_cast<double>(cx * cy / (static_cast<float>(M_PI) * r2)) : 0.0;
         segments[static_cast<size_t>(k)] = {x.point + lift * x.normal, y.point + lift * y.normal};
+        auto leaf_b = [&](const PointOn& p) {
+          const glm::vec2 uv = h.ParamAt(p.polygon, p.point);
+          return static_cast<double>(state.element_radiosity[h.LeafAt(p.polygon, uv.x, uv.y)].y);
+        };
+        bx[static_cast<size_t>(k)] = leaf_b(x), by[static_cast<size_t>(k)] = leaf_b(y);
       }
       loaded->visibility->TestSegmentsSerial(segments, visible);
-      double gv = 0.0, g_open = 0.0;
+      double gv = 0.0, g_open = 0.0, gv_bx = 0.0, gv_by = 0.0;
       for (int k = 0; k < pairs; ++k) {
         gv += g[static_cast<size_t>(k)] * static_cast<double>(visible[static_cast<size_t>(k)]);
+        gv_bx += bx[static_cast<size_t>(k)] * g[static_cast<size_t>(k)] * static_cast<double>(visible[static_cast<size_t>(k)]);
+        gv_by += by[static_cast<size_t>(k)] * g[static_cast<size_t>(k)] * static_cast<double>(visible[static_cast<size_t>(k)]);
         g_open += g[static_cast<size_t>(k)];
       }
       const double area_a = static_cast<double>(h.NodeArea(l.a)), area_b = static_cast<double>(h.NodeArea(l.b));
@@ -184,6 +193,8 @@ int main(int argc, char** argv) {
       }
       s.model[kind_a][bin] += bb * to_a, s.exact[kind_a][bin] += bb * exact, ++s.count[kind_a][bin];
       s.model[kind_b][bin] += ba * to_b, s.exact[kind_b][bin] += ba * exact, ++s.count[kind_b][bin];
+      // The exact coupling of the leaves' own radiosity at the emitting end.
+      s.exact_b[kind_a][bin] += area_a * area_b * gv_by / pairs, s.exact_b[kind_b][bin] += area_a * area_b * gv_bx / pairs;
       s.model_open[kind_a][bin] += bb * to_a_open, s.exact_open[kind_a][bin] += bb * exact_open;
       s.model_open[kind_b][bin] += ba * to_b_open, s.exact_open[kind_b][bin] += ba * exact_open;
     }
@@ -192,23 +203,25 @@ int main(int argc, char** argv) {
   for (const Sums& s : partial)
     for (int k = 0; k < 4; ++k)
       for (int b = 0; b < kBins; ++b)
-        total.model[k][b] += s.model[k][b], total.exact[k][b] += s.exact[k][b], total.count[k][b] += s.count[k][b],
+        total.model[k][b] += s.model[k][b], total.exact[k][b] += s.exact[k][b], total.exact_b[k][b] += s.exact_b[k][b], total.count[k][b] += s.count[k][b],
         total.model_open[k][b] += s.model_open[k][b], total.exact_open[k][b] += s.exact_open[k][b], total.model_dir[k][b] += s.model_dir[k][b], total.centre[k][b] += s.centre[k][b], total.centre_j[k][b] += s.centre_j[k][b];
-  double all_model = 0, all_exact = 0;
+  double all_model = 0, all_exact = 0, all_exact_b = 0;
   for (int k = 0; k < 4; ++k)
-    for (int b = 0; b < kBins; ++b) all_model += total.model[k][b], all_exact += total.exact[k][b];
+    for (int b = 0; b < kBins; ++b) all_model += total.model[k][b], all_exact += total.exact[k][b], all_exact_b += total.exact_b[k][b];
   std::printf("%s: epsilon %g, %zu links, %d pairs a link; power carried (B_e-weighted, green)\n", argv[1],
               options.epsilon, links.size(), pairs);
-  std::printf("all: solver %.6g, exact %.6g, solver/exact %.4f\n", all_model, all_exact, all_model / all_exact);
+  std::printf("all: solver %.6g, exact %.6g, solver/exact %.4f; exact of the leaves' radiosity %.6g, solver/that %.4f\n",
+              all_model, all_exact, all_model / all_exact, all_exact_b, all_model / all_exact_b);
   const char* bin_names[kBins] = {"< 1.5", "1.5-2", "2-3", "3-5", ">= 5"};
   const char* visibility_names[3] = {"V 0", "V part", "V 1"};
   for (int k = 0; k < 4; ++k)
     for (int b = 0; b < kBins; ++b) {
       if (total.count[k][b] == 0) continue;
       // "open": both without visibility.
-      std::printf("  %-20s %-6s %9llu directions: solver/exact %.4f, open %.4f, directional %.4f, centre/open %.4f, centre J/open %.4f, share of exact %.4f, lost %+.4f of all\n",
+      std::printf("  %-20s %-6s %9llu directions: solver/exact %.4f, leaves' B %.4f (lost %+.4f), open %.4f, directional %.4f, centre/open %.4f, centre J/open %.4f, share of exact %.4f, lost %+.4f of all\n",
                   KindName(k), k == 0 ? visibility_names[b] : bin_names[b],
                   static_cast<unsigned long long>(total.count[k][b]), total.model[k][b] / total.exact[k][b],
+                  total.model[k][b] / total.exact_b[k][b], (total.model[k][b] - total.exact_b[k][b]) / all_exact_b,
                   total.model_open[k][b] / total.exact_open[k][b], total.model_dir[k][b] / total.exact[k][b],
                   total.centre[k][b] / total.exact_open[k][b], total.centre_j[k][b] / total.exact_open[k][b],
                   total.exact[k][b] / all_exact,
