@@ -26,7 +26,9 @@ inline constexpr uint32_t kCheckpointHeaderPageId = 1;  // kMeta
 // 2: the solvers' delivery scales (2026-12-19).
 // 3: the shooting solver's radiosity textures keep their roots' gathered
 //    unshot radiosity in the chunks (2026-12-24).
-inline constexpr uint32_t kCheckpointFormatVersion = 3;
+// 4: a standard-solver link with a cluster at an end keeps the samples its
+//    rays saw where its spread was (Link::detail, 2026-12-25).
+inline constexpr uint32_t kCheckpointFormatVersion = 4;
 inline constexpr size_t kMaxCheckpointCommandBytes = size_t{1} << 20;
 
 struct CheckpointHeader {

@@ -41,7 +41,7 @@ HrcSolver::HrcSolver(const Scene& scene, const Visibility& visibility, const Sol
   }
   Pull();
   // Everything starts as the root's self-link.
-  links_.push_back({hierarchy_.root(), hierarchy_.root(), 0.f, 1.f, 0.f});  // refined before use
+  links_.push_back(Link::Make(hierarchy_.root(), hierarchy_.root(), 0.f, 1.f, 0.f, 0, 0));  // refined before use
 }
 
 double HrcSolver::EpsilonWatts(uint32_t c) const {
@@ -201,7 +201,8 @@ uint64_t HrcSolver::Refine() {
         t.coefficient = l.unoccluded * l.visibility;
         t.unoccluded = l.unoccluded;
         t.visibility = l.visibility;
-        t.variation = l.variation;
+        t.variation = l.variation();
+        t.receiver_seen = l.seen(false), t.emitter_seen = l.seen(true);
         t.coupling_area = -1.f;  // EffectiveArea x unoccluded, found with the decision below
         work.push_back({l.a, l.b, t});
       }
@@ -246,7 +247,8 @@ uint64_t HrcSolver::Refine() {
       switch (steps[w]) {
         case Step::kKeep:
           if (c.a != c.b && c.transfer.unoccluded > 0.f) {
-            const Link l{c.a, c.b, c.transfer.unoccluded, c.transfer.visibility, c.transfer.variation};
+            const Link l = Link::Make(c.a, c.b, c.transfer.unoccluded, c.transfer.visibility, c.transfer.variation,
+                                      c.transfer.receiver_seen, c.transfer.emitter_seen);
             // kept <= taken - work.size() + w: the slot was read into `work` already.
             if (old_links) {
               links_[kept++] = l;
@@ -327,12 +329,17 @@ uint64_t HrcSolver::Refine() {
 
 glm::vec3 HrcSolver::Contribution(const Link& l, bool to_b) const {
   const float k = l.unoccluded * l.visibility;
-  if (!to_b) return k * SourceRadiosity(l.b);
-  return ReverseCoefficient(hierarchy_, k, l.a, l.b) * SourceRadiosity(l.a);
+  // A cluster sends its mean radiosity scaled to the samples this link's
+  // rays saw (solver/exposed_radiosity.h).
+  const NodeId emitter = to_b ? l.a : l.b;
+  const float sent = emitter.is_cluster() ? k * exposed_.Ratio(emitter.index(), l.seen(!to_b)) : k;
+  if (!to_b) return sent * SourceRadiosity(l.b);
+  return ReverseCoefficient(hierarchy_, sent, l.a, l.b) * SourceRadiosity(l.a);
 }
 
 void HrcSolver::Gather() {
   const bool jacobi = options_.gather == GatherMethod::kJacobi;
+  exposed_.Update(hierarchy_, state_.element_radiosity, *pool_);
   std::fill(state_.element_irradiance.begin(), state_.element_irradiance.end(), glm::vec3(0.f));
   // Each link arrives at both ends. Count the arrivals per cluster and per
   // element, then place them (CSR): clusters get directional irradiance,

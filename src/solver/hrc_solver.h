@@ -13,6 +13,7 @@
 #include "hierarchy/hierarchy.h"
 #include "hrad/solver.h"
 #include "solver/checkpointer.h"
+#include "solver/exposed_radiosity.h"
 #include "solver/radiosity_state.h"
 #include "solver/solver_common.h"
 #include "transport/link.h"
@@ -41,9 +42,12 @@ class HrcSolver {
   const RadiosityState& state() const { return state_; }
   const std::vector<Link>& links() const { return links_; }
   // Bytes of the links and of the per-element arrival index built from them.
+  // Bytes of the links, of the per-element arrival index built from them,
+  // and of what the links' cluster ends send (ExposedRadiosity).
   size_t links_bytes() const {
     return links_.capacity() * sizeof(Link) +
-           (element_link_first_.capacity() + element_link_arrivals_.capacity()) * sizeof(uint32_t);
+           (element_link_first_.capacity() + element_link_arrivals_.capacity()) * sizeof(uint32_t) +
+           exposed_.bytes();
   }
   // Moves the results out (for the Solution object).
   Hierarchy TakeHierarchy() { return std::move(hierarchy_); }
@@ -130,6 +134,7 @@ class HrcSolver {
   // and its factor d (1 for inner elements); empty when off.
   std::vector<float> coverage_;
   std::vector<float> leaf_scale_;
+  ExposedRadiosity exposed_;  // the clusters' samples' radiosity, found at each Gather()
   bool unit_pass_ = false;  // UnitSums() running: the receivers' factors are not applied
   uint64_t rays_ = 0;
   size_t refine_peak_bytes_ = 0;  // largest transient memory of one Refine()

@@ -46,6 +46,7 @@ NearField::NearField(const Hierarchy& hierarchy, std::span<const Link> links, co
       leaf_corrected_(leaf_corrected),
       transfer_(hierarchy, nullptr, TransferOptions{}) {
   const size_t ne = hierarchy.element_count(), polygons = hierarchy.scene().polygon_count();
+  exposed_.Update(hierarchy, state.element_radiosity, pool);
   IndexNearLinks(SumClusters(), pool);
   // The fits, polygon by polygon (each writes only its own elements).
   fit_index_.assign(ne, kNoFit);
@@ -95,7 +96,7 @@ void NearField::IndexNearLinks(const std::vector<float>& polygon_radius, ThreadP
       for (uint32_t to_b = 0; to_b < 2; ++to_b) {
         const NodeId receiver = to_b ? l.b : l.a, emitter = to_b ? l.a : l.b;
         const float k = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
-        if (k * l.visibility * MaxChannel(Radiosity(emitter)) < kLeastShare * MaxChannel(Radiosity(receiver)))
+        if (k * l.visibility * Ratio(l, emitter) * MaxChannel(Radiosity(emitter)) < kLeastShare * MaxChannel(Radiosity(receiver)))
           continue;
         const float scale = receiver.is_cluster() ? polygon_radius[receiver.index()] : hierarchy_.Radius(receiver);
         if (Gap(receiver, emitter) < static_cast<double>(kNearGap * scale))
@@ -138,7 +139,7 @@ size_t NearField::bytes() const {
                   cluster_arrivals_.capacity() + fit_index_.capacity()) *
                      sizeof(uint32_t) +
                  (cluster_emission_.capacity() + shift_.capacity()) * sizeof(glm::vec3) +
-                 exact_.capacity() * sizeof(exact_[0]) + fits_.capacity() * sizeof(fits_[0]);
+                 exact_.capacity() * sizeof(exact_[0]) + fits_.capacity() * sizeof(fits_[0]) + exposed_.bytes();
   for (const auto& e : exact_) bytes += e.capacity() * sizeof(Exact);
   for (const auto& f : fits_) bytes += f.capacity() * sizeof(f[0]);
   return bytes;
@@ -147,6 +148,10 @@ size_t NearField::bytes() const {
 double NearField::Gap(NodeId receiver, NodeId emitter) const {
   const double d = transfer_.DistanceTo(glm::dvec3(hierarchy_.Center(receiver)), emitter);
   return std::max(0.0, d - static_cast<double>(hierarchy_.Radius(receiver)));
+}
+
+float NearField::Ratio(const Link& l, NodeId emitter) const {
+  return emitter.is_cluster() ? exposed_.Ratio(emitter.index(), l.seen(emitter == l.b)) : 1.f;
 }
 
 glm::vec3 NearField::Radiosity(NodeId emitter) const {
@@ -185,7 +190,7 @@ void NearField::BuildPolygon(uint32_t polygon) {
       const float len = glm::length(d);
       const float cosine = len > 0.f ? std::max(0.f, glm::dot(glm::vec3(b.normal), d / len)) : 0.f;
       const float given = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
-      cluster_given_[polygon] += cosine * given * l.visibility * Radiosity(emitter);
+      cluster_given_[polygon] += cosine * given * l.visibility * Ratio(l, emitter) * Radiosity(emitter);
       b.levels[0].push_back({code, true});
     }
     if (c == target) break;
@@ -252,7 +257,7 @@ glm::vec3 NearField::ShiftOf(const PolygonBuild& b, std::span<const uint32_t> pa
     double mean = 0.0;
     for (size_t k = 0; k < points; ++k) mean += kernel[k];
     mean /= static_cast<double>(points);
-    sum += static_cast<float>(mean) * l.visibility * Radiosity(emitter);
+    sum += static_cast<float>(mean) * l.visibility * Ratio(l, emitter) * Radiosity(emitter);
   }
   return sum;
 }
@@ -278,7 +283,7 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
     const Link& l = links_[code >> 1];
     const bool to_b = (code & 1u) != 0;
     const float given = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
-    given_[e] += given * l.visibility * Radiosity(to_b ? l.a : l.b);
+    given_[e] += given * l.visibility * Ratio(l, to_b ? l.a : l.b) * Radiosity(to_b ? l.a : l.b);
     down.push_back({code, true});
   }
   if (!here.empty()) {
@@ -310,7 +315,8 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
       }
       std::array<double, 4> kernel{};
       transfer_.PointKernels({xs.data(), points}, b.normal, emitter, {kernel.data(), points});
-      const glm::vec3 full = l.visibility * Radiosity(emitter), reflected = l.visibility * Reflected(emitter);
+      const float sent = l.visibility * Ratio(l, emitter);
+      const glm::vec3 full = sent * Radiosity(emitter), reflected = sent * Reflected(emitter);
       for (size_t k = 0; k < points; ++k) {
         // A leaf's own links change only its variation (LeafShift: inherited links alone).
         if (p.inherited) fit->full[k] += static_cast<float>(kernel[k]) * full;
@@ -377,7 +383,7 @@ glm::vec3 NearField::At(const Polygon& p, glm::vec3 point) const {
       const Link& l = links_[e.code >> 1];
       const NodeId emitter = (e.code & 1u) ? l.a : l.b;
       const double k = transfer_.PointKernel(x, p.normal, emitter);
-      if (k > 0.0) sum += static_cast<float>(k) * l.visibility * Reflected(emitter);
+      if (k > 0.0) sum += static_cast<float>(k) * l.visibility * Ratio(l, emitter) * Reflected(emitter);
     }
   }
   return delivery_scale_ * sum;

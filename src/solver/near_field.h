@@ -70,6 +70,7 @@
 #include <glm/vec3.hpp>
 
 #include "hierarchy/hierarchy.h"
+#include "solver/exposed_radiosity.h"
 #include "solver/radiosity_state.h"
 #include "transport/link.h"
 #include "transport/transfer.h"
@@ -191,6 +192,10 @@ class NearField {
   std::vector<uint32_t> element_first_, element_arrivals_;
   std::vector<uint32_t> cluster_first_, cluster_arrivals_;
   std::vector<glm::vec3> cluster_emission_;  // area-weighted mean emission of each cluster's polygons
+  // What a cluster sends through each near link, as the solve sent it
+  // (solver/exposed_radiosity.h), and the factor for link `l` from `emitter`.
+  ExposedRadiosity exposed_;
+  float Ratio(const Link& l, NodeId emitter) const;
   // Per element: where its fit is in its polygon's, and (leaves) its
   // shift; per polygon, the fits' reflected parts (48 bytes each).
   static constexpr uint32_t kNoFit = UINT32_MAX;

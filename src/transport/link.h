@@ -1,6 +1,7 @@
 // A link: light transport between two nodes, in both directions, stored at
 // the solver (20 bytes: two ids, the unoccluded transfer coefficient, the
-// visibility estimate, and how much the coefficient varies over its ends).
+// visibility estimate, and how much the coefficient varies over its ends or,
+// with a cluster at an end, which of the cluster's samples its rays saw).
 //
 // One link serves both directions so that transport is reciprocal by
 // construction: with effective areas A' (a surface's area, a quarter of a
@@ -11,6 +12,7 @@
 // the others would bias the solution towards shadow.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 
 #include "hierarchy/hierarchy.h"
@@ -27,9 +29,29 @@ struct Link {
   // The other direction is unoccluded * A'_a / A'_b.
   float unoccluded;
   float visibility;  // unoccluded fraction of the sample segments, in [0, 1]
-  // Spread (max - min) of the point coefficient over the ends, relative to
-  // the coefficient's direction of largest error (see Transfer::variation).
-  float variation;
+  // Surface pairs: the spread (max - min) of the point coefficient over the
+  // ends, relative to the coefficient's direction of largest error (see
+  // Transfer::variation), as float bits. A link with a cluster at an end
+  // has no spread of its own (its variation is its coefficient) and keeps
+  // here instead which samples of each cluster end exchanged its light
+  // (Transfer::receiver_seen at `a` in the low byte, at `b` in the next).
+  uint32_t detail;
+
+  static Link Make(NodeId a, NodeId b, float unoccluded, float visibility, float variation, uint8_t seen_a,
+                   uint8_t seen_b) {
+    const bool cluster = a.is_cluster() || b.is_cluster();
+    return {a, b, unoccluded, visibility,
+            cluster ? static_cast<uint32_t>(seen_a) | static_cast<uint32_t>(seen_b) << 8
+                    : std::bit_cast<uint32_t>(variation)};
+  }
+  float variation() const {
+    return a.is_cluster() || b.is_cluster() ? unoccluded * visibility : std::bit_cast<float>(detail);
+  }
+  // The samples seen at the end `b_end` ? b : a (0 at a surface end).
+  uint8_t seen(bool b_end) const {
+    if (!(a.is_cluster() || b.is_cluster())) return 0;
+    return static_cast<uint8_t>(detail >> (b_end ? 8 : 0));
+  }
 };
 static_assert(sizeof(Link) == 20, "links are the solver's bulk: keep them small");
 

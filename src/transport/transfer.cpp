@@ -60,7 +60,7 @@ double PointSpread(std::span<const glm::vec3> receiver, std::span<const glm::vec
 }  // namespace
 
 void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out,
-                                     std::span<glm::vec3> normals) const {
+                                     std::span<glm::vec3> normals, std::span<uint8_t> sample_index) const {
   const glm::vec3 toward = hierarchy_.Center(other);
   // Each point leaves its surface by the visibility offset along its normal
   // (to the side that faces `other`), not only along the segment as
@@ -85,14 +85,19 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
         sample_cache_slots_ > 0 ? ClusterSampleCache::Get(hierarchy_, node.index(), sample_cache_slots_)
                                 : std::span<const ClusterSample>(drawn.data(), hierarchy_.Samples(node.index(), drawn));
     std::array<ClusterSample, 64> facing;
+    std::array<uint8_t, 64> facing_index;
     uint32_t n_facing = 0;
     for (uint32_t i = 0; i < count && n_facing < facing.size(); ++i) {
       const ClusterSample s = i < samples.size() ? samples[i] : hierarchy_.Sample(node.index(), i);
-      if (glm::dot(s.normal, toward - s.point) > 0.f) facing[n_facing++] = {s.point + lift * s.normal, s.normal};
+      if (glm::dot(s.normal, toward - s.point) > 0.f) {
+        facing_index[n_facing] = static_cast<uint8_t>(i);
+        facing[n_facing++] = {s.point + lift * s.normal, s.normal};
+      }
     }
     if (n_facing == 0) {
       std::fill(out.begin(), out.end(), hierarchy_.Center(node));
       std::fill(normals.begin(), normals.end(), glm::vec3(0.f));
+      std::fill(sample_index.begin(), sample_index.end(), kNoSample);
       return;
     }
     // A seed-dependent rotation, so that pairs of clusters do not always
@@ -101,9 +106,11 @@ void TransferEvaluator::SamplePoints(NodeId node, NodeId other, uint64_t seed, s
     for (size_t i = 0; i < out.size(); ++i) {
       const ClusterSample& s = facing[(start + i) % n_facing];
       out[i] = s.point, normals[i] = s.normal;
+      if (i < sample_index.size()) sample_index[i] = facing_index[(start + i) % n_facing];
     }
     return;
   }
+  std::fill(sample_index.begin(), sample_index.end(), kNoSample);
   std::array<glm::vec3, 4> c;
   int n = hierarchy_.Corners(node.index(), c);
   if (!other.is_cluster()) {
@@ -253,7 +260,7 @@ float TransferEvaluator::SurfaceVisibility(uint32_t receiver, uint32_t emitter, 
   return static_cast<float>(count) / static_cast<float>(n);
 }
 
-float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const {
+float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* rays, SeenSamples* seen) const {
   const int n = std::min(options_.visibility_samples, kMaxVisibilitySamples);
   if (visibility_ == nullptr || n <= 0) return 1.f;
   const uint64_t seed = PairSeed(hierarchy_, options_.seed, receiver, emitter);
@@ -271,9 +278,12 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
       return SurfaceVisibility(receiver.index(), emitter.index(), seed, n, rays);
   }
   std::array<glm::vec3, kMaxVisibilitySamples> from, to, from_normal, to_normal;
+  std::array<uint8_t, kMaxVisibilitySamples> from_index, to_index;  // a cluster's sample each point is
   const size_t count_n = static_cast<size_t>(n);
-  SamplePoints(receiver, emitter, seed, std::span(from.data(), count_n), std::span(from_normal.data(), count_n));
-  SamplePoints(emitter, receiver, seed + 1, std::span(to.data(), count_n), std::span(to_normal.data(), count_n));
+  SamplePoints(receiver, emitter, seed, std::span(from.data(), count_n), std::span(from_normal.data(), count_n),
+               std::span(from_index.data(), count_n));
+  SamplePoints(emitter, receiver, seed + 1, std::span(to.data(), count_n), std::span(to_normal.data(), count_n),
+               std::span(to_index.data(), count_n));
   // Pair receiver sample i with a shuffled emitter sample so that strata
   // are not correlated between the two ends.
   Rng shuffle(seed + 2);
@@ -281,6 +291,7 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
     const size_t j = shuffle.Below(static_cast<uint32_t>(i + 1));
     std::swap(to[static_cast<size_t>(i)], to[j]);
     std::swap(to_normal[static_cast<size_t>(i)], to_normal[j]);
+    std::swap(to_index[static_cast<size_t>(i)], to_index[j]);
   }
   std::array<Segment, kMaxVisibilitySamples> segments;
   for (int i = 0; i < n; ++i) segments[static_cast<size_t>(i)] = {from[static_cast<size_t>(i)], to[static_cast<size_t>(i)]};
@@ -310,6 +321,11 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
     weight_sum += w;
     visible_sum += w * visible[k];
     count += visible[k];
+    // The cluster samples this unblocked ray left from or reached.
+    if (seen != nullptr && visible[k] && w > 0.0) {
+      if (from_index[k] < 8) seen->receiver |= static_cast<uint8_t>(1u << from_index[k]);
+      if (to_index[k] < 8) seen->emitter |= static_cast<uint8_t>(1u << to_index[k]);
+    }
   }
   if (weight_sum > 0.0) return static_cast<float>(visible_sum / weight_sum);
   return static_cast<float>(count) / static_cast<float>(n);
@@ -461,7 +477,9 @@ Transfer TransferEvaluator::EvaluateImpl(NodeId receiver, NodeId emitter, bool s
   const float k = ClusterKernel(receiver, emitter, &t.must_refine);
   if (!(k > 0.f) && !t.must_refine) return t;
   const bool deferred = defer && k > 0.f;
-  t.visibility = !(k > 0.f) ? 1.f : deferred ? kDeferredVisibility : Visibility(receiver, emitter, &t.rays);
+  SeenSamples seen;
+  t.visibility = !(k > 0.f) ? 1.f : deferred ? kDeferredVisibility : Visibility(receiver, emitter, &t.rays, &seen);
+  t.receiver_seen = seen.receiver, t.emitter_seen = seen.emitter;
   t.unoccluded = k;
   t.coefficient = deferred ? k : k * t.visibility;
   t.coupling_area = EffectiveArea(hierarchy_, receiver, emitter) * k;

@@ -95,6 +95,12 @@ struct Transfer {
   bool must_refine = false;
   uint32_t rays = 0;                // occlusion rays cast
   uint32_t kernel_evaluations = 0;  // point form factors of a surface pair's quadrature (its cost)
+  // At a cluster end, which of its first eight samples (Hierarchy::Sample)
+  // an unblocked visibility ray left from or reached (bit k: sample k): the
+  // parts of the cluster that exchange this link's light (0 at a surface
+  // end, with no rays cast, or with every ray blocked). See
+  // ExposedRadiosityRatio in solver/solver_common.h.
+  uint8_t receiver_seen = 0, emitter_seen = 0;
 };
 
 class TransferEvaluator {
@@ -163,15 +169,21 @@ class TransferEvaluator {
   float ClusterKernel(NodeId receiver, NodeId emitter, bool* must_refine) const;
   // FormFactor between two elements (0 on the same polygon).
   transport::FormFactorResult SurfaceFormFactor(uint32_t receiver, uint32_t emitter) const;
-  float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays) const;
+  struct SeenSamples {
+    uint8_t receiver = 0, emitter = 0;  // see Transfer::receiver_seen
+  };
+  float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays, SeenSamples* seen = nullptr) const;
   // Visibility between two elements: the emitter's end of each ray drawn by
   // solid angle from the receiver's (transport/solid_angle_sampling.h).
   float SurfaceVisibility(uint32_t receiver, uint32_t emitter, uint64_t seed, int n, uint32_t* rays) const;
   Transfer EvaluateImpl(NodeId receiver, NodeId emitter, bool shaft_clear, bool defer_visibility) const;
   // Visibility sample points on `node` that can exchange light with `other`,
   // and the front normal of the surface each lies on (same size as `out`).
-  void SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out,
-                    std::span<glm::vec3> normals) const;
+  // `sample_index`: for a cluster, the index of the cluster's sample each
+  // point is (kNoSample: its centre, or a surface's point); empty: not asked.
+  static constexpr uint8_t kNoSample = 0xFF;
+  void SamplePoints(NodeId node, NodeId other, uint64_t seed, std::span<glm::vec3> out, std::span<glm::vec3> normals,
+                    std::span<uint8_t> sample_index = {}) const;
 
   const Hierarchy& hierarchy_;
   const class Visibility* visibility_;

@@ -315,6 +315,34 @@ TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
   }
 }
 
+// A furnished room, closed, standard solver at the defaults: everything its
+// lamp emits is absorbed by fronts or lands on backs (the parts of
+// polygons inside furniture reflect light that goes nowhere, about 0.9%).
+// A cluster sent its mean radiosity, though what a link exchanges is the
+// cluster's exposed parts, lit above the dark ones hidden inside it: the
+// room lost 1.7% (balance 0.983); sending the mean scaled to the samples
+// the link's rays saw (solver/exposed_radiosity.h) 0.6% (0.994; absorbed
+// 0.974 -> 0.985, on backs 0.009).
+TEST(EnergyTest, AFurnishedRoomLosesLittleOfItsLight) {
+  HallParams params;
+  params.preset = HallPreset::kMH;
+  params.rooms_x = params.rooms_z = 1;
+  SceneCollector collector;
+  ASSERT_TRUE(GenerateHall(params, collector).ok());
+  Scene scene = collector.Take();
+  ASSERT_TRUE(ValidateScene(scene, "furnished room").ok());
+  SolveStats stats;
+  const std::unique_ptr<Solution> solution = SolveAtTheDefaults(scene, Algorithm::kHrc, stats);
+  ASSERT_NE(solution, nullptr);
+  const Power p = Balance(scene, *solution);
+  const Leaving l = LeavingPower(scene, *solution, 64);
+  const double balance = (p.absorbed[1] + l.escaped[1] + l.on_backs[1]) / p.emitted[1];
+  std::printf("furnished room: absorbed %.4f, on backs %.4f, escaped %.4f, balance %.4f\n", p.absorbed[1] / p.emitted[1],
+              l.on_backs[1] / p.emitted[1], l.escaped[1] / p.emitted[1], balance);
+  EXPECT_GT(balance, 0.99);
+  EXPECT_LT(balance, 1.005);
+}
+
 TEST(TransferTest, SurfaceLinksAreReciprocal) {
   Scene scene = MakeCornellBox();
   ASSERT_TRUE(ValidateScene(scene, "cornell").ok());

@@ -35,7 +35,7 @@ struct Fixture {
       : scene(Crease(wall_z, emission)), hierarchy(scene), transfer(hierarchy, nullptr, TransferOptions{}) {
     first_child = hierarchy.Subdivide(0);
     const float k = transfer.Unoccluded(NodeId::Element(0), NodeId::Element(1));
-    links.push_back(Link{NodeId::Element(0), NodeId::Element(1), k, 1.f, 0.f});
+    links.push_back(Link::Make(NodeId::Element(0), NodeId::Element(1), k, 1.f, 0.f, 0, 0));
     state.element_radiosity.assign(hierarchy.element_count(), floor_b);
     state.element_radiosity[1] = wall_b;
     state.cluster_radiosity.assign(hierarchy.cluster_count(), glm::vec3(0.f));

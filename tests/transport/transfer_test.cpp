@@ -1,5 +1,6 @@
 // Transfer coefficients with a cluster at one end: finite in every
 // configuration (a NaN here spreads to every passive link above it).
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -189,6 +190,39 @@ TEST(TransferTest, ALinksVisibilityIsUnbiasedWhereTheKernelIsConcentrated) {
                 expected);
     EXPECT_NEAR(sum / kSeeds, expected, 0.012) << (dir == 0 ? "floor receiving" : "wall receiving");
   }
+}
+
+// A cluster's samples that a link's unblocked rays saw (Transfer::
+// emitter_seen): the parts of it that exchange the link's light. Two
+// squares face a small receiver above them, one in the open, one under a
+// roof; only samples on the open one may be marked, and some are.
+TEST(TransferTest, TheSamplesALinkSeesAreTheClustersExposedParts) {
+  Scene scene;
+  const uint32_t m = scene.AddMaterial({"grey", glm::vec3(0.5f), glm::vec3(0.f)});
+  auto quad = [&](glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d) {
+    scene.AddQuad(scene.AddVertex(a), scene.AddVertex(b), scene.AddVertex(c), scene.AddVertex(d), m);
+  };
+  quad({-2, 0, -0.5f}, {-2, 0, 0.5f}, {-1, 0, 0.5f}, {-1, 0, -0.5f});          // 0: open, +y
+  quad({1, 0, -0.5f}, {1, 0, 0.5f}, {2, 0, 0.5f}, {2, 0, -0.5f});              // 1: roofed, +y
+  quad({0.9f, 0.1f, -0.6f}, {2.1f, 0.1f, -0.6f}, {2.1f, 0.1f, 0.6f}, {0.9f, 0.1f, 0.6f});  // 2: the roof, -y
+  quad({-0.05f, 2, -0.05f}, {0.05f, 2, -0.05f}, {0.05f, 2, 0.05f}, {-0.05f, 2, 0.05f});    // 3: receiver, -y
+  Hierarchy h(scene);
+  auto visibility = Visibility::Build(scene);
+  ASSERT_TRUE(visibility.ok());
+  const uint32_t root = h.root().index();
+  bool sampled_roofed = false;
+  for (uint32_t k = 0; k < std::min(h.sample_count(root), 8u); ++k) sampled_roofed |= h.SamplePlaceOf(root, k).polygon == 1;
+  ASSERT_TRUE(sampled_roofed);  // else the test shows nothing
+  TransferOptions options;
+  options.visibility_samples = 16;
+  const Transfer t = TransferEvaluator(h, visibility->get(), options).Evaluate(NodeId::Element(3), h.root());
+  ASSERT_GT(t.visibility, 0.f);
+  EXPECT_NE(t.emitter_seen, 0);
+  EXPECT_EQ(t.receiver_seen, 0);  // a surface end has no samples
+  for (uint32_t k = 0; k < 8; ++k)
+    if (t.emitter_seen >> k & 1u) {
+      EXPECT_EQ(h.SamplePlaceOf(root, k).polygon, 0u) << "sample " << k;
+    }
 }
 
 }  // namespace
