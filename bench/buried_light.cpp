@@ -29,9 +29,7 @@ int main(int argc, char** argv) {
   }
   auto loaded = LoadDiagnosticScene(argv[1]);
   if (!loaded) return 1;
-  SolverOptions options;
-  if (argc > 2 && std::strcmp(argv[2], "shoot") == 0) options.algorithm = Algorithm::kShoot;
-  if (argc > 3) options.memory_budget_bytes = static_cast<uint64_t>(std::atof(argv[3]) * 1048576.0);
+  const SolverOptions options = DiagnosticOptions(argc, argv);
   const int points = argc > 4 ? std::max(1, std::atoi(argv[4])) : 16;
   constexpr int kRays = 8;
   SolveStats stats;
@@ -61,23 +59,11 @@ int main(int argc, char** argv) {
     Rng rng(0xB0B, leaves++);
     rays.clear();
     for (int i = 0; i < points; ++i) {
-      float u = rng.Uniform(), v = rng.Uniform();
-      glm::vec3 x;
-      if (leaf.corners.size() == 4) {
-        x = (1 - u) * (1 - v) * leaf.corners[0] + u * (1 - v) * leaf.corners[1] + u * v * leaf.corners[2] +
-            (1 - u) * v * leaf.corners[3];
-      } else {
-        if (u + v > 1.f) u = 1.f - u, v = 1.f - v;
-        x = leaf.corners[0] + u * (leaf.corners[1] - leaf.corners[0]) + v * (leaf.corners[2] - leaf.corners[0]);
-      }
-      const glm::vec3 t = std::abs(n.x) < 0.9f ? glm::normalize(glm::cross(n, glm::vec3(1, 0, 0)))
-                                               : glm::normalize(glm::cross(n, glm::vec3(0, 1, 0)));
-      const glm::vec3 b = glm::cross(n, t);
+      const float u = rng.Uniform(), v = rng.Uniform();
+      const glm::vec3 x = PointOn(leaf.corners, u, v);
       for (int k = 0; k < kRays; ++k) {
         const float r1 = rng.Uniform(), r2 = rng.Uniform();
-        const float r = std::sqrt(r1), phi = 2.f * static_cast<float>(M_PI) * r2;
-        const glm::vec3 d = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.f, 1.f - r1)) * n;
-        rays.push_back({x + lift * n, d});
+        rays.push_back({x + lift * n, CosineDirection(n, r1, r2)});
       }
     }
     hits.assign(rays.size(), Hit{});

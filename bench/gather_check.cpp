@@ -56,9 +56,7 @@ int main(int argc, char** argv) {
   }
   auto loaded = LoadDiagnosticScene(argv[1]);
   if (!loaded) return 1;
-  SolverOptions options;
-  if (argc > 2 && std::strcmp(argv[2], "shoot") == 0) options.algorithm = Algorithm::kShoot;
-  if (argc > 3) options.memory_budget_bytes = static_cast<uint64_t>(std::atof(argv[3]) * 1048576.0);
+  SolverOptions options = DiagnosticOptions(argc, argv);
   const int rays_per_leaf = argc > 4 ? std::max(1, std::atoi(argv[4])) : 16;
   if (const char* e = std::getenv("HRAD_EPSILON")) options.epsilon = std::atof(e);
   if (const char* v = std::getenv("HRAD_VISIBILITY_SAMPLES")) options.visibility_samples = std::atoi(v);
@@ -112,25 +110,13 @@ int main(int argc, char** argv) {
     for (size_t l = begin; l < end; ++l) {
       const LeafPatch& leaf = leaves[l];
       const glm::vec3 n = normals[leaf.polygon];
-      const glm::vec3 t = std::abs(n.x) < 0.9f ? glm::normalize(glm::cross(n, glm::vec3(1, 0, 0)))
-                                               : glm::normalize(glm::cross(n, glm::vec3(0, 1, 0)));
-      const glm::vec3 b = glm::cross(n, t);
       Rng rng(0xC0FFEE, l);
       rays.clear();
       for (int i = 0; i < rays_per_leaf; ++i) {
-        float u = rng.Uniform(), v = rng.Uniform();
-        glm::vec3 x;
-        if (leaf.corners.size() == 4) {
-          x = (1 - u) * (1 - v) * leaf.corners[0] + u * (1 - v) * leaf.corners[1] + u * v * leaf.corners[2] +
-              (1 - u) * v * leaf.corners[3];
-        } else {
-          if (u + v > 1.f) u = 1.f - u, v = 1.f - v;
-          x = leaf.corners[0] + u * (leaf.corners[1] - leaf.corners[0]) + v * (leaf.corners[2] - leaf.corners[0]);
-        }
+        const float u = rng.Uniform(), v = rng.Uniform();
+        const glm::vec3 x = PointOn(leaf.corners, u, v);
         const float r1 = rng.Uniform(), r2 = rng.Uniform();
-        const float r = std::sqrt(r1), phi = 2.f * static_cast<float>(M_PI) * r2;
-        const glm::vec3 d = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.f, 1.f - r1)) * n;
-        rays.push_back({x + lift * n, d});
+        rays.push_back({x + lift * n, CosineDirection(n, r1, r2)});
       }
       hits.assign(rays.size(), Hit{});
       loaded->visibility->IntersectSerial(rays, hits);
@@ -149,14 +135,8 @@ int main(int argc, char** argv) {
         const size_t j = std::min<size_t>(lamps.size() - 1, static_cast<size_t>(std::upper_bound(lamp_cdf.begin(), lamp_cdf.end(), pick) - lamp_cdf.begin()));
         const uint32_t lamp = lamps[j];
         const auto c = scene.Corners(lamp);
-        float u = rng.Uniform(), v = rng.Uniform();
-        glm::vec3 y;
-        if (scene.IsQuad(lamp)) {
-          y = (1 - u) * (1 - v) * c[0] + u * (1 - v) * c[1] + u * v * c[2] + (1 - u) * v * c[3];
-        } else {
-          if (u + v > 1.f) u = 1.f - u, v = 1.f - v;
-          y = c[0] + u * (c[1] - c[0]) + v * (c[2] - c[0]);
-        }
+        const float u = rng.Uniform(), v = rng.Uniform();
+        const glm::vec3 y = PointOn(std::span<const glm::vec3>(c.data(), scene.IsQuad(lamp) ? 4 : 3), u, v);
         const glm::vec3 d = y - x;
         const float r2 = glm::dot(d, d);
         const float cos_r = glm::dot(n, d), cos_e = -glm::dot(normals[lamp], d);

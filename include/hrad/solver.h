@@ -235,8 +235,8 @@ struct SolveStats {
   // The power the surfaces absorb over the power they emit (channels
   // summed): 1 in a closed scene but for light on polygons' backs, below 1
   // by what escapes an open one. A closed scene below 1 lost light in its
-  // transfers (the halls at the defaults, standard solver: SH 0.971, MH
-  // 0.938; shooting: 0.953, 0.923).
+  // transfers (the halls at the defaults, standard solver: SH 0.989, MH
+  // 0.978; shooting, in core: SH 0.962, MH 0.938; doc/solver.md).
   double absorbed_fraction = 0.0;
   // The least scale an iteration put on the light its links delivered, so
   // as to deliver no more than they sent (DeliveryScale in
