@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
     rays.clear();
     for (int i = 0; i < points; ++i) {
       const float u = rng.Uniform(), v = rng.Uniform();
-      const glm::vec3 x = PointOn(leaf.corners, u, v);
+      const glm::vec3 x = PointOnCorners(leaf.corners, u, v);
       for (int k = 0; k < kRays; ++k) {
         const float r1 = rng.Uniform(), r2 = rng.Uniform();
         rays.push_back({x + lift * n, CosineDirection(n, r1, r2)});

@@ -53,7 +53,7 @@ inline SolverOptions DiagnosticOptions(int argc, char** argv) {
 // The point at (u, v) in [0, 1)^2 of a triangle or a quad (bilinear; a
 // triangle's (u, v) folded into it): uniform by area on a triangle or a
 // parallelogram.
-inline glm::vec3 PointOn(std::span<const glm::vec3> corners, float u, float v) {
+inline glm::vec3 PointOnCorners(std::span<const glm::vec3> corners, float u, float v) {
   if (corners.size() == 4)
     return (1 - u) * (1 - v) * corners[0] + u * (1 - v) * corners[1] + u * v * corners[2] + (1 - u) * v * corners[3];
   if (u + v > 1.f) u = 1.f - u, v = 1.f - v;

@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
       rays.clear();
       for (int i = 0; i < rays_per_leaf; ++i) {
         const float u = rng.Uniform(), v = rng.Uniform();
-        const glm::vec3 x = PointOn(leaf.corners, u, v);
+        const glm::vec3 x = PointOnCorners(leaf.corners, u, v);
         const float r1 = rng.Uniform(), r2 = rng.Uniform();
         rays.push_back({x + lift * n, CosineDirection(n, r1, r2)});
       }
@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
         const uint32_t lamp = lamps[j];
         const auto c = scene.Corners(lamp);
         const float u = rng.Uniform(), v = rng.Uniform();
-        const glm::vec3 y = PointOn(std::span<const glm::vec3>(c.data(), scene.IsQuad(lamp) ? 4 : 3), u, v);
+        const glm::vec3 y = PointOnCorners(std::span<const glm::vec3>(c.data(), scene.IsQuad(lamp) ? 4 : 3), u, v);
         const glm::vec3 d = y - x;
         const float r2 = glm::dot(d, d);
         const float cos_r = glm::dot(n, d), cos_e = -glm::dot(normals[lamp], d);
