@@ -14,10 +14,11 @@
 // (bench/buried_light; doc/solver.md, "What a cluster sends").
 //
 // Each cluster's first eight samples (Hierarchy::Sample, stratified by
-// area) get their polygons' radiosity (a scalar: the channels' sum) once a
-// gather; a link's ratio is the mean over the samples its rays saw against
-// the mean over all eight. With a uniform radiosity the ratio is exactly 1:
-// the furnace and the levelled sums' unit pass are untouched.
+// area; their polygons found once, the clusters never change) get their
+// polygons' radiosity (a scalar: the channels' sum) once a gather; a link's
+// ratio is the mean over the samples its rays saw against the mean over
+// all eight. With a uniform radiosity the ratio is exactly 1: the furnace
+// and the levelled sums' unit pass are untouched.
 #pragma once
 
 #include <array>
@@ -43,23 +44,24 @@ class ExposedRadiosity {
   // samples `seen` (bit k: sample k); 1 where nothing was seen or nothing
   // is known.
   float Ratio(uint32_t cluster, uint8_t seen) const {
-    if (seen == 0 || cluster >= values_.size()) return 1.f;
+    if (seen == 0 || cluster >= values_.size() || !(inverse_mean_[cluster] > 0.f)) return 1.f;
     const std::array<float, kSamples>& v = values_[cluster];
-    float all = 0.f, picked = 0.f;
+    float picked = 0.f;
     int count = 0;
-    for (uint32_t k = 0; k < kSamples; ++k) {
-      all += v[k];
+    for (uint32_t k = 0; k < kSamples; ++k)
       if (seen >> k & 1u) picked += v[k], ++count;
-    }
-    if (!(all > 0.f)) return 1.f;
-    return picked / static_cast<float>(count) * (static_cast<float>(count_[cluster]) / all);
+    return picked / static_cast<float>(count) * inverse_mean_[cluster];
   }
 
-  uint64_t bytes() const { return values_.capacity() * sizeof(values_[0]) + count_.capacity(); }
+  uint64_t bytes() const {
+    return values_.capacity() * sizeof(values_[0]) + inverse_mean_.capacity() * sizeof(float) +
+           polygons_.capacity() * sizeof(polygons_[0]);
+  }
 
  private:
-  std::vector<std::array<float, kSamples>> values_;  // per cluster, 0 past its sample count
-  std::vector<uint8_t> count_;                       // per cluster, min(sample count, kSamples)
+  std::vector<std::array<float, kSamples>> values_;       // per cluster, 0 past its sample count
+  std::vector<float> inverse_mean_;                        // per cluster, 1 / the mean of its values (0: none)
+  std::vector<std::array<uint32_t, kSamples>> polygons_;  // per cluster, its samples' polygons
 };
 
 }  // namespace hrad

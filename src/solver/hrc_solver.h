@@ -41,7 +41,6 @@ class HrcSolver {
   const Hierarchy& hierarchy() const { return hierarchy_; }
   const RadiosityState& state() const { return state_; }
   const std::vector<Link>& links() const { return links_; }
-  // Bytes of the links and of the per-element arrival index built from them.
   // Bytes of the links, of the per-element arrival index built from them,
   // and of what the links' cluster ends send (ExposedRadiosity).
   size_t links_bytes() const {
