@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "hierarchy/hierarchy.h"
+#include "transport/transfer.h"
 
 namespace hrad {
 
@@ -33,7 +34,7 @@ class ThreadPool;
 
 class ExposedRadiosity {
  public:
-  static constexpr uint32_t kSamples = 8;  // the bits of Transfer::receiver_seen
+  static constexpr uint32_t kSamples = Transfer::kSeenSamples;  // the bits of Transfer::receiver_seen
 
   // The samples' values from the elements' radiosity (indexed by element;
   // an input polygon's root element is its own index). Call before each

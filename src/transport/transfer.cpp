@@ -323,8 +323,8 @@ float TransferEvaluator::Visibility(NodeId receiver, NodeId emitter, uint32_t* r
     count += visible[k];
     // The cluster samples this unblocked ray left from or reached.
     if (seen != nullptr && visible[k] && w > 0.0) {
-      if (from_index[k] < 8) seen->receiver |= static_cast<uint8_t>(1u << from_index[k]);
-      if (to_index[k] < 8) seen->emitter |= static_cast<uint8_t>(1u << to_index[k]);
+      if (from_index[k] < Transfer::kSeenSamples) seen->receiver |= static_cast<uint8_t>(1u << from_index[k]);
+      if (to_index[k] < Transfer::kSeenSamples) seen->emitter |= static_cast<uint8_t>(1u << to_index[k]);
     }
   }
   if (weight_sum > 0.0) return static_cast<float>(visible_sum / weight_sum);

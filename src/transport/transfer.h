@@ -95,11 +95,12 @@ struct Transfer {
   bool must_refine = false;
   uint32_t rays = 0;                // occlusion rays cast
   uint32_t kernel_evaluations = 0;  // point form factors of a surface pair's quadrature (its cost)
-  // At a cluster end, which of its first eight samples (Hierarchy::Sample)
-  // an unblocked visibility ray left from or reached (bit k: sample k): the
-  // parts of the cluster that exchange this link's light (0 at a surface
-  // end, with no rays cast, or with every ray blocked). See
-  // ExposedRadiosityRatio in solver/solver_common.h.
+  // At a cluster end, which of its first kSeenSamples samples
+  // (Hierarchy::Sample) an unblocked visibility ray left from or reached
+  // (bit k: sample k): the parts of the cluster that exchange this link's
+  // light (0 at a surface end, with no rays cast, or with every ray
+  // blocked). What the standard solver does with them: solver/exposed_radiosity.h.
+  static constexpr uint32_t kSeenSamples = 8;
   uint8_t receiver_seen = 0, emitter_seen = 0;
 };
 
