@@ -41,9 +41,7 @@ int main(int argc, char** argv) {
   const Scene& scene = loaded->scene;
   std::vector<glm::vec3> normals(scene.polygon_count());
   for (size_t p = 0; p < scene.polygon_count(); ++p) {
-    const auto c = scene.Corners(p);
-    const glm::vec3 n = scene.IsQuad(p) ? glm::cross(c[2] - c[0], c[3] - c[1]) : glm::cross(c[1] - c[0], c[2] - c[0]);
-    normals[p] = glm::normalize(n);
+    normals[p] = glm::normalize(AreaNormal(scene, p));
   }
   const float lift = loaded->visibility->offset();
   double emitted = 0.0, reflected = 0.0, lost = 0.0, buried_area = 0.0, area_sum = 0.0;

@@ -60,6 +60,13 @@ inline glm::vec3 PointOnCorners(std::span<const glm::vec3> corners, float u, flo
   return corners[0] + u * (corners[1] - corners[0]) + v * (corners[2] - corners[0]);
 }
 
+// A polygon's normal times twice its area (the cross product of a quad's
+// diagonals, or of a triangle's edges; planar polygons).
+inline glm::vec3 AreaNormal(const Scene& scene, size_t p) {
+  const auto c = scene.Corners(p);
+  return scene.IsQuad(p) ? glm::cross(c[2] - c[0], c[3] - c[1]) : glm::cross(c[1] - c[0], c[2] - c[0]);
+}
+
 // A cosine-distributed direction about the unit normal n from (r1, r2) in [0, 1)^2.
 inline glm::vec3 CosineDirection(glm::vec3 n, float r1, float r2) {
   const glm::vec3 t = std::abs(n.x) < 0.9f ? glm::normalize(glm::cross(n, glm::vec3(1, 0, 0)))

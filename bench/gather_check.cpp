@@ -60,10 +60,6 @@ int main(int argc, char** argv) {
   const int rays_per_leaf = argc > 4 ? std::max(1, std::atoi(argv[4])) : 16;
   if (const char* e = std::getenv("HRAD_EPSILON")) options.epsilon = std::atof(e);
   if (const char* v = std::getenv("HRAD_VISIBILITY_SAMPLES")) options.visibility_samples = std::atoi(v);
-  // HRAD_BLACK=1: every reflectance 0, so that the solve's irradiance is its
-  // direct light alone, against the exact direct light.
-  if (std::getenv("HRAD_BLACK") != nullptr)
-    for (Material& m : loaded->scene.materials) m.reflectance = glm::vec3(0.f);
   SolveStats stats;
   auto solved = Solve(loaded->scene, options, &stats);
   if (!solved.ok()) {
@@ -75,8 +71,7 @@ int main(int argc, char** argv) {
   std::vector<glm::vec3> normals(scene.polygon_count());
   std::vector<float> polygon_area(scene.polygon_count());
   for (size_t p = 0; p < scene.polygon_count(); ++p) {
-    const auto c = scene.Corners(p);
-    const glm::vec3 n = scene.IsQuad(p) ? glm::cross(c[2] - c[0], c[3] - c[1]) : glm::cross(c[1] - c[0], c[2] - c[0]);
+    const glm::vec3 n = AreaNormal(scene, p);
     normals[p] = glm::normalize(n);
     polygon_area[p] = 0.5f * glm::length(n);
   }
