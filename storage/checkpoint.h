@@ -28,7 +28,7 @@ inline constexpr uint32_t kCheckpointHeaderPageId = 1;  // kMeta
 //    unshot radiosity in the chunks (2026-12-24).
 // 4: a standard-solver link with a cluster at an end keeps the samples its
 //    rays saw where its spread was (Link::detail, 2026-12-25).
-inline constexpr uint32_t kCheckpointFormatVersion = 4;
+inline constexpr uint32_t kCheckpointFormatVersion = 5;
 inline constexpr size_t kMaxCheckpointCommandBytes = size_t{1} << 20;
 
 struct CheckpointHeader {

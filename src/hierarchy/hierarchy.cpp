@@ -209,6 +209,13 @@ uint32_t Hierarchy::Samples(uint32_t cluster, std::span<ClusterSample> out) cons
   return n;
 }
 
+uint32_t Hierarchy::SamplePlaces(uint32_t cluster, std::span<SamplePlace> out) const {
+  const auto n = static_cast<uint32_t>(std::min<size_t>(sample_count(cluster), out.size()));
+  Rng rng(sample_seed_, cluster);
+  for (uint32_t k = 0; k < n; ++k) out[k] = DrawSample(cluster, k, rng);
+  return n;
+}
+
 ElementNode Hierarchy::ChildPlacement(const ElementNode& parent, uint32_t k, bool quad) {
   const float h = 0.5f * parent.s;
   ElementNode c;

@@ -141,6 +141,8 @@ class Hierarchy {
   // Samples 0, 1, ... of `cluster` into `out` (one pass over the draws, for
   // readers of all of them); returns how many: min(sample_count, out.size()).
   uint32_t Samples(uint32_t cluster, std::span<ClusterSample> out) const;
+  // The same samples' places (their polygons), one pass over the draws.
+  uint32_t SamplePlaces(uint32_t cluster, std::span<SamplePlace> out) const;
   // A number no other Hierarchy of this process has (copies share it: the
   // clusters and their samples never change after construction), for
   // caches of what the clusters make (ClusterSampleCache).

@@ -29,7 +29,9 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   auto pair_key = [](uint64_t r, uint64_t e) { return r * 0x9E3779B97F4A7C15ull ^ (e + 0x632BE59BD9B4E019ull); };
   // Reciprocity: A'_r K_re = A'_e K_er, visibility shared (a deferred one
   // is found with the reverse's rays).
-  auto reverse_of = [&](HierLink& l, const CachedTransfer& t) {
+  auto reverse_of = [&](uint32_t id, const CachedTransfer& t) {
+    HierLink& l = links_[id];
+    emitter_seen_[id] = t.receiver_seen;  // the reverse's receiver is this link's emitter
     l.unoccluded = ReverseCoefficient(hierarchy_, t.unoccluded, l.emitter, l.receiver);
     l.visibility = !Deferred(t.visibility) ? t.visibility
                    : t.visibility == kDeferredReversed ? TransferEvaluator::kDeferredVisibility
@@ -67,10 +69,11 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
       l.visibility = same->visibility;
       l.set_must_refine(same->must_refine);
       l.set_overlap_measured(same->overlap_measured);
+      emitter_seen_[id] = same->emitter_seen;
       cost_[id] = EncodeCost(same->cost);
       if (Deferred(l.visibility) && needs_visibility(f)) resolve.push_back(static_cast<uint32_t>(f));
     } else if (auto c = cache_.Find(ke, kr)) {
-      reverse_of(l, *c);
+      reverse_of(id, *c);
       cost_[id] = EncodeCost(c->cost);
       if (Deferred(l.visibility) && needs_visibility(f)) resolve.push_back(static_cast<uint32_t>(f));
     } else if (const auto other = batch.Find(pair_key(ke, kr))) {
@@ -90,6 +93,10 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
   std::atomic<uint64_t> rays{0};
   std::vector<uint32_t>& cost = scratch_cost_;
   cost.resize(todo.size());
+  // Per todo link, the samples its rays saw at its receiver (its emitter's
+  // are emitter_seen_'s): for its mirror and the cache.
+  std::vector<uint8_t>& receiver_seen = scratch_receiver_seen_;
+  receiver_seen.assign(todo.size(), 0);
   // Branches out of core: a transfer read back is the one its evaluation
   // would give (the same values, the same cost recorded), without the rays.
   std::vector<uint8_t>& found = scratch_found_;
@@ -102,6 +109,8 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
       l.unoccluded = t->unoccluded;
       l.visibility = t->visibility;
       l.set_must_refine(t->must_refine != 0);
+      receiver_seen[i] = t->receiver_seen;
+      emitter_seen_[fresh[todo[i]]] = t->emitter_seen;
       cost[i] = t->cost;
       found[i] = 1;
     }
@@ -112,17 +121,20 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     for (size_t i = begin; i < end; ++i) {
       if (i >= todo.size()) {  // a cache hit whose deferred visibility is needed
         uint32_t n = 0;
-        ResolveVisibility(links_[fresh[resolve[i - todo.size()]]], &n);
+        ResolveVisibility(fresh[resolve[i - todo.size()]], &n);
         local += n;
         continue;
       }
-      HierLink& l = links_[fresh[todo[i]]];
+      const uint32_t id = fresh[todo[i]];
+      HierLink& l = links_[id];
       if (found.empty() || !found[i]) {
         const Transfer t = options_.defer_visibility ? transfer_.EvaluateDeferringVisibility(l.receiver, l.emitter)
                                                      : transfer_.Evaluate(l.receiver, l.emitter);
         l.unoccluded = t.unoccluded;
         l.visibility = t.visibility;
         l.set_must_refine(t.must_refine);
+        receiver_seen[i] = t.receiver_seen;
+        emitter_seen_[id] = t.emitter_seen;
         // The cost recorded is the evaluation's with its rays, cast or not:
         // what making it again would cost (the cache keeps the dearer).
         cost[i] = t.kernel_evaluations + kRayCost * t.rays + (Deferred(t.visibility) ? deferred_ray_cost : 0);
@@ -140,7 +152,7 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
       }
       if (need) {
         uint32_t n = 0;
-        ResolveVisibility(l, &n);
+        receiver_seen[i] = ResolveVisibility(id, &n).receiver;
         local += n;
       }
     }
@@ -154,20 +166,24 @@ void ShootingSolver::EvaluateFresh(std::vector<uint32_t>& fresh) {
     pool_->ParallelFor(items, 2, body);
   }
   for (const auto& [id, other] : mirrored) {
-    const HierLink& o = links_[fresh[todo[other]]];
-    reverse_of(links_[id], {o.unoccluded, o.visibility, o.must_refine(), o.overlap_measured()});
+    const uint32_t o_id = fresh[todo[other]];
+    const HierLink& o = links_[o_id];
+    reverse_of(id, {o.unoccluded, o.visibility, o.must_refine(), o.overlap_measured(), receiver_seen[other],
+                    emitter_seen_[o_id]});
   }
   for (size_t i = 0; i < todo.size(); ++i) {
     const uint32_t id = fresh[todo[i]];
     cost_[id] = EncodeCost(cost[i]);
     const HierLink& l = links_[id];
     const auto [kr, ke] = keys[todo[i]];
-    cache_.Store(kr, ke, {l.unoccluded, l.visibility, l.must_refine()}, cost[i]);
+    cache_.Store(kr, ke, {l.unoccluded, l.visibility, l.must_refine(), false, receiver_seen[i], emitter_seen_[id]},
+                 cost[i]);
     // Only a transfer as its evaluation gives it is logged: one from the
     // cache may be its reverse's, or a measured overlap's, which differ in
     // their last bits from the evaluation that a shot without the log makes.
     if (paging)
-      pages_->Record({kr, ke, l.unoccluded, l.visibility, cost[i], static_cast<uint8_t>(l.must_refine() ? 1 : 0)});
+      pages_->Record({kr, ke, l.unoccluded, l.visibility, cost[i], static_cast<uint8_t>(l.must_refine() ? 1 : 0),
+                      receiver_seen[i], emitter_seen_[id]});
   }
   rays_ += rays.load();
   fresh.clear();

@@ -21,7 +21,8 @@ void ShootingSolver::NoteResident() { resident_peak_ = std::max(resident_peak_, 
 size_t ShootingSolver::links_bytes() const {
   const size_t scratch = (scratch_todo_.capacity() + scratch_cost_.capacity()) * sizeof(uint32_t) +
                          scratch_mirrored_.capacity() * sizeof(std::pair<uint32_t, uint32_t>) + scratch_batch_.bytes();
-  return links_.bytes() + visit_.capacity() + kept_.capacity() + cost_.capacity() + cache_.bytes() + scratch;
+  return links_.bytes() + visit_.capacity() + kept_.capacity() + cost_.capacity() + emitter_seen_.capacity() +
+         cache_.bytes() + scratch + scratch_receiver_seen_.capacity();
 }
 
 size_t ShootingSolver::hierarchy_bytes() const {

@@ -18,7 +18,7 @@ void ShootingSolver::PageTextures(storage::PagedStore& store, uint64_t cap_bytes
 
 Status ShootingSolver::FinishSolve(Textures textures) {
   links_ = LinkPool();
-  visit_ = {}, kept_ = {}, cost_ = {};
+  visit_ = {}, kept_ = {}, cost_ = {}, emitter_seen_ = {};
   cache_ = TransferCache(0);
   if (!texture_pager_) return Status::Ok();
   if (textures == Textures::kKeepPaged) {

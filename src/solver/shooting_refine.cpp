@@ -80,10 +80,18 @@ bool ShootingSolver::RefinesBlind(const HierLink& l, double power, double epsilo
          !(s.is_cluster() && IsSimplified(s.index()));
 }
 
-void ShootingSolver::ResolveVisibility(HierLink& l, uint32_t* rays) const {
-  if (!Deferred(l.visibility)) return;
-  l.visibility = l.visibility == kDeferredReversed ? transfer_.DeferredVisibility(l.emitter, l.receiver, rays)
-                                                   : transfer_.DeferredVisibility(l.receiver, l.emitter, rays);
+TransferEvaluator::SeenSamples ShootingSolver::ResolveVisibility(uint32_t id, uint32_t* rays) {
+  HierLink& l = links_[id];
+  TransferEvaluator::SeenSamples seen;
+  if (!Deferred(l.visibility)) return {};
+  if (l.visibility == kDeferredReversed) {  // found with the reverse's rays: its ends swap
+    l.visibility = transfer_.DeferredVisibility(l.emitter, l.receiver, rays, &seen);
+    std::swap(seen.receiver, seen.emitter);
+  } else {
+    l.visibility = transfer_.DeferredVisibility(l.receiver, l.emitter, rays, &seen);
+  }
+  emitter_seen_[id] = seen.emitter;
+  return seen;
 }
 
 double ShootingSolver::CarriedPower(const HierLink& l) const { return CarriedPower(l, MaxChannel(Unshot(l.emitter))); }

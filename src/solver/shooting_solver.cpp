@@ -21,7 +21,6 @@ namespace hrad {
 
 namespace {
 
-constexpr size_t kCacheSlotBytes = 16;
 
 }  // namespace
 
@@ -64,6 +63,8 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
     sample_cache_slots_ = ClusterSampleCache::TotalSlots(nc, options.memory_budget_bytes);
     transfer_.UseSampleCache(sample_cache_slots_ / pool_->thread_count());
   }
+  // A slot a cluster in core; under a budget, a 64th of it.
+  exposed_.Reset(nc, options.memory_budget_bytes > 0 ? ExposedUnshot::SlotsFor(nc, options.memory_budget_bytes) : 0);
   // The budget caps everything resident but the visibility structure: what
   // the clusters and the scene's materials take (fixed for the solve) is
   // taken off it first, and the pools' decisions see the rest. A budget
@@ -77,7 +78,7 @@ ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility,
       paging_reserve_bytes_ = TransferPages::ReservedBytes(budget_bytes_);
       budget_bytes_ = std::max<size_t>(1, budget_bytes_ - paging_reserve_bytes_);
     }
-    cache_ = TransferCache(budget_bytes_ / 8 / kCacheSlotBytes);
+    cache_ = TransferCache(budget_bytes_ / 8 / TransferCache::kSlotBytes);
   }
   HierLink root;
   root.receiver = root.emitter = hierarchy_.root();
@@ -181,14 +182,17 @@ uint32_t ShootingSolver::NewLink(const HierLink& link) {
   if (visit_.size() < links_.slot_count()) {
     if (visit_.capacity() < links_.capacity()) {
       visit_.reserve(links_.capacity()), kept_.reserve(links_.capacity()), cost_.reserve(links_.capacity());
+      emitter_seen_.reserve(links_.capacity());
     }
     visit_.resize(links_.slot_count(), kNotVisited);
     kept_.resize(links_.slot_count(), 0);
     cost_.resize(links_.slot_count(), 0);
+    emitter_seen_.resize(links_.slot_count(), 0);
   }
   visit_[id] = kNotVisited;
   kept_[id] = 0;
   cost_[id] = 0;
+  emitter_seen_[id] = 0;
   live_peak_ = std::max(live_peak_, links_.live());
   Reference(link.receiver, +1);
   if (link.emitter != link.receiver) Reference(link.emitter, +1);
@@ -305,14 +309,23 @@ void ShootingSolver::Expand(uint32_t id, Step step, double epsilon_watts, std::v
   links_[id].first_child = ids.empty() ? kNoLink : ids[0];
 }
 
-void ShootingSolver::GatherLink(const HierLink& l, Gathered& g) const {
+void ShootingSolver::GatherLink(uint32_t id, Gathered& g) {
+  const HierLink& l = links_[id];
   const float k = l.coefficient();
   if (!(k > 0.f)) return;
   if (l.is_self()) {
     g.uniform += k * cluster_u_[l.receiver.index()];
     return;
   }
-  const glm::vec3 h = k * Unshot(l.emitter);
+  // A cluster sends its mean scaled to the parts of it that the link's rays
+  // saw (solver/exposed_unshot.h); the roots' values never leave memory.
+  const RadiosityTextures& textures = textures_;
+  const float exposed = l.emitter.is_cluster() ? exposed_.Ratio(hierarchy_, l.emitter.index(), emitter_seen_[id],
+                                                                [&](uint32_t polygon) {
+                                                                  return textures.unshot(RadiosityTextures::Root(polygon));
+                                                                })
+                                               : 1.f;
+  const glm::vec3 h = k * exposed * Unshot(l.emitter);
   if (!l.receiver.is_cluster()) {
     g.h += h;
     return;
@@ -355,13 +368,12 @@ void ShootingSolver::Arrive(NodeId receiver, std::vector<Item>& work, std::vecto
         // Link removal: a stored refinement this link no longer needs.
         if (link.first_child != kNoLink) FreeChildren(item.link);
         // It wanted refinement, but neither end can split: its rays now.
-        HierLink& stored = links_[item.link];
-        if (Deferred(stored.visibility)) {
+        if (Deferred(links_[item.link].visibility)) {
           uint32_t n = 0;
-          ResolveVisibility(stored, &n);
+          ResolveVisibility(item.link, &n);
           rays_ += n;
         }
-        GatherLink(stored, g);
+        GatherLink(item.link, g);
         if (link.overlap_measured()) ++overlap_gathers_;
         visit_[item.link] = kGathered;
         continue;
@@ -405,6 +417,8 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
       double unocc = 0.0, coef = 0.0;
       bool any_kept = false, any_unknown = false;
       uint64_t subtree_cost = 0;  // its children's (not its own, which a stored link keeps from long ago)
+      bool same_emitter = true;
+      uint8_t seen = 0;
       for (uint32_t c = l.first_child; c != kNoLink; c = links_[c].next_sibling()) {
         const HierLink& k = links_[c];
         double w = 1.0;
@@ -420,8 +434,13 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
         any_kept = any_kept || kept_[c] != 0;
         any_unknown = any_unknown || k.must_refine();
         subtree_cost += DecodeCost(cost_[c]);
+        same_emitter = same_emitter && k.emitter == l.emitter;
+        seen |= emitter_seen_[c];
       }
       cost_[id] = EncodeCost(subtree_cost);
+      // Gathered itself later, the link sends from what its children saw
+      // of the same emitter; split at the emitter, its mean (no mask).
+      emitter_seen_[id] = same_emitter ? seen : 0;
       l.unoccluded = static_cast<float>(unocc);
       l.visibility = unocc > 0.0 ? static_cast<float>(std::min(1.0, coef / unocc)) : 1.f;
       if (l.is_self()) {
@@ -469,7 +488,7 @@ void ShootingSolver::Finalize(const std::vector<Item>& work) {
         CarriedPower(links_[id]) * static_cast<double>(links_[id].unoccluded) * ShotRatio() <=
             EpsilonWatts(links_[id].receiver, links_[id].emitter)) {
       const HierLink& l = links_[id];
-      cache_.Store(NodeKey(l.receiver), NodeKey(l.emitter), {l.unoccluded, l.visibility, false, true},
+      cache_.Store(NodeKey(l.receiver), NodeKey(l.emitter), {l.unoccluded, l.visibility, false, true, 0, emitter_seen_[id]},
                    DecodeCost(cost_[id]));
     }
     visit_[id] = kNotVisited;
@@ -615,6 +634,7 @@ double ShootingSolver::Iterate() {
   }
   max_delta_ = 0.0;
   reflected_power_ = 0.0;
+  exposed_.NewShot();
   last_demand_ = std::move(demand_);
   live_peak_ = links_.live();
   demand_.clear();

@@ -32,6 +32,7 @@
 #include "hrad/solver.h"
 #include "solver/batch_pairs.h"
 #include "solver/checkpointer.h"
+#include "solver/exposed_unshot.h"
 #include "solver/radiosity_state.h"
 #include "solver/solver_common.h"
 #include "solver/texture_pager.h"
@@ -89,6 +90,9 @@ class ShootingSolver {
   const Hierarchy& hierarchy() const { return hierarchy_; }
   const RadiosityTextures& textures() const { return textures_; }
   const LinkPool& links() const { return links_; }
+  // Which of a link's cluster emitter's samples its rays saw (what it sends
+  // by: solver/exposed_unshot.h); 0 at a surface emitter, or unknown.
+  uint8_t emitter_seen(uint32_t link) const { return emitter_seen_[link]; }
   uint32_t root_link() const { return root_link_; }
   int iteration() const { return iteration_; }
   // Depth below which links are not stored this iteration (huge: none).
@@ -137,7 +141,7 @@ class ShootingSolver {
            simplified_.capacity() +
            outermost_simplified_.capacity() * sizeof(uint32_t) +
            self_transfer_.capacity() * sizeof(SelfTransfer) +
-           sample_cache_slots_ * ClusterSampleCache::SlotBytes();
+           sample_cache_slots_ * ClusterSampleCache::SlotBytes() + exposed_.bytes();
   }
   // What the pools' budget holds: the bytes allocated for links (with the
   // cache), elements and textures, i.e. links_bytes() + hierarchy_bytes();
@@ -195,7 +199,10 @@ class ShootingSolver {
   // rays that one would cast). ResolveVisibility finds it and counts its rays.
   static constexpr float kDeferredReversed = 3.f;
   static bool Deferred(float visibility) { return visibility > 1.5f; }
-  void ResolveVisibility(HierLink& link, uint32_t* rays) const;
+  // Link `id`'s visibility, if deferred, and the samples its rays saw
+  // (its emitter's kept in emitter_seen_; none if it was not deferred).
+  // Thread-safe for distinct links.
+  TransferEvaluator::SeenSamples ResolveVisibility(uint32_t id, uint32_t* rays);
   // The power a link (not a self-link) would carry per unit coefficient,
   // this shot's and those to come: the BFA oracle is this times unoccluded.
   double CarriedPower(const HierLink& link) const;
@@ -222,7 +229,7 @@ class ShootingSolver {
   }
   uint64_t NodeKey(NodeId n) const;  // for the transfer cache
   void Arrive(NodeId receiver, std::vector<Item>& work, std::vector<std::vector<Item>>& down, Gathered& g);
-  void GatherLink(const HierLink& link, Gathered& g) const;
+  void GatherLink(uint32_t id, Gathered& g);
   void Finalize(const std::vector<Item>& work);
   bool Creatable(const HierLink& link, uint32_t depth) const;
   bool IsEmpty(const HierLink& link) const { return !link.is_self() && !(link.unoccluded > 0.f) && !link.must_refine(); }
@@ -286,6 +293,11 @@ class ShootingSolver {
   // a link refined this iteration, its children's together: the cache
   // ranks by it. Encoded in a byte (solver/link_cost.h).
   BlockVector<uint8_t> cost_;
+  // Per link slot with a cluster emitter: which of its samples the link's
+  // unblocked rays left from (Transfer::emitter_seen; 0: unknown, the
+  // cluster's mean is sent); what it sends is scaled by exposed_.
+  BlockVector<uint8_t> emitter_seen_;
+  ExposedUnshot exposed_;
   // Per element slot past the input polygons (polygon p is element p and
   // texture node p): its texture node, and how many links name it.
   uint32_t polygons_ = 0;
@@ -343,6 +355,7 @@ class ShootingSolver {
   // fresh list; the reverses of others in the batch; the batch's pairs).
   std::vector<uint32_t> scratch_todo_;
   std::vector<uint32_t> scratch_cost_;  // per todo link, what its evaluation cost (TransferCache::Store)
+  std::vector<uint8_t> scratch_receiver_seen_;  // per todo link, Transfer::receiver_seen
   std::vector<std::pair<uint32_t, uint32_t>> scratch_mirrored_;
   BatchPairs scratch_batch_;
   std::vector<std::pair<uint64_t, uint64_t>> scratch_keys_;  // per fresh link, its two place keys

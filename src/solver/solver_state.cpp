@@ -70,6 +70,7 @@ void ShootingSolver::Archive(Ar& ar) {
   ar.Vector(visit_);
   ar.Vector(kept_);
   ar.Vector(cost_);
+  ar.Vector(emitter_seen_);
   ar.Vector(element_texture_);
   ar.Vector(refs_);
   ar.Vector(cluster_b_);
@@ -98,6 +99,7 @@ void ShootingSolver::Archive(Ar& ar) {
   // Scratch: only its capacities, which the budget counts.
   ar.Capacity(scratch_todo_);
   ar.Capacity(scratch_cost_);
+  ar.Capacity(scratch_receiver_seen_);
   ar.Capacity(scratch_mirrored_);
   uint64_t buckets = scratch_batch_.slot_count();
   ar(buckets);
@@ -109,7 +111,8 @@ void ShootingSolver::Archive(Ar& ar) {
         self_transfer_.size() != nc ||
         element_texture_.size() + polygons_ != hierarchy_.element_count() ||
         refs_.size() != element_texture_.size() || visit_.size() > links_.slot_count() ||
-        kept_.size() != visit_.size() || cost_.size() > links_.slot_count() || root_link_ >= links_.slot_count() ||
+        kept_.size() != visit_.size() || cost_.size() > links_.slot_count() ||
+        emitter_seen_.size() != cost_.size() || root_link_ >= links_.slot_count() ||
         buckets > (uint64_t{1} << 32) || (buckets & (buckets - 1)) != 0) {
       ar.Fail("the shooting solver's arrays do not match its scene");
       return;

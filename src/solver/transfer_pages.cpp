@@ -10,7 +10,7 @@ namespace {
 
 // An entry's raw bytes: position, the two keys, the two floats, the cost
 // and the flag.
-constexpr size_t kEntryRawBytes = 4 + 8 + 8 + 4 + 4 + 4 + 1;
+constexpr size_t kEntryRawBytes = 4 + 8 + 8 + 4 + 4 + 4 + 1 + 1 + 1;
 
 template <typename T>
 void PutColumn(std::vector<uint8_t>& out, size_t& at, T v) {
@@ -93,6 +93,8 @@ void TransferPages::Encode(const std::vector<Entry>& entries, std::vector<uint8_
   for (const Entry& e : entries) PutColumn(out, at, e.t.visibility);
   for (const Entry& e : entries) PutColumn(out, at, e.t.cost);
   for (const Entry& e : entries) PutColumn(out, at, e.t.must_refine);
+  for (const Entry& e : entries) PutColumn(out, at, e.t.receiver_seen);
+  for (const Entry& e : entries) PutColumn(out, at, e.t.emitter_seen);
 }
 
 bool TransferPages::Decode(const std::vector<uint8_t>& bytes, std::vector<Entry>& out) {
@@ -110,6 +112,8 @@ bool TransferPages::Decode(const std::vector<uint8_t>& bytes, std::vector<Entry>
   for (Entry& e : out) e.t.visibility = TakeColumn<float>(p);
   for (Entry& e : out) e.t.cost = TakeColumn<uint32_t>(p);
   for (Entry& e : out) e.t.must_refine = TakeColumn<uint8_t>(p);
+  for (Entry& e : out) e.t.receiver_seen = TakeColumn<uint8_t>(p);
+  for (Entry& e : out) e.t.emitter_seen = TakeColumn<uint8_t>(p);
   return true;
 }
 

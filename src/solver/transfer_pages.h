@@ -46,6 +46,7 @@ struct PagedTransfer {
   float unoccluded = 0.f, visibility = 1.f;
   uint32_t cost = 0;  // what evaluating it cost (point kernels + kRayCost x rays)
   uint8_t must_refine = 0;
+  uint8_t receiver_seen = 0, emitter_seen = 0;  // Transfer::receiver_seen, emitter_seen
 };
 
 struct PagingStats {

@@ -125,9 +125,14 @@ class TransferEvaluator {
   // ends' places, not by when they are cast. Thread-safe.
   static constexpr float kDeferredVisibility = 2.f;
   Transfer EvaluateDeferringVisibility(NodeId receiver, NodeId emitter) const;
-  // The visibility Evaluate(receiver, emitter) finds; adds its rays to *rays.
-  float DeferredVisibility(NodeId receiver, NodeId emitter, uint32_t* rays) const {
-    return Visibility(receiver, emitter, rays);
+  // The visibility Evaluate(receiver, emitter) finds; adds its rays to
+  // *rays and, given `seen`, the samples they saw (Transfer::receiver_seen,
+  // emitter_seen).
+  struct SeenSamples {
+    uint8_t receiver = 0, emitter = 0;  // see Transfer::receiver_seen
+  };
+  float DeferredVisibility(NodeId receiver, NodeId emitter, uint32_t* rays, SeenSamples* seen = nullptr) const {
+    return Visibility(receiver, emitter, rays, seen);
   }
 
   // Whether two elements exchange no light by their planes alone (the
@@ -170,9 +175,6 @@ class TransferEvaluator {
   float ClusterKernel(NodeId receiver, NodeId emitter, bool* must_refine) const;
   // FormFactor between two elements (0 on the same polygon).
   transport::FormFactorResult SurfaceFormFactor(uint32_t receiver, uint32_t emitter) const;
-  struct SeenSamples {
-    uint8_t receiver = 0, emitter = 0;  // see Transfer::receiver_seen
-  };
   float Visibility(NodeId receiver, NodeId emitter, uint32_t* rays, SeenSamples* seen = nullptr) const;
   // Visibility between two elements: the emitter's end of each ray drawn by
   // solid angle from the receiver's (transport/solid_angle_sampling.h).

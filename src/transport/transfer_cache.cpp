@@ -28,11 +28,12 @@ std::optional<CachedTransfer> TransferCache::Find(uint64_t receiver_key, uint64_
   if (slots_.empty()) return std::nullopt;
   const uint64_t k = Key(receiver_key, emitter_key);
   const Slot& s = slots_[k & mask_];
-  if ((s.key & kHashMask) != k) return std::nullopt;
+  if ((s.key() & kHashMask) != k) return std::nullopt;
   ++hits_;
-  const uint64_t cost_class = s.key >> kClassShift;
+  const uint64_t cost_class = s.key() >> kClassShift;
   return CachedTransfer{std::abs(s.unoccluded), std::abs(s.visibility), std::signbit(s.visibility),
-                        std::signbit(s.unoccluded), cost_class == 0 ? 0 : uint64_t{1} << (cost_class - 1)};
+                        std::signbit(s.unoccluded), s.receiver_seen, s.emitter_seen,
+                        cost_class == 0 ? 0 : uint64_t{1} << (cost_class - 1)};
 }
 
 void TransferCache::Store(uint64_t receiver_key, uint64_t emitter_key, const CachedTransfer& t, uint64_t cost) {
@@ -40,10 +41,11 @@ void TransferCache::Store(uint64_t receiver_key, uint64_t emitter_key, const Cac
   const uint64_t k = Key(receiver_key, emitter_key);
   const uint64_t cost_class = std::min<uint64_t>(std::bit_width(cost), 15);
   Slot& s = slots_[k & mask_];
-  if (s.key != 0 && (s.key & kHashMask) != k && (s.key >> kClassShift) > cost_class) return;  // keep the dearer
-  s.key = k | cost_class << kClassShift;
+  if (s.key() != 0 && (s.key() & kHashMask) != k && (s.key() >> kClassShift) > cost_class) return;  // keep the dearer
+  s.set_key(k | cost_class << kClassShift);
   s.unoccluded = t.overlap_measured ? -t.unoccluded : t.unoccluded;
   s.visibility = t.must_refine ? -t.visibility : t.visibility;
+  s.receiver_seen = t.receiver_seen, s.emitter_seen = t.emitter_seen;
 }
 
 }  // namespace hrad

@@ -9,7 +9,7 @@
 // nodes, which is only known from its children, refined blind: its
 // measured coefficient is kept with the cost of its whole subtree.
 //
-// Direct-mapped: a slot per hash of the pair, so its memory is fixed (16
+// Direct-mapped: a slot per hash of the pair, so its memory is fixed (20
 // bytes a slot) and counted against the budget. On a collision the slot
 // keeps the dearer transfer (its cost class, log2 of what evaluating it
 // again costs, in the key's top bits): a transfer's cost runs from 4 point
@@ -35,6 +35,7 @@ struct CachedTransfer {
   float visibility;
   bool must_refine;
   bool overlap_measured = false;  // HierLink::overlap_measured
+  uint8_t receiver_seen = 0, emitter_seen = 0;  // Transfer::receiver_seen, emitter_seen
   // From Find(): what finding it again would cost, at least (the lower
   // bound of the cost class it was stored with; 0 for class 0).
   uint64_t cost = 0;
@@ -57,6 +58,7 @@ class TransferCache {
   // solver's: point kernels plus rays); a slot holding a dearer transfer
   // (by cost class) keeps it.
   void Store(uint64_t receiver_key, uint64_t emitter_key, const CachedTransfer& t, uint64_t cost);
+  static constexpr size_t kSlotBytes = 20;
   size_t bytes() const { return slots_.capacity() * sizeof(Slot); }
   uint64_t hits() const { return hits_; }
   // Every slot, for checkpoints (util/state_archive.h).
@@ -74,11 +76,18 @@ class TransferCache {
  private:
   static constexpr int kClassShift = 60;  // the key's top 4 bits: cost class
   static constexpr uint64_t kHashMask = (uint64_t{1} << kClassShift) - 1;
+  // The key in two words: 20 bytes, not the 24 a 64-bit member's
+  // alignment would make of it.
   struct Slot {
-    uint64_t key = 0;  // hash (low 60 bits, 0: empty) | cost class << 60
+    uint32_t key_low = 0, key_high = 0;  // hash (low 60 bits, 0: empty) | cost class << 60
     float unoccluded = 0.f;  // sign bit set: overlap_measured, magnitude the coefficient
     float visibility = 0.f;  // negative: must_refine, magnitude the visibility
+    uint8_t receiver_seen = 0, emitter_seen = 0;
+    uint16_t unused = 0;
+    uint64_t key() const { return static_cast<uint64_t>(key_high) << 32 | key_low; }
+    void set_key(uint64_t k) { key_low = static_cast<uint32_t>(k), key_high = static_cast<uint32_t>(k >> 32); }
   };
+  static_assert(sizeof(Slot) == kSlotBytes);
   static uint64_t Key(uint64_t r, uint64_t e);
   std::vector<Slot> slots_;
   uint64_t mask_ = 0;

@@ -322,7 +322,8 @@ TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
 // cluster's exposed parts, lit above the dark ones hidden inside it: the
 // room lost 1.7% (balance 0.983); sending the mean scaled to the samples
 // the link's rays saw (solver/exposed_radiosity.h) 0.6% (0.994; absorbed
-// 0.974 -> 0.985, on backs 0.009).
+// 0.974 -> 0.985, on backs 0.009). The shooting solver's twin
+// (solver/exposed_unshot.h): 0.975 -> 0.986 (absorbed 0.966 -> 0.976).
 TEST(EnergyTest, AFurnishedRoomLosesLittleOfItsLight) {
   HallParams params;
   params.preset = HallPreset::kMH;
@@ -331,16 +332,22 @@ TEST(EnergyTest, AFurnishedRoomLosesLittleOfItsLight) {
   ASSERT_TRUE(GenerateHall(params, collector).ok());
   Scene scene = collector.Take();
   ASSERT_TRUE(ValidateScene(scene, "furnished room").ok());
-  SolveStats stats;
-  const std::unique_ptr<Solution> solution = SolveAtTheDefaults(scene, Algorithm::kHrc, stats);
-  ASSERT_NE(solution, nullptr);
-  const Power p = Balance(scene, *solution);
-  const Leaving l = LeavingPower(scene, *solution, 64);
-  const double balance = (p.absorbed[1] + l.escaped[1] + l.on_backs[1]) / p.emitted[1];
-  std::printf("furnished room: absorbed %.4f, on backs %.4f, escaped %.4f, balance %.4f\n", p.absorbed[1] / p.emitted[1],
-              l.on_backs[1] / p.emitted[1], l.escaped[1] / p.emitted[1], balance);
-  EXPECT_GT(balance, 0.99);
-  EXPECT_LT(balance, 1.005);
+  for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
+    SCOPED_TRACE(algorithm == Algorithm::kHrc ? "standard" : "shooting");
+    SolveStats stats;
+    const std::unique_ptr<Solution> solution = SolveAtTheDefaults(scene, algorithm, stats);
+    ASSERT_NE(solution, nullptr);
+    const Power p = Balance(scene, *solution);
+    const Leaving l = LeavingPower(scene, *solution, 64);
+    const double balance = (p.absorbed[1] + l.escaped[1] + l.on_backs[1]) / p.emitted[1];
+    std::printf("furnished room, %s: absorbed %.4f, on backs %.4f, escaped %.4f, balance %.4f\n",
+                algorithm == Algorithm::kHrc ? "standard" : "shooting", p.absorbed[1] / p.emitted[1],
+                l.on_backs[1] / p.emitted[1], l.escaped[1] / p.emitted[1], balance);
+    // The shooting solver, sending the mean: 0.975; scaled, 0.986 (what it
+    // still loses is not in the clusters' links: bench/gather_check).
+    EXPECT_GT(balance, algorithm == Algorithm::kHrc ? 0.99 : 0.98);
+    EXPECT_LT(balance, 1.005);
+  }
 }
 
 TEST(TransferTest, SurfaceLinksAreReciprocal) {

@@ -229,7 +229,7 @@ TEST_F(PagingTest, AFullOrFailingFileKeepsTheResult) {
 TEST(TransferPagesTest, TheNextShotFindsEachTransferAtItsOwnPosition) {
   Folder folder("shots");
   TransferPages pages(folder.str(), 1 << 20);
-  const PagedTransfer a{11, 22, 0.25f, 0.5f, 700, 0}, b{33, 44, 1e-7f, 1.f, 9, 1}, c{33, 45, 2.f, 0.f, 40, 0},
+  const PagedTransfer a{11, 22, 0.25f, 0.5f, 700, 0, 0x81, 0x3C}, b{33, 44, 1e-7f, 1.f, 9, 1}, c{33, 45, 2.f, 0.f, 40, 0},
       cheap{55, 66, 1.f, 1.f, TransferPages::kMinCost - 1, 0};
   pages.BeginShot();
   pages.Enter(0);
@@ -251,6 +251,8 @@ TEST(TransferPagesTest, TheNextShotFindsEachTransferAtItsOwnPosition) {
   EXPECT_EQ(t->visibility, a.visibility);
   EXPECT_EQ(t->cost, a.cost);
   EXPECT_EQ(t->must_refine, a.must_refine);
+  EXPECT_EQ(t->receiver_seen, a.receiver_seen);  // what its rays saw at each cluster end
+  EXPECT_EQ(t->emitter_seen, a.emitter_seen);
   EXPECT_EQ(pages.Find(22, 11), nullptr);  // the reverse link is another link
   EXPECT_EQ(pages.Find(33, 44), nullptr);  // logged at another position
   pages.Record(*t);                        // found again: logged for the shot after

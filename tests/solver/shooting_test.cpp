@@ -17,7 +17,9 @@
 #include "hierarchy/cluster_sample_cache.h"
 #include "scene/mesh_builder.h"
 #include "scene/procedural.h"
+#include "scene/scene_sink.h"
 #include "solver/shooting_solver.h"
+#include "solver/solver_common.h"
 #include "solver/transfer_pages.h"
 #include "visibility/visibility.h"
 
@@ -210,6 +212,57 @@ TEST(ShootingTest, LinkHierarchyInvariantsHoldAfterEveryIteration) {
   }
 }
 
+// A link with a cluster emitter sends by the samples its own rays saw
+// there (solver/exposed_unshot.h), however its transfer was found: evaluated,
+// from the transfer cache or its reverse, with its visibility deferred or
+// not. Each stored link whose transfer is its evaluation's keeps the
+// evaluation's mask, in core and under a budget (the cache in use).
+TEST(ShootingTest, ALinkKeepsTheSamplesItsRaysSawAtItsClusterEmitter) {
+  HallParams params;
+  params.preset = HallPreset::kMH;
+  params.rooms_x = params.rooms_z = 1;
+  SceneCollector collector;
+  ASSERT_TRUE(GenerateHall(params, collector).ok());
+  Scene scene = collector.Take();
+  ASSERT_TRUE(ValidateScene(scene, "furnished room").ok());
+  auto visibility = Visibility::Build(scene);
+  ASSERT_TRUE(visibility.ok());
+  for (uint64_t budget : {uint64_t{0}, uint64_t{3} << 20}) {
+    SCOPED_TRACE(budget);
+    SolverOptions o = Shoot();
+    o.memory_budget_bytes = budget;
+    ShootingSolver solver(scene, **visibility, o);
+    for (int it = 0; it < 3; ++it) solver.Iterate();
+    const TransferEvaluator evaluator(solver.hierarchy(), visibility->get(), MakeTransferOptions(o));
+    int forward = 0, reversed = 0, partial = 0;
+    for (uint32_t id = 0; id < solver.links().slot_count(); ++id) {
+      if (solver.links().is_free(id)) continue;
+      const HierLink& l = solver.links()[id];
+      if (l.is_self() || !l.emitter.is_cluster() || l.first_child != kNoLink || !(l.visibility > 0.f) ||
+          l.visibility > 1.f)
+        continue;
+      const uint8_t seen = solver.emitter_seen(id);
+      const Transfer f = evaluator.Evaluate(l.receiver, l.emitter);
+      if (f.visibility == l.visibility && f.unoccluded == l.unoccluded) {
+        EXPECT_EQ(seen, f.emitter_seen) << "link " << id;
+        ++forward;
+      } else {
+        const Transfer r = evaluator.Evaluate(l.emitter, l.receiver);
+        if (r.visibility != l.visibility ||
+            ReverseCoefficient(solver.hierarchy(), r.unoccluded, l.emitter, l.receiver) != l.unoccluded)
+          continue;  // measured from its children
+        EXPECT_EQ(seen, r.receiver_seen) << "link " << id << ", its reverse's";
+        ++reversed;
+      }
+      if (seen != 0 && seen != 0xFF) ++partial;
+    }
+    std::printf("budget %llu: %d links as evaluated, %d as their reverses, %d saw part of their emitter\n",
+                static_cast<unsigned long long>(budget), forward, reversed, partial);
+    EXPECT_GT(forward, 50);
+    EXPECT_GT(partial, 10);
+  }
+}
+
 // Texture replacement changes where values live, not what they are: the
 // same solve keeping every subdivision gives the same radiosity, leaf by
 // leaf, to float precision.
@@ -342,10 +395,15 @@ TEST(ShootingTest, TheBudgetHoldsTheClustersToo) {
   ASSERT_TRUE(vis.ok());
   ShootingSolver solver(scene, **vis, o);
   EXPECT_GE(solver.FixedBytes(), clusters);
-  // The same clusters, and under the budget the clusters' sample cache with them.
-  const uint32_t sample_slots = ClusterSampleCache::TotalSlots(solver.hierarchy().cluster_count(), o.memory_budget_bytes);
+  // The same clusters, and under the budget the clusters' sample cache with
+  // them and a smaller table of their exposed values (a slot a cluster in core).
+  const size_t nc = solver.hierarchy().cluster_count();
+  const uint32_t sample_slots = ClusterSampleCache::TotalSlots(nc, o.memory_budget_bytes);
   EXPECT_GT(sample_slots, 0u);
-  EXPECT_EQ(s.mem_clusters_bytes, clusters + sample_slots * ClusterSampleCache::SlotBytes());
+  const size_t exposed_slots = ExposedUnshot::SlotsFor(nc, o.memory_budget_bytes);
+  EXPECT_LT(exposed_slots, nc);
+  EXPECT_EQ(s.mem_clusters_bytes, clusters - nc * ExposedUnshot::kSlotBytes + exposed_slots * ExposedUnshot::kSlotBytes +
+                                      sample_slots * ClusterSampleCache::SlotBytes());
   // less the link branches' log's share of them (on by default).
   const size_t pools = o.memory_budget_bytes - solver.FixedBytes();
   EXPECT_EQ(solver.paging_reserve_bytes(), TransferPages::ReservedBytes(pools));

@@ -41,7 +41,7 @@ TEST(TransferCacheTest, ACollisionKeepsTheDearerTransfer) {
 // comes back as its lower bound.
 TEST(TransferCacheTest, FlagsAndCostClassRoundTrip) {
   TransferCache cache(1024);
-  cache.Store(1, 2, {0.25f, 0.5f, false, true}, 1000);  // class 10: [512, 1024)
+  cache.Store(1, 2, {0.25f, 0.5f, false, true, 0xA5, 0x0F}, 1000);  // class 10: [512, 1024)
   cache.Store(3, 4, {0.f, 0.75f, true, false}, 1);
   cache.Store(5, 6, {0.f, 1.f, false, true}, 0);
   const auto a = cache.Find(1, 2), b = cache.Find(3, 4), c = cache.Find(5, 6);
@@ -51,11 +51,15 @@ TEST(TransferCacheTest, FlagsAndCostClassRoundTrip) {
   EXPECT_FALSE(a->must_refine);
   EXPECT_TRUE(a->overlap_measured);
   EXPECT_EQ(a->cost, 512u);
+  EXPECT_EQ(a->receiver_seen, 0xA5);  // the samples its rays saw at each end
+  EXPECT_EQ(a->emitter_seen, 0x0F);
   EXPECT_EQ(b->unoccluded, 0.f);
   EXPECT_EQ(b->visibility, 0.75f);
   EXPECT_TRUE(b->must_refine);
   EXPECT_FALSE(b->overlap_measured);
   EXPECT_EQ(b->cost, 1u);
+  EXPECT_EQ(b->receiver_seen, 0);
+  EXPECT_EQ(b->emitter_seen, 0);
   EXPECT_EQ(c->unoccluded, 0.f);
   EXPECT_TRUE(c->overlap_measured);
   EXPECT_EQ(c->cost, 0u);
