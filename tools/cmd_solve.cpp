@@ -46,6 +46,7 @@ struct SolveArgs {
   RenderOptions render;
   float exposure = 1.f;
   int direct_rays = DirectLightOptions{}.rays;  // 0: vertices are their leaves' means
+  bool far_shadows = DirectLightOptions{}.far_shadows;
 };
 
 nlohmann::ordered_json StatsJson(const SolveStats& s) {
@@ -495,6 +496,7 @@ int RunSolve(SolveArgs& args, const GlobalOptions& global) {
     output_visibility = std::move(*visibility);
     DirectLightOptions o;
     o.rays = args.direct_rays;
+    o.far_shadows = args.far_shadows;
     o.seed = args.options.seed;
     // In core, clusters over the polygons prove some emitters' shafts
     // empty, and their rays are not cast (DirectLight::ClearMask; about 30
@@ -666,6 +668,10 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
                   "this many shadow rays an emitter, in place of their leaves' mean of it; 0: the leaves' mean")
       ->capture_default_str()
       ->check(CLI::Range(0, 4096));
+  sub->add_flag("--no-far-shadows", [args](int64_t) { args->far_shadows = false; },
+                "the lit scene's vertices keep their leaves' light from far surfaces where something nearer than "
+                "a leaf shadows them (a shelf's board over the floor; default: darkened by their openness, with "
+                "the standard solver's near field)");
   sub->add_option("--stats", args->stats_path, "write the statistics as JSON");
   sub->add_option("--iteration-log", args->iteration_log,
                   "write one JSON line per iteration (links, rays, residual, elapsed time, resident bytes); - for "

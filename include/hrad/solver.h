@@ -386,6 +386,10 @@ class Solution {
   // its near links reaches the polygon (then there is nothing to add). Each object
   // serves one thread.
   virtual std::unique_ptr<class NearFieldOfPolygon> NearFieldOf(uint32_t /*polygon*/) const { return nullptr; }
+  // Whether it keeps a near field at all (NearFieldOf may still be null for
+  // a polygon that no near link reaches): then what a leaf received, less
+  // its direct light and its near field, came from far surfaces.
+  virtual bool KeepsNearField() const { return false; }
 };
 
 }  // namespace hrad

@@ -45,6 +45,12 @@ struct DirectLightOptions {
   int max_emitters = 4;      // per receiving polygon, the strongest bounds
   double cutoff = 1e-2;      // an emitter's bound against the receiver's scale
   uint64_t seed = 1;
+  // The lit scene's vertices also darken where something nearer than their
+  // leaf's size shadows them from far surfaces (output/local_openness.h;
+  // lit_scene_writer.cpp, FarShadows), where the solution keeps its near
+  // field (Solution::KeepsNearField: then the light of near surfaces is
+  // gathered apart).
+  bool far_shadows = true;
   // Clusters over the same scene's polygons (a Hierarchy built on it, its
   // clusters kept), for ClearMask's proofs; null: every ray is cast.
   const class Hierarchy* occluders = nullptr;
@@ -80,6 +86,8 @@ class DirectLight {
 
   // Segments tested so far, by every thread.
   uint64_t rays() const { return rays_.load(std::memory_order_relaxed); }
+  const Visibility& visibility() const { return visibility_; }
+  bool far_shadows() const { return options_.far_shadows; }
 
  private:
   struct Emitter {

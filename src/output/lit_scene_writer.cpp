@@ -14,6 +14,8 @@
 #include <glm/geometric.hpp>
 
 #include "output/direct_light.h"
+#include "output/local_openness.h"
+#include "geometry/polygon.h"
 #include "scene/gltf_stream_writer.h"
 #include "util/parallel.h"
 #include "util/max_channel.h"
@@ -42,6 +44,11 @@ struct Leaf {
   glm::vec3 irradiance;
   glm::vec3 direct;  // DirectLight at its corners, their mean
   float area;
+  // The far surfaces' light it received (irradiance less `direct`), and
+  // what a point of openness 1 gets of it, over that (see FarShadows).
+  glm::vec3 far = glm::vec3(0.f);
+  float far_per_openness = 0.f;
+  float reach = 0.f;  // the solve's leaf's diameter (the output's splits keep it)
 };
 
 // One straight edge of a leaf in the parameter domain, on a line of one of
@@ -150,6 +157,7 @@ class LitSceneWriter {
     std::vector<glm::vec3> positions;                     // per vertex
     std::vector<std::array<uint32_t, 4>> corner_vertices;  // per leaf
     std::vector<glm::vec3> direct;                        // per vertex, with a DirectLight
+    std::vector<float> openness;                          // per vertex, with FarShadows (else empty)
     bool correct = false;                                 // the direct light replaces the leaves' mean of it
   };
   // Leaves gathered before their polygons are written: the vertices and
@@ -173,6 +181,7 @@ class LitSceneWriter {
         if (p.correct) {
           p.direct.resize(p.keys.size());
           for (size_t v = 0; v < p.keys.size(); ++v) p.direct[v] = at.at(p.keys[v]);
+          FarShadows(p);
         }
       }
     });
@@ -200,6 +209,64 @@ class LitSceneWriter {
 
   // The direct light by corner key, gathered once a point.
   using DirectAt = std::map<Key, glm::vec3>;
+
+  // Far light shadowed nearer than a leaf's size (output/local_openness.h).
+  // What a leaf received less what was gathered again at its corners (its
+  // direct light and its near field) came from far surfaces, spread over
+  // the leaf by its links. Each vertex's openness within kShadowReach
+  // diameters of the smallest solve's leaf around it scales that far light:
+  // over the larger of the leaf's mean openness and its polygon's (a leaf
+  // more closed than its polygon is taken to have been given its polygon's
+  // light: its links' receivers, its ancestors, saw the open parts), never
+  // above 1 (a vertex is not lit by what shadows its neighbours; measured,
+  // brightening the open corners of a partly shadowed leaf to keep its
+  // mean made those corners, already too bright, brighter: SH's 5,910
+  // points that got brighter went from +32% to +36% on average). Where even
+  // the larger is below kLeastOpenness (a polygon closed in within its
+  // leaves' size) nothing changes. Only with a near field (the standard
+  // solver's): without one, what near surfaces reflect is in the far light
+  // too, and the shooting solver's MH went from mean error +1.5% to -5.9%.
+  static constexpr float kShadowReach = 2.f;  // leaf diameters: the solve's leaf's parent's size
+  static constexpr float kLeastOpenness = 0.25f;
+  bool FarShadowsApply() const {
+    return direct_ != nullptr && direct_->far_shadows() && solution_ != nullptr && solution_->KeepsNearField();
+  }
+  void FarShadows(PolygonLeaves& p) const {
+    if (!FarShadowsApply()) return;
+    if (MaxChannel(scene_.MaterialOf(p.polygon).reflectance) <= 0.f) return;
+    const size_t nv = p.positions.size();
+    std::vector<float> reach(nv, INFINITY);
+    for (size_t l = 0; l < p.leaves.size(); ++l) {
+      const Leaf& leaf = p.leaves[l];
+      for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i) {
+        float& r = reach[p.corner_vertices[l][i]];
+        r = std::min(r, kShadowReach * leaf.reach);
+      }
+    }
+    const auto c = scene_.Corners(p.polygon);
+    const glm::vec3 normal =
+        geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene_.VertexCount(p.polygon))));
+    p.openness.resize(nv);
+    for (size_t v = 0; v < nv; ++v)
+      p.openness[v] = LocalOpenness(direct_->visibility(), p.positions[v], normal, reach[v]);
+    std::vector<float> mean(p.leaves.size(), 0.f);
+    double area = 0.0, open = 0.0;
+    for (size_t l = 0; l < p.leaves.size(); ++l) {
+      const Leaf& leaf = p.leaves[l];
+      for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i) mean[l] += p.openness[p.corner_vertices[l][i]];
+      mean[l] /= static_cast<float>(leaf.n);
+      area += static_cast<double>(leaf.area);
+      open += static_cast<double>(leaf.area) * static_cast<double>(mean[l]);
+    }
+    const float polygon_open = area > 0.0 ? static_cast<float>(open / area) : 1.f;
+    for (size_t l = 0; l < p.leaves.size(); ++l) {
+      Leaf& leaf = p.leaves[l];
+      const float over = std::max(mean[l], polygon_open);
+      if (!(over >= kLeastOpenness)) continue;
+      leaf.far = glm::max(leaf.irradiance - leaf.direct, glm::vec3(0.f));
+      leaf.far_per_openness = 1.f / over;
+    }
+  }
 
   // The light gathered at points (Leaf::direct and `at`): with a
   // DirectLight, the direct light; with a solution's near field
@@ -232,7 +299,7 @@ class LitSceneWriter {
       const float scale = std::max(a > 0.0 ? static_cast<float>(ha / a) : 0.f, direct_floor_);
       direct_->Select(p.polygon, scale, emitters);
     }
-    if (emitters.empty() && !near) return;
+    if (emitters.empty() && !near && !FarShadowsApply()) return;
     const uint32_t clear = emitters.empty() ? 0u : direct_->ClearMask(p.polygon, emitters);
     auto direct_at = [&](const Key& key, glm::vec3 x) {
       auto [it, fresh] = at.emplace(key, glm::vec3(0.f));
@@ -256,6 +323,8 @@ class LitSceneWriter {
     std::vector<Leaf> out;
     out.reserve(p.leaves.size());
     for (Leaf& leaf : p.leaves) {
+      for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i)
+        for (size_t j = 0; j < i; ++j) leaf.reach = std::max(leaf.reach, glm::length(leaf.corners[i] - leaf.corners[j]));
       share(leaf);
       SplitForDirectLight(leaf, 0, material, direct_at, share, out);
     }
@@ -372,8 +441,16 @@ class LitSceneWriter {
     sum_plain_.assign(nv, glm::dvec3(0.0));
     sum_direct_.assign(nv, glm::dvec3(0.0));
     sum_direct_plain_.assign(nv, glm::dvec3(0.0));
+    sum_far_.assign(nv, glm::dvec3(0.0));
+    sum_far_plain_.assign(nv, glm::dvec3(0.0));
     count_.assign(nv, 0);
+    const bool shadows = !p.openness.empty();
     auto add = [&](uint32_t v, const Leaf& leaf) {
+      if (shadows) {  // what the vertex's openness makes of the leaf's far light (FarShadows)
+        const glm::dvec3 far(leaf.far * (std::min(1.f, leaf.far_per_openness * p.openness[v]) - 1.f));
+        sum_far_[v] += static_cast<double>(leaf.area) * far;
+        sum_far_plain_[v] += far;
+      }
       sum_b_[v] += static_cast<double>(leaf.area) * glm::dvec3(leaf.radiosity);
       sum_a_[v] += static_cast<double>(leaf.area);
       sum_plain_[v] += glm::dvec3(leaf.radiosity);
@@ -392,7 +469,9 @@ class LitSceneWriter {
       if (p.correct) {
         // The leaves' mean of the direct light replaced by the vertex's own.
         const glm::dvec3 averaged = (by_area ? sum_direct_[v] : sum_direct_plain_[v]) * w;
-        b = glm::max(b + glm::dvec3(mat.reflectance) * (glm::dvec3(p.direct[v]) - averaged), glm::dvec3(mat.emission));
+        const glm::dvec3 far = shadows ? (by_area ? sum_far_[v] : sum_far_plain_[v]) * w : glm::dvec3(0.0);
+        b = glm::max(b + glm::dvec3(mat.reflectance) * (glm::dvec3(p.direct[v]) - averaged + far),
+                     glm::dvec3(mat.emission));
       }
       const glm::vec3 bf(b);
       attributes_.radiosity.push_back(bf);
@@ -485,6 +564,7 @@ class LitSceneWriter {
   const DirectLight* direct_;  // null: no direct light gathered at the vertices
   const float direct_floor_;   // the least irradiance scale an emitter is selected against
   const Solution* solution_;   // its near field gathered at the vertices (null: none)
+
   Status error_;
 
   // The chunk being filled.
@@ -499,7 +579,7 @@ class LitSceneWriter {
   size_t batch_leaves_ = 0;
   std::vector<glm::dvec3> sum_b_, sum_plain_;
   std::vector<double> sum_a_;
-  std::vector<glm::dvec3> sum_direct_, sum_direct_plain_;
+  std::vector<glm::dvec3> sum_direct_, sum_direct_plain_, sum_far_, sum_far_plain_;
   std::vector<uint32_t> count_;
   std::map<LineKey, std::vector<Interval>> lines_;
 };

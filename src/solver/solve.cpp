@@ -57,6 +57,7 @@ class HierarchySolution final : public Solution {
   }
 
   size_t near_field_bytes() const { return near_field_ ? near_field_->bytes() : 0; }
+  bool KeepsNearField() const override { return near_field_ != nullptr; }
 
   std::unique_ptr<NearFieldOfPolygon> NearFieldOf(uint32_t polygon) const override {
     if (!near_field_ || !near_field_->Reaches(polygon)) return nullptr;

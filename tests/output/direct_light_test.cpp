@@ -326,5 +326,53 @@ TEST(DirectLightTest, TheLitSceneFollowsTheDirectLightWhereItsLeavesOnlyAveraged
   EXPECT_LT(gathered_error, 0.35 * mean_error) << mean_error;  // measured 0.29 x
 }
 
+// A shelf's lowest board 5 cm over a corner of the floor: the far light
+// that the floor's leaves received (4 W/m^2 each, beside the lamp's) does
+// not reach the floor under it (output/local_openness.h; the writer's
+// FarShadows). Open points keep their leaves' light; a solution without a
+// near field, whose far light holds what near surfaces reflect, is left
+// as it was.
+TEST(DirectLightTest, ABoardOverTheFloorShadowsItsFarLight) {
+  Room r = MakeRoom();
+  const uint32_t board = r.scene.AddMaterial({"board", glm::vec3(0.5f), glm::vec3(0.f)});
+  {
+    Scene& s = r.scene;
+    const uint32_t a = s.AddVertex({1, 0.05f, -2}), b = s.AddVertex({2, 0.05f, -2}), c = s.AddVertex({2, 0.05f, -1}),
+                   d = s.AddVertex({1, 0.05f, -1});
+    s.AddQuad(a, b, c, d, board);  // facing down
+  }
+  auto vis = Build(r.scene);
+  DirectLightOptions exact_options;
+  exact_options.rays = 256;
+  const DirectLight exact(r.scene, *vis, exact_options);
+  std::vector<LeafPatch> leaves = LeafMeans(r, exact);
+  constexpr float kFar = 4.f;
+  for (LeafPatch& l : leaves) l.irradiance += kFar, l.radiosity += 0.5f * kFar;
+  const FakeSolution with_near_field(leaves, true), without(leaves, false);
+  const DirectLight direct(r.scene, *vis);  // the defaults: far shadows on
+  DirectLightOptions off_options;
+  off_options.far_shadows = false;
+  const DirectLight direct_off(r.scene, *vis, off_options);
+  const std::string dir = (std::filesystem::temp_directory_path() / ("hrad_shadow_" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(dir);
+  ASSERT_TRUE(WriteLitScene(r.scene, with_near_field, dir + "/on.glb", 65536, &direct).ok());
+  ASSERT_TRUE(WriteLitScene(r.scene, with_near_field, dir + "/off.glb", 65536, &direct_off).ok());
+  ASSERT_TRUE(WriteLitScene(r.scene, without, dir + "/none.glb", 65536, &direct).ok());
+  // Under the board's middle, at its edge's middle, and in the open.
+  const std::vector<glm::vec3> points = {{1.5f, 0.f, -1.5f}, {1.f, 0.f, -1.5f}, {-1.5f, 0.f, 1.5f}};
+  size_t n = 0;
+  const std::vector<float> on = FloorRadiosity(dir + "/on.glb", points, &n);
+  const std::vector<float> off = FloorRadiosity(dir + "/off.glb", points, &n);
+  const std::vector<float> none = FloorRadiosity(dir + "/none.glb", points, &n);
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(on.size(), 3u);
+  EXPECT_GT(off[0], 0.5f * kFar * 0.95f);  // the leaves' far light, the lamp hidden
+  EXPECT_LT(on[0], 0.1f * off[0]);         // under the board: its far light gone
+  EXPECT_LT(on[1], 0.9f * off[1]);         // under its edge: part of it
+  EXPECT_GT(on[1], on[0]);
+  EXPECT_NEAR(on[2], off[2], 1e-4f * off[2]);  // in the open: as it was
+  for (size_t i = 0; i < points.size(); ++i) EXPECT_EQ(none[i], off[i]) << i;
+}
+
 }  // namespace
 }  // namespace hrad

@@ -11,7 +11,11 @@ namespace hrad {
 
 class FakeSolution final : public Solution {
  public:
-  explicit FakeSolution(std::vector<LeafPatch> leaves) : leaves_(std::move(leaves)) {}
+  // `keeps_near_field`: what KeepsNearField says (the leaves' irradiance
+  // less their direct light is then far light).
+  explicit FakeSolution(std::vector<LeafPatch> leaves, bool keeps_near_field = false)
+      : leaves_(std::move(leaves)), keeps_near_field_(keeps_near_field) {}
+  bool KeepsNearField() const override { return keeps_near_field_; }
   glm::vec3 RadiosityAt(uint32_t, float, float) const override { return glm::vec3(0.f); }
   glm::vec3 RadiosityAtPoint(uint32_t, glm::vec3) const override { return glm::vec3(0.f); }
   void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const override {
@@ -20,6 +24,7 @@ class FakeSolution final : public Solution {
 
  private:
   std::vector<LeafPatch> leaves_;
+  bool keeps_near_field_;
 };
 
 }  // namespace hrad
