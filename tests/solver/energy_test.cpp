@@ -9,6 +9,7 @@
 #include "geometry/polygon.h"
 #include "hrad/solver.h"
 #include "scene/procedural.h"
+#include "furnished_room.h"
 #include "scene/scene_sink.h"
 #include "solver/hrc_solver.h"
 #include "transport/form_factor.h"
@@ -325,13 +326,8 @@ TEST(EnergyTest, HardCasesGainNoEnergyAndStayFinite) {
 // 0.974 -> 0.985, on backs 0.009). The shooting solver's twin
 // (solver/exposed_unshot.h): 0.975 -> 0.986 (absorbed 0.966 -> 0.976).
 TEST(EnergyTest, AFurnishedRoomLosesLittleOfItsLight) {
-  HallParams params;
-  params.preset = HallPreset::kMH;
-  params.rooms_x = params.rooms_z = 1;
-  SceneCollector collector;
-  ASSERT_TRUE(GenerateHall(params, collector).ok());
-  Scene scene = collector.Take();
-  ASSERT_TRUE(ValidateScene(scene, "furnished room").ok());
+  const Scene scene = FurnishedRoom();
+  ASSERT_GT(scene.polygon_count(), 0u);
   for (Algorithm algorithm : {Algorithm::kHrc, Algorithm::kShoot}) {
     SCOPED_TRACE(algorithm == Algorithm::kHrc ? "standard" : "shooting");
     SolveStats stats;

@@ -17,7 +17,7 @@
 #include "hierarchy/cluster_sample_cache.h"
 #include "scene/mesh_builder.h"
 #include "scene/procedural.h"
-#include "scene/scene_sink.h"
+#include "furnished_room.h"
 #include "solver/shooting_solver.h"
 #include "solver/solver_common.h"
 #include "solver/transfer_pages.h"
@@ -218,13 +218,8 @@ TEST(ShootingTest, LinkHierarchyInvariantsHoldAfterEveryIteration) {
 // not. Each stored link whose transfer is its evaluation's keeps the
 // evaluation's mask, in core and under a budget (the cache in use).
 TEST(ShootingTest, ALinkKeepsTheSamplesItsRaysSawAtItsClusterEmitter) {
-  HallParams params;
-  params.preset = HallPreset::kMH;
-  params.rooms_x = params.rooms_z = 1;
-  SceneCollector collector;
-  ASSERT_TRUE(GenerateHall(params, collector).ok());
-  Scene scene = collector.Take();
-  ASSERT_TRUE(ValidateScene(scene, "furnished room").ok());
+  const Scene scene = FurnishedRoom();
+  ASSERT_GT(scene.polygon_count(), 0u);
   auto visibility = Visibility::Build(scene);
   ASSERT_TRUE(visibility.ok());
   for (uint64_t budget : {uint64_t{0}, uint64_t{3} << 20}) {
