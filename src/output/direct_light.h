@@ -84,8 +84,10 @@ class DirectLight {
   void Gather(uint32_t polygon, std::span<const uint32_t> emitters, std::span<const glm::vec3> points,
               std::span<glm::vec3> out, uint32_t clear = 0) const;
 
-  // Segments tested so far, by every thread.
+  // Segments tested so far, by every thread (with those of the lit scene's
+  // far shadows, counted here by the writer: AddRays).
   uint64_t rays() const { return rays_.load(std::memory_order_relaxed); }
+  void AddRays(uint64_t n) const { rays_.fetch_add(n, std::memory_order_relaxed); }
   const Visibility& visibility() const { return visibility_; }
   bool far_shadows() const { return options_.far_shadows; }
 

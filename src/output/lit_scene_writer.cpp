@@ -247,8 +247,12 @@ class LitSceneWriter {
     const glm::vec3 normal =
         geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene_.VertexCount(p.polygon))));
     p.openness.resize(nv);
-    for (size_t v = 0; v < nv; ++v)
+    uint64_t rays = 0;
+    for (size_t v = 0; v < nv; ++v) {
       p.openness[v] = LocalOpenness(direct_->visibility(), p.positions[v], normal, reach[v]);
+      if (reach[v] > 0.f) rays += kOpennessRays;  // LocalOpenness casts none without a reach
+    }
+    direct_->AddRays(rays);
     std::vector<float> mean(p.leaves.size(), 0.f);
     double area = 0.0, open = 0.0;
     for (size_t l = 0; l < p.leaves.size(); ++l) {
