@@ -45,7 +45,8 @@ struct Leaf {
   glm::vec3 direct;  // DirectLight at its corners, their mean
   float area;
   // The far surfaces' light it received (irradiance less `direct`), and
-  // what a point of openness 1 gets of it, over that (see FarShadows).
+  // the factor on a corner's openness that gives the share of it the
+  // corner gets, at most 1 (see FarShadows; 0 0: no shadows).
   glm::vec3 far = glm::vec3(0.f);
   float far_per_openness = 0.f;
   float reach = 0.f;  // the solve's leaf's diameter (the output's splits keep it)
