@@ -215,19 +215,26 @@ class LitSceneWriter {
   // What a leaf received less what was gathered again at its corners (its
   // direct light and its near field) came from far surfaces, spread over
   // the leaf by its links. Each vertex's openness within kShadowReach
-  // diameters of the smallest solve's leaf around it scales that far light:
+  // diameters of the smallest solve's leaf around it (the near field's 8
+  // radii, solver/near_field.h: a surface nearer is a near emitter, whose
+  // light the near field gives, and what it covers hides the far ones)
+  // scales that far light:
   // over the larger of the leaf's mean openness and its polygon's (a leaf
   // more closed than its polygon is taken to have been given its polygon's
   // light: its links' receivers, its ancestors, saw the open parts), never
   // above 1 (a vertex is not lit by what shadows its neighbours; measured,
   // brightening the open corners of a partly shadowed leaf to keep its
   // mean made those corners, already too bright, brighter: SH's 5,910
-  // points that got brighter went from +32% to +36% on average). Where even
-  // the larger is below kLeastOpenness (a polygon closed in within its
-  // leaves' size) nothing changes. Only with a near field (the standard
+  // points that got brighter went from +32% to +36% on average), and over
+  // kLeastOpenness at least: a polygon closed in whole (a piece of floor
+  // cut under a shelf) got its light as if open, from its clusters' push,
+  // and is darkened by its openness over that (a surface within the reach
+  // is one whose light the near field gives, so a vertex closed in on all
+  // sides keeps only that).
+  // Only with a near field (the standard
   // solver's): without one, what near surfaces reflect is in the far light
   // too, and the shooting solver's MH went from mean error +1.5% to -5.9%.
-  static constexpr float kShadowReach = 2.f;  // leaf diameters: the solve's leaf's parent's size
+  static constexpr float kShadowReach = 4.f;  // leaf diameters
   static constexpr float kLeastOpenness = 0.25f;
   bool FarShadowsApply() const {
     return direct_ != nullptr && direct_->far_shadows() && solution_ != nullptr && solution_->KeepsNearField();
@@ -266,8 +273,7 @@ class LitSceneWriter {
     const float polygon_open = area > 0.0 ? static_cast<float>(open / area) : 1.f;
     for (size_t l = 0; l < p.leaves.size(); ++l) {
       Leaf& leaf = p.leaves[l];
-      const float over = std::max(mean[l], polygon_open);
-      if (!(over >= kLeastOpenness)) continue;
+      const float over = std::max({mean[l], polygon_open, kLeastOpenness});
       leaf.far = glm::max(leaf.irradiance - leaf.direct, glm::vec3(0.f));
       leaf.far_per_openness = 1.f / over;
     }
