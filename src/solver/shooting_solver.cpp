@@ -19,11 +19,6 @@
 
 namespace hrad {
 
-namespace {
-
-
-}  // namespace
-
 ShootingSolver::ShootingSolver(const Scene& scene, const Visibility& visibility, const SolverOptions& options)
     : scene_(scene),
       options_(options),
