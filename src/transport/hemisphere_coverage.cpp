@@ -8,6 +8,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "geometry/cosine_direction.h"
 #include "util/random.h"
 
 namespace hrad {
@@ -21,9 +22,7 @@ uint32_t FrontHits(const Hierarchy& h, const Visibility& visibility, uint32_t e,
   std::array<glm::vec3, 4> c;
   const int corners = h.Corners(e, c);
   const glm::vec3 n = h.Normal(e);
-  const glm::vec3 t = glm::normalize(std::abs(n.x) > 0.5f ? glm::cross(n, glm::vec3(0.f, 1.f, 0.f))
-                                                          : glm::cross(n, glm::vec3(1.f, 0.f, 0.f)));
-  const glm::vec3 b = glm::cross(n, t);
+  const geometry::TangentFrame frame = geometry::FrameAbout(n);
   const float offset = visibility.offset();
   uint32_t side = static_cast<uint32_t>(std::lround(std::sqrt(static_cast<double>(count))));
   if (side * side != count) side = 0;
@@ -43,9 +42,7 @@ uint32_t FrontHits(const Hierarchy& h, const Visibility& visibility, uint32_t e,
       r1 = (static_cast<float>(i / side) + r1) / static_cast<float>(side);
       r2 = (static_cast<float>(i % side) + r2) / static_cast<float>(side);
     }
-    const float r = std::sqrt(r1), phi = 6.28318531f * r2;
-    const glm::vec3 d = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.f, 1.f - r1)) * n;
-    rays.push_back({p + offset * n, d});
+    rays.push_back({p + offset * n, geometry::CosineDirection(n, frame, r1, r2)});
   }
   hits.resize(rays.size());
   visibility.IntersectSerial(rays, hits);
