@@ -346,6 +346,19 @@ struct LeafPatch {
   glm::vec3 radiosity;             // W/m^2, linear RGB
   glm::vec3 irradiance;            // W/m^2 arriving (radiosity = emission + reflectance * irradiance)
   float area;
+  // Where the leaf's far light was gathered, for the lit scene's far
+  // shadows (output/lit_scene_writer.cpp): the element at each depth of
+  // its polygon's tree is the one whose index bits (`path`, 2 bits a
+  // level, the root's child first from the lowest) match, and `gathered[k]`
+  // is the channel sum of what the far links (those not in the near field)
+  // gave the element at depth k of what their emitters reflect (k = 0: the
+  // polygon's root and the clusters that hold it; the last: the leaf's own
+  // links). Empty where the solution does not tell. Levels below
+  // kMaxGatheredDepth, which no default solve reaches, are left out but for
+  // the leaf's own.
+  static constexpr int kMaxGatheredDepth = 28;
+  std::vector<float> gathered;
+  uint64_t path = 0;
 };
 
 // A cluster the solver simplified (SolverOptions::simplify_view): its

@@ -104,6 +104,7 @@ void NearField::IndexNearLinks(const std::vector<float>& polygon_radius, ThreadP
       }
     }
   });
+  GatherFar(near_end);
   // Counted per receiver, then placed (CSR).
   element_first_.assign(ne + 1, 0);
   cluster_first_.assign(nc + 1, 0);
@@ -134,11 +135,70 @@ void NearField::IndexNearLinks(const std::vector<float>& polygon_radius, ThreadP
     }
 }
 
+void NearField::GatherFar(const std::vector<uint8_t>& near_end) {
+  const size_t ne = hierarchy_.element_count(), nc = hierarchy_.cluster_count();
+  far_element_.assign(ne, 0.f);
+  far_from_clusters_.assign(hierarchy_.scene().polygon_count(), 0.f);
+  // The clusters' far links as their directional irradiance (CSR), to be
+  // pushed to their polygons with each polygon's cosine, as the solve does.
+  std::vector<uint32_t> first(nc + 1, 0);
+  auto far_end = [&](size_t i, uint32_t to_b) {
+    return links_[i].visibility > 0.f && !(near_end[i] & (1u << to_b));
+  };
+  for (size_t i = 0; i < links_.size(); ++i)
+    for (uint32_t to_b = 0; to_b < 2; ++to_b) {
+      const NodeId r = to_b ? links_[i].b : links_[i].a;
+      if (r.is_cluster() && far_end(i, to_b)) ++first[r.index() + 1];
+    }
+  for (size_t c = 0; c < nc; ++c) first[c + 1] += first[c];
+  std::vector<DirectionalIrradiance> arrivals(first[nc]);
+  std::vector<uint32_t> fill(first.begin(), first.end() - 1);
+  for (size_t i = 0; i < links_.size(); ++i) {
+    const Link& l = links_[i];
+    for (uint32_t to_b = 0; to_b < 2; ++to_b) {
+      if (!far_end(i, to_b)) continue;
+      const NodeId receiver = to_b ? l.b : l.a, emitter = to_b ? l.a : l.b;
+      const float k = to_b ? ReverseCoefficient(hierarchy_, l.unoccluded, l.a, l.b) : l.unoccluded;
+      const glm::vec3 h = k * l.visibility * Ratio(l, emitter) * Reflected(emitter);
+      if (!receiver.is_cluster()) {
+        far_element_[receiver.index()] += h.x + h.y + h.z;
+        continue;
+      }
+      glm::vec3 d = hierarchy_.Center(emitter) - hierarchy_.Center(receiver);
+      const float len = glm::length(d);
+      arrivals[fill[receiver.index()]++] = {len > 0.f ? d / len : glm::vec3(0.f), h};
+    }
+  }
+  // Down the cluster tree (pre-order: a cluster's subtree follows it).
+  std::vector<DirectionalIrradiance> dirs;
+  struct Visit {
+    NodeId node;
+    size_t mark;  // dirs' size when it was reached
+  };
+  std::vector<Visit> todo{{hierarchy_.root(), 0}};
+  while (!todo.empty()) {
+    const Visit v = todo.back();
+    todo.pop_back();
+    dirs.resize(v.mark);
+    if (!v.node.is_cluster()) {
+      const glm::vec3 n = hierarchy_.Normal(v.node.index());
+      glm::vec3 h(0.f);
+      for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
+      far_from_clusters_[hierarchy_.polygon_of(v.node.index())] = h.x + h.y + h.z;
+      continue;
+    }
+    const uint32_t c = v.node.index();
+    for (uint32_t i = first[c]; i < first[c + 1]; ++i) dirs.push_back(arrivals[i]);
+    for (NodeId child : hierarchy_.children(hierarchy_.cluster(c))) todo.push_back({child, dirs.size()});
+  }
+}
+
 size_t NearField::bytes() const {
   size_t bytes = (element_first_.capacity() + element_arrivals_.capacity() + cluster_first_.capacity() +
                   cluster_arrivals_.capacity() + fit_index_.capacity()) *
                      sizeof(uint32_t) +
                  (cluster_emission_.capacity() + shift_.capacity()) * sizeof(glm::vec3) +
+                 (far_element_.capacity() + far_from_clusters_.capacity()) * sizeof(float) +
                  exact_.capacity() * sizeof(exact_[0]) + fits_.capacity() * sizeof(fits_[0]) + exposed_.bytes();
   for (const auto& e : exact_) bytes += e.capacity() * sizeof(Exact);
   for (const auto& f : fits_) bytes += f.capacity() * sizeof(f[0]);
@@ -252,12 +312,10 @@ glm::vec3 NearField::ShiftOf(const PolygonBuild& b, std::span<const uint32_t> pa
     if (points == 0) points = FitPoints(leaf, b.polygon, b.quad, xs);
     const Link& l = links_[x.code >> 1];
     const NodeId emitter = (x.code & 1u) ? l.a : l.b;
-    std::array<double, 4> kernel{};
-    transfer_.PointKernels({xs.data(), points}, b.normal, emitter, {kernel.data(), points});
-    double mean = 0.0;
-    for (size_t k = 0; k < points; ++k) mean += kernel[k];
-    mean /= static_cast<double>(points);
-    sum += static_cast<float>(mean) * l.visibility * Ratio(l, emitter) * Radiosity(emitter);
+    glm::vec3 mean(0.f);
+    for (size_t k = 0; k < points; ++k) mean += EmitterAt(xs[k], b.normal, emitter).full;
+    mean /= static_cast<float>(points);
+    sum += l.visibility * Ratio(l, emitter) * mean;
   }
   return sum;
 }
@@ -313,14 +371,12 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
         fit = &b.fits.emplace_back();
         points = FitPoints(e, b.polygon, b.quad, xs);
       }
-      std::array<double, 4> kernel{};
-      transfer_.PointKernels({xs.data(), points}, b.normal, emitter, {kernel.data(), points});
       const float sent = l.visibility * Ratio(l, emitter);
-      const glm::vec3 full = sent * Radiosity(emitter), reflected = sent * Reflected(emitter);
       for (size_t k = 0; k < points; ++k) {
+        const Sent at = EmitterAt(xs[k], b.normal, emitter);
         // A leaf's own links change only its variation (LeafShift: inherited links alone).
-        if (p.inherited) fit->full[k] += static_cast<float>(kernel[k]) * full;
-        fit->reflected[k] += static_cast<float>(kernel[k]) * reflected;
+        if (p.inherited) fit->full[k] += sent * at.full;
+        fit->reflected[k] += sent * at.reflected;
       }
     }
   }
@@ -382,11 +438,39 @@ glm::vec3 NearField::At(const Polygon& p, glm::vec3 point) const {
     for (const Exact& e : exact) {
       const Link& l = links_[e.code >> 1];
       const NodeId emitter = (e.code & 1u) ? l.a : l.b;
-      const double k = transfer_.PointKernel(x, p.normal, emitter);
-      if (k > 0.0) sum += static_cast<float>(k) * l.visibility * Ratio(l, emitter) * Reflected(emitter);
+      sum += l.visibility * Ratio(l, emitter) * EmitterAt(x, p.normal, emitter).reflected;
     }
   }
   return delivery_scale_ * sum;
+}
+
+NearField::Sent NearField::EmitterAt(const glm::dvec3& x, const glm::dvec3& normal, NodeId emitter) const {
+  if (emitter.is_cluster()) {
+    const float k = static_cast<float>(std::max(0.0, transfer_.PointKernel(x, normal, emitter)));
+    return {k * Radiosity(emitter), k * Reflected(emitter)};
+  }
+  // The point kernel of an element is the sum of its children's: where
+  // the point is near, each part sends what it reflects itself.
+  std::array<uint32_t, kDescentStack> stack;
+  size_t top = 0;
+  stack[top++] = emitter.index();
+  Sent sum{glm::vec3(0.f), glm::vec3(0.f)};
+  while (top > 0) {
+    const uint32_t d = stack[--top];
+    const NodeId node = NodeId::Element(d);
+    const ElementNode el = hierarchy_.element(d);
+    if (el.first_child != kNoChild && top + 4 <= stack.size() &&
+        !(transfer_.DistanceTo(x, node) > kEmitterSmoothDiameters * 2.0 * static_cast<double>(hierarchy_.Radius(node)))) {
+      for (uint32_t k = 0; k < 4; ++k) stack[top++] = el.first_child + k;
+      continue;
+    }
+    const double k = transfer_.PointKernel(x, normal, node);
+    if (k > 0.0) {
+      sum.full += static_cast<float>(k) * Radiosity(node);
+      sum.reflected += static_cast<float>(k) * Reflected(node);
+    }
+  }
+  return sum;
 }
 
 glm::vec3 NearField::LeafShift(const Polygon& p, glm::vec3 centre) const {

@@ -113,6 +113,13 @@ class NearField {
   glm::vec3 At(const Polygon& polygon, glm::vec3 point) const;
   glm::vec3 LeafShift(const Polygon& polygon, glm::vec3 centre) const;
 
+  // The channel sum of what the far links (those not near) gave
+  // `element` of what their emitters reflect (B - E), and what the
+  // clusters holding `polygon` gave it through theirs, with its cosine:
+  // where a leaf's far light was gathered (LeafPatch::gathered).
+  float FarGathered(uint32_t element) const { return far_element_[element]; }
+  float FarFromClusters(uint32_t polygon) const { return far_from_clusters_[polygon]; }
+
   // Whether any near link reaches the polygon (else At and LeafShift are 0 on it).
   bool Reaches(uint32_t polygon) const { return !exact_[polygon].empty() || !fits_[polygon].empty(); }
   size_t near_links() const { return near_links_; }
@@ -137,9 +144,28 @@ class NearField {
   std::vector<float> SumClusters();
   // The near ends of the links into the arrival indexes.
   void IndexNearLinks(const std::vector<float>& polygon_radius, ThreadPool& pool);
+  // FarGathered and FarFromClusters, from the links whose ends are not
+  // near (bit 0: a, bit 1: b).
+  void GatherFar(const std::vector<uint8_t>& near_end);
   // B, and B - E, of an emitter.
   glm::vec3 Radiosity(NodeId emitter) const;
   glm::vec3 Reflected(NodeId emitter) const;
+  // What `emitter` reflects to the point x (normal n) by its point kernel
+  // (without visibility): an element's parts near x, down its subtree until
+  // x is kEmitterSmoothDiameters of a part's diameters away, each its own
+  // (the solve's emitter of a near link is often an element far coarser
+  // than the leaves it holds: the floor in front of the Cornell box's short
+  // box, whose mean holds the lit floor and the box's shadow; at 0.5 against
+  // 1 diameter, the near field's build on SH 16.8 s against 18.1 s of solve
+  // with the same RMS, 0.2248; the Cornell box 0.0661 against 0.0654, MH
+  // 0.2930 against 0.2915).
+  static constexpr double kEmitterSmoothDiameters = 0.5;
+  struct Sent {
+    glm::vec3 full;       // of B
+    glm::vec3 reflected;  // of B - E
+  };
+  Sent EmitterAt(const glm::dvec3& x, const glm::dvec3& normal, NodeId emitter) const;
+  static constexpr size_t kDescentStack = 128;  // 3 a level and one: 31 levels deep at most
   // The gap between `receiver`'s bounding sphere and `emitter` (0 where they meet).
   double Gap(NodeId receiver, NodeId emitter) const;
   // The elements from the polygon down to the leaf holding `point`, into
@@ -207,6 +233,8 @@ class NearField {
   std::vector<glm::vec3> given_;
   std::vector<glm::vec3> cluster_given_;
   std::vector<std::vector<Exact>> exact_;  // per polygon
+  std::vector<float> far_element_;         // FarGathered, per element
+  std::vector<float> far_from_clusters_;   // FarFromClusters, per polygon
   size_t near_links_ = 0;
 };
 

@@ -1,5 +1,7 @@
 // Solve(): builds visibility, runs the chosen algorithm, measures, and
 // wraps the result as a Solution.
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -73,16 +75,35 @@ class HierarchySolution final : public Solution {
   }
   void ForEachLeaf(const std::function<void(const LeafPatch&)>& visit) const override {
     const Scene& scene = hierarchy_.scene();
-    std::vector<uint32_t> stack;
+    struct Visit {
+      uint32_t element;
+      int depth;
+      uint64_t path;
+    };
+    std::vector<Visit> stack;
+    // What the elements above the one visited gathered, by depth
+    // (LeafPatch::gathered): the depth-first order sets each before its
+    // subtree is visited.
+    std::vector<float> above;
+    const bool tell = near_field_ != nullptr;
     LeafPatch patch;
     for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
-      stack.assign(1, p);
+      stack.assign(1, Visit{p, 0, 0});
       while (!stack.empty()) {
-        const uint32_t e = stack.back();
+        const Visit at = stack.back();
         stack.pop_back();
+        const uint32_t e = at.element;
         const ElementNode& el = hierarchy_.element(e);
+        const int level = std::min(at.depth, LeafPatch::kMaxGatheredDepth);
         if (el.first_child != kNoChild) {
-          for (uint32_t k = 4; k-- > 0;) stack.push_back(el.first_child + k);
+          if (tell && at.depth < LeafPatch::kMaxGatheredDepth) {
+            above.resize(static_cast<size_t>(level));
+            above.push_back(near_field_->FarGathered(e) + (at.depth == 0 ? near_field_->FarFromClusters(p) : 0.f));
+          }
+          for (uint32_t k = 4; k-- > 0;) {
+            const uint64_t bits = at.depth < LeafPatch::kMaxGatheredDepth ? uint64_t{k} << (2 * at.depth) : 0;
+            stack.push_back(Visit{el.first_child + k, at.depth + 1, at.path | bits});
+          }
           continue;
         }
         std::array<glm::vec3, 4> c;
@@ -93,6 +114,12 @@ class HierarchySolution final : public Solution {
         patch.radiosity = state_.element_radiosity[e];
         patch.irradiance = state_.element_irradiance[e];
         patch.area = hierarchy_.Area(e);
+        patch.path = at.path;
+        patch.gathered.clear();
+        if (tell) {
+          patch.gathered.assign(above.begin(), above.begin() + level);
+          patch.gathered.push_back(near_field_->FarGathered(e) + (at.depth == 0 ? near_field_->FarFromClusters(p) : 0.f));
+        }
         visit(patch);
       }
     }

@@ -30,14 +30,20 @@ Scene Crease(float wall_z, glm::vec3 emission) {
 }
 
 struct Fixture {
+  // `wall_split`: the wall's four children get radiosity 2 wall_b in its
+  // lower half and 0 above (their mean still wall_b).
   explicit Fixture(float wall_z = 0.f, glm::vec3 emission = glm::vec3(0.f), glm::vec3 floor_b = glm::vec3(0.5f),
-                   glm::vec3 wall_b = glm::vec3(2.f), bool leaf_corrected = false)
+                   glm::vec3 wall_b = glm::vec3(2.f), bool leaf_corrected = false, bool wall_split = false)
       : scene(Crease(wall_z, emission)), hierarchy(scene), transfer(hierarchy, nullptr, TransferOptions{}) {
     first_child = hierarchy.Subdivide(0);
+    if (wall_split) wall_child = hierarchy.Subdivide(1);
     const float k = transfer.Unoccluded(NodeId::Element(0), NodeId::Element(1));
     links.push_back(Link::Make(NodeId::Element(0), NodeId::Element(1), k, 1.f, 0.f, 0, 0));
     state.element_radiosity.assign(hierarchy.element_count(), floor_b);
     state.element_radiosity[1] = wall_b;
+    if (wall_split)
+      for (uint32_t c = wall_child; c < wall_child + 4; ++c)
+        state.element_radiosity[c] = Centre(c).y < 0.5f ? 2.f * wall_b : glm::vec3(0.f);
     state.cluster_radiosity.assign(hierarchy.cluster_count(), glm::vec3(0.f));
     field =
         std::make_unique<NearField>(hierarchy, links, state, glm::vec3(1.f), leaf_corrected, ThreadPool::Default());
@@ -55,8 +61,8 @@ struct Fixture {
     const std::array<glm::vec3, 4> r = Corners(element), e = Corners(1);
     return transport::FormFactor(r, e).value;
   }
-  double PointFactor(glm::vec3 x) const {
-    const std::array<glm::vec3, 4> e = Corners(1);
+  double PointFactor(glm::vec3 x, uint32_t emitter = 1) const {
+    const std::array<glm::vec3, 4> e = Corners(emitter);
     return transport::PointToPolygonFormFactor(glm::dvec3(x), glm::dvec3(0, 1, 0), e);
   }
 
@@ -64,6 +70,7 @@ struct Fixture {
   Hierarchy hierarchy;
   TransferEvaluator transfer;
   uint32_t first_child = 0;
+  uint32_t wall_child = 0;
   std::vector<Link> links;
   RadiosityState state;
   std::unique_ptr<NearField> field;
@@ -136,6 +143,35 @@ TEST(NearFieldTest, EmissionIsLeftToTheDirectLightInAtButNotInTheShift) {
   EXPECT_NEAR(emitting.field->At(emitting.floor, p).x, 0.25f * plain.field->At(plain.floor, p).x, 1e-6);
   const glm::vec3 c = plain.Centre(plain.first_child);
   EXPECT_NEAR(emitting.field->LeafShift(emitting.floor, c).x, plain.field->LeafShift(plain.floor, c).x, 1e-6);
+}
+
+TEST(NearFieldTest, AtTakesWhatEachPartOfASubdividedEmitterReflects) {
+  // The link holds the wall whole, but the wall has leaves of its own: its
+  // lower half reflects 4 W/m^2, its upper half nothing (their mean the
+  // wall's 2). Near the crease each part sends its own.
+  Fixture f(0.f, glm::vec3(0.f), glm::vec3(0.5f), glm::vec3(2.f), false, true);
+  for (float z : {0.05f, 0.2f, 0.45f}) {
+    const glm::vec3 p(0.5f, 0.f, z);
+    double exact = 0.0;
+    for (uint32_t c = f.wall_child; c < f.wall_child + 4; ++c)
+      exact += static_cast<double>(f.state.element_radiosity[c].x) * f.PointFactor(p, c);
+    const double mean = 2.0 * f.PointFactor(p);
+    EXPECT_NEAR(f.field->At(f.floor, p).x, exact, 1e-4 * exact) << z;
+    EXPECT_GT(exact, 1.2 * mean) << z;  // the wall's mean would have missed it
+  }
+}
+
+TEST(NearFieldTest, FarGatheredCountsTheFarLinksReflectedLightAtTheirReceivers) {
+  // The wall 20 m away: its link, held at the floor's root, is far.
+  Fixture far(-20.f, glm::vec3(1.5f));  // the wall reflects 2 - 1.5
+  const float k = far.links[0].unoccluded;
+  EXPECT_NEAR(far.field->FarGathered(0), 3.f * 0.5f * k, 1e-6f * k);  // three channels
+  for (uint32_t c = far.first_child; c < far.first_child + 4; ++c) EXPECT_EQ(far.field->FarGathered(c), 0.f);
+  EXPECT_EQ(far.field->FarFromClusters(0), 0.f);  // no cluster link
+  // At the crease the link is near: its light is the near field's.
+  Fixture near;
+  EXPECT_EQ(near.field->FarGathered(0), 0.f);
+  EXPECT_EQ(near.field->FarGathered(1), 0.f);
 }
 
 TEST(NearFieldTest, FarOrFaintLinksStayInTheMeans) {
