@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <unordered_map>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
@@ -45,12 +46,26 @@ struct Leaf {
   glm::vec3 direct;  // DirectLight at its corners, their mean
   float area;
   // The far surfaces' light it received (irradiance less `direct`), and
-  // the factor on a corner's openness that gives the share of it the
-  // corner gets, at most 1 (see FarShadows; 0 0: no shadows).
+  // what a point's openness makes of it (FarShares; see FarShadows).
   glm::vec3 far = glm::vec3(0.f);
-  float far_per_openness = 0.f;
+  struct FarShare {
+    float share;     // of `far`, gathered over one region (an element above it, or itself)
+    float per_open;  // 1 over that region's mean openness
+  };
+  std::vector<FarShare> far_shares;
   float reach = 0.f;  // the solve's leaf's diameter (the output's splits keep it)
+  // LeafPatch::gathered and path (the output's splits keep them).
+  std::vector<float> gathered;
+  uint64_t path = 0;
 };
+
+// The share of a leaf's far light that a point of openness `open` (within
+// the leaf's reach) gets.
+float FarFactor(const Leaf& leaf, float open) {
+  float f = 0.f;
+  for (const Leaf::FarShare& s : leaf.far_shares) f += s.share * std::min(1.f, s.per_open * open);
+  return f;
+}
 
 // One straight edge of a leaf in the parameter domain, on a line of one of
 // three families: v = c (horizontal), u = c (vertical), u + v = c (the
@@ -109,7 +124,9 @@ class LitSceneWriter {
     leaf.radiosity = patch.radiosity;
     leaf.irradiance = patch.irradiance;
     leaf.area = patch.area;
-    batch_.back().leaves.push_back(leaf);
+    leaf.gathered = patch.gathered;
+    leaf.path = patch.path;
+    batch_.back().leaves.push_back(std::move(leaf));
     ++batch_leaves_;
   }
 
@@ -158,7 +175,7 @@ class LitSceneWriter {
     std::vector<glm::vec3> positions;                     // per vertex
     std::vector<std::array<uint32_t, 4>> corner_vertices;  // per leaf
     std::vector<glm::vec3> direct;                        // per vertex, with a DirectLight
-    std::vector<float> openness;                          // per vertex, with FarShadows (else empty)
+    std::vector<FarView> views;                           // per vertex, with FarShadows (else empty)
     bool correct = false;                                 // the direct light replaces the leaves' mean of it
   };
   // Leaves gathered before their polygons are written: the vertices and
@@ -211,71 +228,111 @@ class LitSceneWriter {
   // The direct light by corner key, gathered once a point.
   using DirectAt = std::map<Key, glm::vec3>;
 
-  // Far light shadowed nearer than a leaf's size (output/local_openness.h).
-  // What a leaf received less what was gathered again at its corners (its
-  // direct light and its near field) came from far surfaces, spread over
-  // the leaf by its links. Each vertex's openness within kShadowReach
-  // diameters of the smallest solve's leaf around it (the near field's 8
-  // radii, solver/near_field.h: a surface nearer is a near emitter, whose
-  // light the near field gives, and what it covers hides the far ones)
-  // scales that far light:
-  // over the larger of the leaf's mean openness and its polygon's (a leaf
-  // more closed than its polygon is taken to have been given its polygon's
-  // light: its links' receivers, its ancestors, saw the open parts), never
-  // above 1 (a vertex is not lit by what shadows its neighbours; measured,
-  // brightening the open corners of a partly shadowed leaf to keep its
-  // mean made those corners, already too bright, brighter: SH's 5,910
-  // points that got brighter went from +32% to +36% on average), and over
-  // kLeastOpenness at least: a polygon closed in whole (a piece of floor
-  // cut under a shelf) got its light as if open, from its clusters' push,
-  // and is darkened by its openness over that (a surface within the reach
-  // is one whose light the near field gives, so a vertex closed in on all
-  // sides keeps only that).
-  // Only with a near field (the standard
+  // Far light shadowed nearer than its receiver's size
+  // (output/local_openness.h). What a leaf received less what was gathered
+  // again at its corners (its direct light and its near field) came from
+  // far surfaces, through links at the leaf and at the elements and
+  // clusters above it (LeafPatch::gathered), each link's light its
+  // receiver's mean. Each share is spread over its receiver (the leaf, an
+  // element above it, or for the clusters' the polygon: its region) by
+  // each point's openness within kShadowReach diameters of the leaf (the
+  // near field's 8 radii, solver/near_field.h: a surface nearer is a near
+  // emitter, whose light the near field gives, and what it covers hides
+  // the far ones) over the region's mean openness, so that the region
+  // keeps its light where the links saw it and loses it where they did
+  // not: a floor under a shelf lit through its polygon's clusters is
+  // darkened by the board 5 cm over it whatever the size of its leaves,
+  // and a leaf whose own links saw the board keeps their light. A region's
+  // mean openness counts as kLeastOpenness at least (a region closed in
+  // whole got its light as if open, from its clusters, and keeps only a
+  // share). Each share is at most 1 of the leaf's (a point is not lit by
+  // what shadows its neighbours). Only with a near field (the standard
   // solver's): without one, what near surfaces reflect is in the far light
   // too, and the shooting solver's MH went from mean error +1.5% to -5.9%.
-  static constexpr float kShadowReach = 4.f;  // leaf diameters
+  static constexpr float kShadowReach = 4.f;   // leaf diameters
+  static constexpr float kTouching = 1.f / 16;  // leaf diameters
   static constexpr float kLeastOpenness = 0.25f;
   bool FarShadowsApply() const {
     return direct_ != nullptr && direct_->far_shadows() && solution_ != nullptr && solution_->KeepsNearField();
   }
+  // The reach of a leaf's shares: kShadowReach of its diameters, whatever
+  // the region (the reach of a region's own size, an element's above the
+  // leaf, made the openness of a room-sized reach the ratio of the few rays
+  // that see anything lit beyond it, noise: MH's RMS 0.308 -> 0.327).
+  static float LeafReach(const Leaf& leaf) { return kShadowReach * leaf.reach; }
   void FarShadows(PolygonLeaves& p) const {
     if (!FarShadowsApply()) return;
     if (MaxChannel(scene_.MaterialOf(p.polygon).reflectance) <= 0.f) return;
     const size_t nv = p.positions.size();
-    std::vector<float> reach(nv, INFINITY);
+    // Each vertex looks as far as the largest of its leaves' reaches (a
+    // T-junction's on the edge of a larger leaf, for that leaf, sees only
+    // its own: where it saw nothing, nothing).
+    std::vector<float> touching(nv, INFINITY), largest(nv, 0.f);
     for (size_t l = 0; l < p.leaves.size(); ++l) {
-      const Leaf& leaf = p.leaves[l];
+      Leaf& leaf = p.leaves[l];
+      if (leaf.gathered.empty()) leaf.gathered.assign(1, 1.f);  // all of it over the polygon
       for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i) {
-        float& r = reach[p.corner_vertices[l][i]];
-        r = std::min(r, kShadowReach * leaf.reach);
+        const uint32_t v = p.corner_vertices[l][i];
+        touching[v] = std::min(touching[v], kTouching * leaf.reach);
+        largest[v] = std::max(largest[v], LeafReach(leaf));
       }
     }
     const auto c = scene_.Corners(p.polygon);
     const glm::vec3 normal =
         geometry::Normal(std::span<const glm::vec3>(c.data(), static_cast<size_t>(scene_.VertexCount(p.polygon))));
-    p.openness.resize(nv);
+    // What a far surface a ray meets would bring: the same for every
+    // surface that reflects (weighting each by its radiosity at the hit,
+    // SH's output took 1.8 s more for RMS 0.2244 against 0.2247, the
+    // Cornell box's 0.0652 against 0.0654 and at epsilon 3e-6 0.0444
+    // against 0.0419), nothing from a back or a surface that reflects
+    // nothing (a lamp's light is the direct light's).
+    const FarLight light = [this](const Hit& hit, glm::vec3, glm::vec3 direction) {
+      const auto hc = scene_.Corners(hit.polygon);
+      const glm::vec3 hn = geometry::Normal(
+          std::span<const glm::vec3>(hc.data(), static_cast<size_t>(scene_.VertexCount(hit.polygon))));
+      if (glm::dot(hn, direction) >= 0.f) return -1.f;
+      return MaxChannel(scene_.MaterialOf(hit.polygon).reflectance) > 0.f ? 1.f : 0.f;
+    };
+    p.views.resize(nv);
     uint64_t rays = 0;
-    for (size_t v = 0; v < nv; ++v) {
-      p.openness[v] = LocalOpenness(direct_->visibility(), p.positions[v], normal, reach[v]);
-      if (reach[v] > 0.f) rays += kOpennessRays;  // LocalOpenness casts none without a reach
-    }
+    for (size_t v = 0; v < nv; ++v)
+      p.views[v].Cast(direct_->visibility(), p.polygon, p.positions[v], normal, touching[v], largest[v], light, &rays);
     direct_->AddRays(rays);
-    std::vector<float> mean(p.leaves.size(), 0.f);
-    double area = 0.0, open = 0.0;
+    // Each region's mean openness over its leaves' corners: the elements
+    // above the leaves by depth and path, the leaves themselves (the
+    // output's splits of one together) and the polygon.
+    std::unordered_map<uint64_t, std::pair<double, double>> regions;  // area, area x openness
+    auto region = [](size_t depth, uint64_t path) {
+      const uint64_t below = depth == 0 ? 0 : path & ((uint64_t{1} << (2 * depth)) - 1);
+      return uint64_t{depth} << 58 | below;
+    };
+    static_assert(2 * LeafPatch::kMaxGatheredDepth <= 58);
     for (size_t l = 0; l < p.leaves.size(); ++l) {
       const Leaf& leaf = p.leaves[l];
-      for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i) mean[l] += p.openness[p.corner_vertices[l][i]];
-      mean[l] /= static_cast<float>(leaf.n);
-      area += static_cast<double>(leaf.area);
-      open += static_cast<double>(leaf.area) * static_cast<double>(mean[l]);
+      const float reach = LeafReach(leaf);
+      float mean = 0.f;
+      for (size_t i = 0; i < static_cast<size_t>(leaf.n); ++i) mean += p.views[p.corner_vertices[l][i]].Openness(reach);
+      mean /= static_cast<float>(leaf.n);
+      for (size_t k = 0; k < leaf.gathered.size(); ++k) {
+        if (!(leaf.gathered[k] > 0.f) && k != 0) continue;
+        auto& r = regions[region(k, leaf.path)];
+        r.first += static_cast<double>(leaf.area);
+        r.second += static_cast<double>(leaf.area) * static_cast<double>(mean);
+      }
     }
-    const float polygon_open = area > 0.0 ? static_cast<float>(open / area) : 1.f;
-    for (size_t l = 0; l < p.leaves.size(); ++l) {
-      Leaf& leaf = p.leaves[l];
-      const float over = std::max({mean[l], polygon_open, kLeastOpenness});
+    for (Leaf& leaf : p.leaves) {
       leaf.far = glm::max(leaf.irradiance - leaf.direct, glm::vec3(0.f));
-      leaf.far_per_openness = 1.f / over;
+      double total = 0.0;
+      for (float g : leaf.gathered) total += static_cast<double>(std::max(g, 0.f));
+      leaf.far_shares.clear();
+      for (size_t k = 0; k < leaf.gathered.size(); ++k) {
+        const bool whole = !(total > 0.0);  // nothing told apart: all of it over the polygon
+        if (whole ? k != 0 : !(leaf.gathered[k] > 0.f)) continue;
+        const auto& r = regions[region(k, leaf.path)];
+        const float open = r.first > 0.0 ? static_cast<float>(r.second / r.first) : 1.f;
+        const float share = whole ? 1.f : static_cast<float>(static_cast<double>(leaf.gathered[k]) / total);
+        leaf.far_shares.push_back({share, 1.f / std::max(open, kLeastOpenness)});
+      }
     }
   }
 
@@ -455,10 +512,10 @@ class LitSceneWriter {
     sum_far_.assign(nv, glm::dvec3(0.0));
     sum_far_plain_.assign(nv, glm::dvec3(0.0));
     count_.assign(nv, 0);
-    const bool shadows = !p.openness.empty();
+    const bool shadows = !p.views.empty();
     auto add = [&](uint32_t v, const Leaf& leaf) {
       if (shadows) {  // what the vertex's openness makes of the leaf's far light (FarShadows)
-        const glm::dvec3 far(leaf.far * (std::min(1.f, leaf.far_per_openness * p.openness[v]) - 1.f));
+        const glm::dvec3 far(leaf.far * (FarFactor(leaf, p.views[v].Openness(LeafReach(leaf))) - 1.f));
         sum_far_[v] += static_cast<double>(leaf.area) * far;
         sum_far_plain_[v] += far;
       }

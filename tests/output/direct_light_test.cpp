@@ -340,6 +340,11 @@ TEST(DirectLightTest, ABoardOverTheFloorShadowsItsFarLight) {
     const uint32_t a = s.AddVertex({1, 0.05f, -2}), b = s.AddVertex({2, 0.05f, -2}), c = s.AddVertex({2, 0.05f, -1}),
                    d = s.AddVertex({1, 0.05f, -1});
     s.AddQuad(a, b, c, d, board);  // facing down
+    // A ceiling 4 m up, facing down: the far surface whose light the board
+    // hides (beyond the reach of the floor's 0.5 m leaves, 4 diameters).
+    const uint32_t e = s.AddVertex({-6, 4, -6}), f = s.AddVertex({6, 4, -6}), g = s.AddVertex({6, 4, 6}),
+                   h = s.AddVertex({-6, 4, 6});
+    s.AddQuad(e, f, g, h, board);
   }
   auto vis = Build(r.scene);
   DirectLightOptions exact_options;
@@ -348,7 +353,8 @@ TEST(DirectLightTest, ABoardOverTheFloorShadowsItsFarLight) {
   std::vector<LeafPatch> leaves = LeafMeans(r, exact);
   constexpr float kFar = 4.f;
   for (LeafPatch& l : leaves) l.irradiance += kFar, l.radiosity += 0.5f * kFar;
-  const FakeSolution with_near_field(leaves, true), without(leaves, false);
+  // Every surface reflects 1 W/m^2 (FarView's weights).
+  const FakeSolution with_near_field(leaves, true, glm::vec3(1.f)), without(leaves, false, glm::vec3(1.f));
   const DirectLight direct(r.scene, *vis);  // the defaults: far shadows on
   DirectLightOptions off_options;
   off_options.far_shadows = false;
@@ -372,6 +378,69 @@ TEST(DirectLightTest, ABoardOverTheFloorShadowsItsFarLight) {
   EXPECT_GT(on[1], on[0]);
   EXPECT_NEAR(on[2], off[2], 1e-4f * off[2]);  // in the open: as it was
   for (size_t i = 0; i < points.size(); ++i) EXPECT_EQ(none[i], off[i]) << i;
+}
+
+TEST(DirectLightTest, AFarShareIsSpreadOverTheRegionThatGatheredIt) {
+  // The board and the ceiling as above. The floor's far light gathered
+  // (a) over the polygon, (b) by each leaf's own links (each leaf its
+  // region), (c) by links at one element above all the leaves (one region,
+  // as (a)). A vertex on the board's edge is half open: over its polygon's
+  // mean openness it keeps half; over each of its leaves', the leaf under
+  // the board (corners half open and closed) gives it all of its light.
+  Room r = MakeRoom();
+  const uint32_t board = r.scene.AddMaterial({"board", glm::vec3(0.5f), glm::vec3(0.f)});
+  {
+    Scene& s = r.scene;
+    s.AddQuad(s.AddVertex({1, 0.05f, -2}), s.AddVertex({2, 0.05f, -2}), s.AddVertex({2, 0.05f, -1}),
+              s.AddVertex({1, 0.05f, -1}), board);
+    s.AddQuad(s.AddVertex({-6, 4, -6}), s.AddVertex({6, 4, -6}), s.AddVertex({6, 4, 6}), s.AddVertex({-6, 4, 6}),
+              board);
+    // Walls all round, facing in: a ray that nothing meets nearby meets a
+    // lit surface, as in a room (FarView takes such rays to bring 1).
+    const std::array<std::array<glm::vec3, 4>, 4> walls = {{
+        {{{6, 0, -6}, {6, 0, 6}, {6, 4, 6}, {6, 4, -6}}},
+        {{{-6, 0, -6}, {-6, 4, -6}, {-6, 4, 6}, {-6, 0, 6}}},
+        {{{-6, 0, 6}, {-6, 4, 6}, {6, 4, 6}, {6, 0, 6}}},
+        {{{-6, 0, -6}, {6, 0, -6}, {6, 4, -6}, {-6, 4, -6}}},
+    }};
+    for (const auto& w : walls) s.AddQuad(s.AddVertex(w[0]), s.AddVertex(w[1]), s.AddVertex(w[2]), s.AddVertex(w[3]), board);
+  }
+  auto vis = Build(r.scene);
+  DirectLightOptions exact_options;
+  exact_options.rays = 256;
+  const DirectLight exact(r.scene, *vis, exact_options);
+  const std::vector<LeafPatch> base = LeafMeans(r, exact);
+  auto with = [&](bool own, bool one_region) {
+    std::vector<LeafPatch> leaves = base;
+    for (size_t i = 0; i < leaves.size(); ++i) {
+      leaves[i].irradiance += 4.f, leaves[i].radiosity += 2.f;
+      leaves[i].gathered = own ? std::vector<float>{0.f, 0.f, 0.f, 1.f} : std::vector<float>{1.f};
+      leaves[i].path = one_region ? 0 : i;  // 8 x 8 leaves, 3 levels deep
+    }
+    return leaves;
+  };
+  const DirectLight direct(r.scene, *vis);
+  const std::string dir = (std::filesystem::temp_directory_path() / ("hrad_region_" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(dir);
+  const FakeSolution polygon(with(false, false), true, glm::vec3(1.f)), leaf(with(true, false), true, glm::vec3(1.f)),
+      element(with(true, true), true, glm::vec3(1.f));
+  ASSERT_TRUE(WriteLitScene(r.scene, polygon, dir + "/a.glb", 65536, &direct).ok());
+  ASSERT_TRUE(WriteLitScene(r.scene, leaf, dir + "/b.glb", 65536, &direct).ok());
+  ASSERT_TRUE(WriteLitScene(r.scene, element, dir + "/c.glb", 65536, &direct).ok());
+  const std::vector<glm::vec3> points = {{1.f, 0.f, -1.5f}, {1.5f, 0.f, -1.5f}};
+  size_t n = 0;
+  const std::vector<float> a = FloorRadiosity(dir + "/a.glb", points, &n);
+  const std::vector<float> b = FloorRadiosity(dir + "/b.glb", points, &n);
+  const std::vector<float> c = FloorRadiosity(dir + "/c.glb", points, &n);
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(a.size(), 2u);
+  EXPECT_GT(b[0], a[0] + 0.25f * 0.5f * 4.f);  // the edge: a quarter of its far light more at least
+  EXPECT_EQ(c[0], a[0]);                       // one region is one region, at whatever depth
+  EXPECT_EQ(c[1], a[1]);
+  // Under the board's middle, darker than at its edge, and over the
+  // polygon (a) all but dark.
+  EXPECT_LT(b[1], 0.5f * b[0]);
+  EXPECT_LT(a[1], 0.2f * a[0]);
 }
 
 }  // namespace
