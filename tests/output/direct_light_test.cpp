@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <span>
+#include <utility>
 #include <functional>
 #include <map>
 #include <numbers>
@@ -332,25 +334,58 @@ TEST(DirectLightTest, TheLitSceneFollowsTheDirectLightWhereItsLeavesOnlyAveraged
 // FarShadows). Open points keep their leaves' light; a solution without a
 // near field, whose far light holds what near surfaces reflect, is left
 // as it was.
-TEST(DirectLightTest, ABoardOverTheFloorShadowsItsFarLight) {
+// The room with a board 5 cm over the floor's corner x in [1, 2], z in
+// [-2, -1] (facing down), a ceiling 4 m up facing down (the far surface
+// whose light the board hides, beyond the reach of the floor's 0.5 m
+// leaves, 4 diameters) and walls all round facing in (a ray that nothing
+// meets nearby meets a lit surface, as in a room: FarView takes such rays
+// to bring 1).
+Room ShelfRoom() {
   Room r = MakeRoom();
   const uint32_t board = r.scene.AddMaterial({"board", glm::vec3(0.5f), glm::vec3(0.f)});
-  {
-    Scene& s = r.scene;
-    const uint32_t a = s.AddVertex({1, 0.05f, -2}), b = s.AddVertex({2, 0.05f, -2}), c = s.AddVertex({2, 0.05f, -1}),
-                   d = s.AddVertex({1, 0.05f, -1});
-    s.AddQuad(a, b, c, d, board);  // facing down
-    // A ceiling 4 m up, facing down: the far surface whose light the board
-    // hides (beyond the reach of the floor's 0.5 m leaves, 4 diameters).
-    const uint32_t e = s.AddVertex({-6, 4, -6}), f = s.AddVertex({6, 4, -6}), g = s.AddVertex({6, 4, 6}),
-                   h = s.AddVertex({-6, 4, 6});
-    s.AddQuad(e, f, g, h, board);
-  }
-  auto vis = Build(r.scene);
+  Scene& s = r.scene;
+  const std::array<std::array<glm::vec3, 4>, 6> quads = {{
+      {{{1, 0.05f, -2}, {2, 0.05f, -2}, {2, 0.05f, -1}, {1, 0.05f, -1}}},
+      {{{-6, 4, -6}, {6, 4, -6}, {6, 4, 6}, {-6, 4, 6}}},
+      {{{6, 0, -6}, {6, 0, 6}, {6, 4, 6}, {6, 4, -6}}},
+      {{{-6, 0, -6}, {-6, 4, -6}, {-6, 4, 6}, {-6, 0, 6}}},
+      {{{-6, 0, 6}, {-6, 4, 6}, {6, 4, 6}, {6, 0, 6}}},
+      {{{-6, 0, -6}, {6, 0, -6}, {6, 4, -6}, {-6, 4, -6}}},
+  }};
+  for (const auto& q : quads) s.AddQuad(s.AddVertex(q[0]), s.AddVertex(q[1]), s.AddVertex(q[2]), s.AddVertex(q[3]), board);
+  return r;
+}
+
+// LeafMeans of the direct light gathered with 256 rays a point.
+std::vector<LeafPatch> ExactLeafMeans(const Room& r, const Visibility& vis) {
   DirectLightOptions exact_options;
   exact_options.rays = 256;
-  const DirectLight exact(r.scene, *vis, exact_options);
-  std::vector<LeafPatch> leaves = LeafMeans(r, exact);
+  const DirectLight exact(r.scene, vis, exact_options);
+  return LeafMeans(r, exact);
+}
+
+// The floor's radiosity at `points` in the lit scene of each (solution,
+// direct light), written to a temporary folder.
+std::vector<std::vector<float>> FloorRadiosityOf(const Scene& scene,
+                                                 std::span<const std::pair<const Solution*, const DirectLight*>> runs,
+                                                 std::span<const glm::vec3> points) {
+  const std::string dir = (std::filesystem::temp_directory_path() / ("hrad_floor_" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(dir);
+  std::vector<std::vector<float>> out;
+  size_t n = 0;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const std::string path = dir + "/" + std::to_string(i) + ".glb";
+    EXPECT_TRUE(WriteLitScene(scene, *runs[i].first, path, 65536, runs[i].second).ok());
+    out.push_back(FloorRadiosity(path, points, &n));
+  }
+  std::filesystem::remove_all(dir);
+  return out;
+}
+
+TEST(DirectLightTest, ABoardOverTheFloorShadowsItsFarLight) {
+  Room r = ShelfRoom();
+  auto vis = Build(r.scene);
+  std::vector<LeafPatch> leaves = ExactLeafMeans(r, *vis);
   constexpr float kFar = 4.f;
   for (LeafPatch& l : leaves) l.irradiance += kFar, l.radiosity += 0.5f * kFar;
   // Every surface reflects 1 W/m^2 (FarView's weights).
@@ -359,18 +394,12 @@ TEST(DirectLightTest, ABoardOverTheFloorShadowsItsFarLight) {
   DirectLightOptions off_options;
   off_options.far_shadows = false;
   const DirectLight direct_off(r.scene, *vis, off_options);
-  const std::string dir = (std::filesystem::temp_directory_path() / ("hrad_shadow_" + std::to_string(::getpid()))).string();
-  std::filesystem::create_directories(dir);
-  ASSERT_TRUE(WriteLitScene(r.scene, with_near_field, dir + "/on.glb", 65536, &direct).ok());
-  ASSERT_TRUE(WriteLitScene(r.scene, with_near_field, dir + "/off.glb", 65536, &direct_off).ok());
-  ASSERT_TRUE(WriteLitScene(r.scene, without, dir + "/none.glb", 65536, &direct).ok());
   // Under the board's middle, at its edge's middle, and in the open.
   const std::vector<glm::vec3> points = {{1.5f, 0.f, -1.5f}, {1.f, 0.f, -1.5f}, {-1.5f, 0.f, 1.5f}};
-  size_t n = 0;
-  const std::vector<float> on = FloorRadiosity(dir + "/on.glb", points, &n);
-  const std::vector<float> off = FloorRadiosity(dir + "/off.glb", points, &n);
-  const std::vector<float> none = FloorRadiosity(dir + "/none.glb", points, &n);
-  std::filesystem::remove_all(dir);
+  const std::vector<std::pair<const Solution*, const DirectLight*>> runs = {
+      {&with_near_field, &direct}, {&with_near_field, &direct_off}, {&without, &direct}};
+  const std::vector<std::vector<float>> floor = FloorRadiosityOf(r.scene, runs, points);
+  const std::vector<float>&on = floor[0], &off = floor[1], &none = floor[2];
   ASSERT_EQ(on.size(), 3u);
   EXPECT_GT(off[0], 0.5f * kFar * 0.95f);  // the leaves' far light, the lamp hidden
   EXPECT_LT(on[0], 0.1f * off[0]);         // under the board: its far light gone
@@ -381,35 +410,15 @@ TEST(DirectLightTest, ABoardOverTheFloorShadowsItsFarLight) {
 }
 
 TEST(DirectLightTest, AFarShareIsSpreadOverTheRegionThatGatheredIt) {
-  // The board and the ceiling as above. The floor's far light gathered
+  // ShelfRoom. The floor's far light gathered
   // (a) over the polygon, (b) by each leaf's own links (each leaf its
   // region), (c) by links at one element above all the leaves (one region,
   // as (a)). A vertex on the board's edge is half open: over its polygon's
   // mean openness it keeps half; over each of its leaves', the leaf under
   // the board (corners half open and closed) gives it all of its light.
-  Room r = MakeRoom();
-  const uint32_t board = r.scene.AddMaterial({"board", glm::vec3(0.5f), glm::vec3(0.f)});
-  {
-    Scene& s = r.scene;
-    s.AddQuad(s.AddVertex({1, 0.05f, -2}), s.AddVertex({2, 0.05f, -2}), s.AddVertex({2, 0.05f, -1}),
-              s.AddVertex({1, 0.05f, -1}), board);
-    s.AddQuad(s.AddVertex({-6, 4, -6}), s.AddVertex({6, 4, -6}), s.AddVertex({6, 4, 6}), s.AddVertex({-6, 4, 6}),
-              board);
-    // Walls all round, facing in: a ray that nothing meets nearby meets a
-    // lit surface, as in a room (FarView takes such rays to bring 1).
-    const std::array<std::array<glm::vec3, 4>, 4> walls = {{
-        {{{6, 0, -6}, {6, 0, 6}, {6, 4, 6}, {6, 4, -6}}},
-        {{{-6, 0, -6}, {-6, 4, -6}, {-6, 4, 6}, {-6, 0, 6}}},
-        {{{-6, 0, 6}, {-6, 4, 6}, {6, 4, 6}, {6, 0, 6}}},
-        {{{-6, 0, -6}, {6, 0, -6}, {6, 4, -6}, {-6, 4, -6}}},
-    }};
-    for (const auto& w : walls) s.AddQuad(s.AddVertex(w[0]), s.AddVertex(w[1]), s.AddVertex(w[2]), s.AddVertex(w[3]), board);
-  }
+  Room r = ShelfRoom();
   auto vis = Build(r.scene);
-  DirectLightOptions exact_options;
-  exact_options.rays = 256;
-  const DirectLight exact(r.scene, *vis, exact_options);
-  const std::vector<LeafPatch> base = LeafMeans(r, exact);
+  const std::vector<LeafPatch> base = ExactLeafMeans(r, *vis);
   auto with = [&](bool own, bool one_region) {
     std::vector<LeafPatch> leaves = base;
     for (size_t i = 0; i < leaves.size(); ++i) {
@@ -420,19 +429,13 @@ TEST(DirectLightTest, AFarShareIsSpreadOverTheRegionThatGatheredIt) {
     return leaves;
   };
   const DirectLight direct(r.scene, *vis);
-  const std::string dir = (std::filesystem::temp_directory_path() / ("hrad_region_" + std::to_string(::getpid()))).string();
-  std::filesystem::create_directories(dir);
   const FakeSolution polygon(with(false, false), true, glm::vec3(1.f)), leaf(with(true, false), true, glm::vec3(1.f)),
       element(with(true, true), true, glm::vec3(1.f));
-  ASSERT_TRUE(WriteLitScene(r.scene, polygon, dir + "/a.glb", 65536, &direct).ok());
-  ASSERT_TRUE(WriteLitScene(r.scene, leaf, dir + "/b.glb", 65536, &direct).ok());
-  ASSERT_TRUE(WriteLitScene(r.scene, element, dir + "/c.glb", 65536, &direct).ok());
   const std::vector<glm::vec3> points = {{1.f, 0.f, -1.5f}, {1.5f, 0.f, -1.5f}};
-  size_t n = 0;
-  const std::vector<float> a = FloorRadiosity(dir + "/a.glb", points, &n);
-  const std::vector<float> b = FloorRadiosity(dir + "/b.glb", points, &n);
-  const std::vector<float> c = FloorRadiosity(dir + "/c.glb", points, &n);
-  std::filesystem::remove_all(dir);
+  const std::vector<std::pair<const Solution*, const DirectLight*>> runs = {
+      {&polygon, &direct}, {&leaf, &direct}, {&element, &direct}};
+  const std::vector<std::vector<float>> floor = FloorRadiosityOf(r.scene, runs, points);
+  const std::vector<float>&a = floor[0], &b = floor[1], &c = floor[2];
   ASSERT_EQ(a.size(), 2u);
   EXPECT_GT(b[0], a[0] + 0.25f * 0.5f * 4.f);  // the edge: a quarter of its far light more at least
   EXPECT_EQ(c[0], a[0]);                       // one region is one region, at whatever depth
