@@ -312,8 +312,10 @@ glm::vec3 NearField::ShiftOf(const PolygonBuild& b, std::span<const uint32_t> pa
     if (points == 0) points = FitPoints(leaf, b.polygon, b.quad, xs);
     const Link& l = links_[x.code >> 1];
     const NodeId emitter = (x.code & 1u) ? l.a : l.b;
+    std::array<Sent, 4> at;
+    EmitterAtPoints({xs.data(), points}, b.normal, emitter, {at.data(), points});
     glm::vec3 mean(0.f);
-    for (size_t k = 0; k < points; ++k) mean += EmitterAt(xs[k], b.normal, emitter).full;
+    for (size_t k = 0; k < points; ++k) mean += at[k].full;
     mean /= static_cast<float>(points);
     sum += l.visibility * Ratio(l, emitter) * mean;
   }
@@ -372,11 +374,12 @@ void NearField::Place(uint32_t e, size_t depth, PolygonBuild& b) {
         points = FitPoints(e, b.polygon, b.quad, xs);
       }
       const float sent = l.visibility * Ratio(l, emitter);
+      std::array<Sent, 4> at;
+      EmitterAtPoints({xs.data(), points}, b.normal, emitter, {at.data(), points});
       for (size_t k = 0; k < points; ++k) {
-        const Sent at = EmitterAt(xs[k], b.normal, emitter);
         // A leaf's own links change only its variation (LeafShift: inherited links alone).
-        if (p.inherited) fit->full[k] += sent * at.full;
-        fit->reflected[k] += sent * at.reflected;
+        if (p.inherited) fit->full[k] += sent * at[k].full;
+        fit->reflected[k] += sent * at[k].reflected;
       }
     }
   }
@@ -442,6 +445,28 @@ glm::vec3 NearField::At(const Polygon& p, glm::vec3 point) const {
     }
   }
   return delivery_scale_ * sum;
+}
+
+void NearField::EmitterAtPoints(std::span<const glm::dvec3> xs, const glm::dvec3& normal, NodeId emitter,
+                                std::span<Sent> out) const {
+  // Where no point is near enough to part the emitter, its kernels in one
+  // call (the emitter's edges prepared once).
+  bool whole = emitter.is_cluster() || hierarchy_.element(emitter.index()).first_child == kNoChild;
+  if (!whole) {
+    const double apart = kEmitterSmoothDiameters * 2.0 * static_cast<double>(hierarchy_.Radius(emitter));
+    whole = std::all_of(xs.begin(), xs.end(), [&](const glm::dvec3& x) { return transfer_.DistanceTo(x, emitter) > apart; });
+  }
+  if (!whole) {
+    for (size_t k = 0; k < xs.size(); ++k) out[k] = EmitterAt(xs[k], normal, emitter);
+    return;
+  }
+  std::array<double, 4> kernel{};
+  transfer_.PointKernels(xs, normal, emitter, {kernel.data(), xs.size()});
+  const glm::vec3 b = Radiosity(emitter), r = Reflected(emitter);
+  for (size_t k = 0; k < xs.size(); ++k) {
+    const float kk = static_cast<float>(std::max(0.0, kernel[k]));
+    out[k] = {kk * b, kk * r};
+  }
 }
 
 NearField::Sent NearField::EmitterAt(const glm::dvec3& x, const glm::dvec3& normal, NodeId emitter) const {

@@ -165,6 +165,10 @@ class NearField {
     glm::vec3 reflected;  // of B - E
   };
   Sent EmitterAt(const glm::dvec3& x, const glm::dvec3& normal, NodeId emitter) const;
+  // EmitterAt at each of `xs` (at most 4) into `out`, as one batch of
+  // kernels where no point parts the emitter.
+  void EmitterAtPoints(std::span<const glm::dvec3> xs, const glm::dvec3& normal, NodeId emitter,
+                       std::span<Sent> out) const;
   static constexpr size_t kDescentStack = 128;  // 3 a level and one: 31 levels deep at most
   // The gap between `receiver`'s bounding sphere and `emitter` (0 where they meet).
   double Gap(NodeId receiver, NodeId emitter) const;
