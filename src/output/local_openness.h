@@ -43,8 +43,9 @@ inline constexpr int kOpennessRays = 16;  // a 4 x 4 stratification of the cosin
 inline constexpr int kOpennessSteps = 6;
 
 // What the surface a ray met sends back along it (`direction`, unit): a
-// non-negative number (its reflected radiosity, one scalar), or a negative
-// one where the ray met the surface's back.
+// non-negative number (the lit scene's writer: 1 for a surface that
+// reflects, 0 for one that does not), or a negative one where the ray met
+// the surface's back.
 using FarLight = std::function<float(const Hit& hit, glm::vec3 point, glm::vec3 direction)>;
 
 // The surfaces that kOpennessRays rays from one point meet, out to the
@@ -52,7 +53,9 @@ using FarLight = std::function<float(const Hit& hit, glm::vec3 point, glm::vec3 
 class FarView {
  public:
   // Casts from `x` (on polygon `self`, which the rays pass, of unit normal
-  // `n`); adds the rays cast to `*rays`. Thread-safe (the serial
+  // `n`); adds the rays cast to `*rays`. A ray that nothing meets within
+  // the largest reach (a short segment tells) is taken to bring 1, as the
+  // wall of a room would, and is not followed. Thread-safe (the serial
   // intersection, if `light` is). With no reach (<= 0) it casts none.
   void Cast(const Visibility& visibility, uint32_t self, glm::vec3 x, glm::vec3 n, float touching,
             float largest_reach, const FarLight& light, uint64_t* rays);
