@@ -438,9 +438,7 @@ glm::vec3 HrcSolver::PushPullNode(NodeId node, std::vector<DirectionalIrradiance
   if (!node.is_cluster()) {
     // An input polygon: turn the clusters' directional irradiance into its own.
     const glm::vec3 n = hierarchy_.Normal(node.index());
-    glm::vec3 h(0.f);
-    for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
-    return PushPullElement(node.index(), h, glm::vec3(0.f), change);
+    return PushPullElement(node.index(), IrradianceOn(n, dirs), glm::vec3(0.f), change);
   }
   const uint32_t c = node.index();
   const size_t mark = dirs.size();

@@ -182,8 +182,7 @@ void NearField::GatherFar(const std::vector<uint8_t>& near_end) {
     dirs.resize(v.mark);
     if (!v.node.is_cluster()) {
       const glm::vec3 n = hierarchy_.Normal(v.node.index());
-      glm::vec3 h(0.f);
-      for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
+      const glm::vec3 h = IrradianceOn(n, dirs);
       far_from_clusters_[hierarchy_.polygon_of(v.node.index())] = h.x + h.y + h.z;
       continue;
     }

@@ -1,9 +1,12 @@
 // The solver's per-node state, indexed like the hierarchy's pools.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <span>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 namespace hrad {
@@ -14,6 +17,13 @@ struct DirectionalIrradiance {
   glm::vec3 direction;
   glm::vec3 irradiance;  // W/m^2 on a surface facing the emitter
 };
+
+// What `dirs` give a surface of unit normal `n`, each by its cosine (none
+// from behind), added to `start` in their order.
+inline glm::vec3 IrradianceOn(glm::vec3 n, std::span<const DirectionalIrradiance> dirs, glm::vec3 start = glm::vec3(0.f)) {
+  for (const DirectionalIrradiance& d : dirs) start += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
+  return start;
+}
 
 struct RadiosityState {
   std::vector<glm::vec3> element_radiosity;   // B, W/m^2

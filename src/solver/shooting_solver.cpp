@@ -516,9 +516,7 @@ void ShootingSolver::ShootCluster(uint32_t c, std::vector<Item>& work, std::vect
     }
     // An input polygon: the clusters' directional irradiance by its own cosine.
     const glm::vec3 n = hierarchy_.Normal(child.index());
-    glm::vec3 h = uniform;
-    for (const DirectionalIrradiance& d : dirs) h += std::max(0.f, glm::dot(n, d.direction)) * d.irradiance;
-    ShootElement(child.index(), down[k], h);
+    ShootElement(child.index(), down[k], IrradianceOn(n, dirs, uniform));
     if (!cluster_b_.empty()) b += area * textures_.radiosity(RadiosityTextures::Root(child.index()));
   }
   dirs.resize(mark);
