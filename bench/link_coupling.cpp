@@ -19,7 +19,11 @@
 // centres' kernel with both ends' actual projected areas, without and with
 // the pairs' mean d^2 / r^2, against the open integral). Surface pairs are
 // split by their visibility estimate, links with a cluster by the
-// separation of their centres over the sum of their radii.
+// separation of their centres over the sum of their radii. Last, per
+// receiving polygon (first 64), the solver's transfers into its surface
+// ends against the exact coupling of the leaves' radiosity: whether a
+// polygon that the lit scene shows too dark is fed too little by its links
+// or by emitters that are themselves too dark.
 //   link_coupling SCENE [epsilon] [pairs per link]
 #include <algorithm>
 #include <array>
@@ -114,6 +118,12 @@ int main(int argc, char** argv) {
     uint64_t count[4][kBins] = {};
   };
   std::vector<Sums> partial(links.size() / 256 + 1);
+  // Per link and direction into a surface: what the solver moved and the
+  // exact coupling of the leaves' radiosity (summed per receiving polygon below).
+  struct Into {
+    double model = 0.0, exact_b = 0.0;
+  };
+  std::vector<std::array<Into, 2>> into(links.size());
   ThreadPool::Default().ParallelFor(links.size(), 256, [&](size_t begin, size_t end) {
     Sums& s = partial[begin / 256];
     std::vector<Segment> segments(static_cast<size_t>(pairs));
@@ -191,6 +201,8 @@ int main(int argc, char** argv) {
         s.centre[kind_a][bin] += bb * centre, s.centre[kind_b][bin] += ba * centre;
         s.centre_j[kind_a][bin] += bb * centre * inv_r2 / pairs, s.centre_j[kind_b][bin] += ba * centre * inv_r2 / pairs;
       }
+      into[i][0] = {bb * to_a, area_a * area_b * gv_by / pairs};
+      into[i][1] = {ba * to_b, area_a * area_b * gv_bx / pairs};
       s.model[kind_a][bin] += bb * to_a, s.exact[kind_a][bin] += bb * exact, ++s.count[kind_a][bin];
       s.model[kind_b][bin] += ba * to_b, s.exact[kind_b][bin] += ba * exact, ++s.count[kind_b][bin];
       // The exact coupling of the leaves' own radiosity at the emitting end.
@@ -226,6 +238,26 @@ int main(int argc, char** argv) {
                   total.centre[k][b] / total.exact_open[k][b], total.centre_j[k][b] / total.exact_open[k][b],
                   total.exact[k][b] / all_exact,
                   (total.model[k][b] - total.exact[k][b]) / all_exact);
+    }
+  // Per receiving polygon (surface ends only): the solver's transfers
+  // against the exact coupling of the leaves' radiosity.
+  std::vector<Into> per_polygon(loaded->scene.polygon_count());
+  for (size_t i = 0; i < links.size(); ++i) {
+    const NodeId ends[2] = {links[i].a, links[i].b};
+    for (int d = 0; d < 2; ++d) {
+      if (ends[d].is_cluster()) continue;
+      Into& p = per_polygon[h.element(ends[d].index()).polygon];
+      p.model += into[i][static_cast<size_t>(d)].model, p.exact_b += into[i][static_cast<size_t>(d)].exact_b;
+    }
+  }
+  std::printf("per receiving polygon (surface ends): solver, exact of the leaves' B, solver/exact\n");
+  for (size_t p = 0; p < per_polygon.size() && p < 64; ++p)
+    if (per_polygon[p].exact_b > 0.0)
+    {
+      const glm::vec3 n = h.Normal(static_cast<uint32_t>(p));
+      std::printf("  polygon %3zu (normal %+.2f %+.2f %+.2f, area %.4g): %.6g %.6g %.4f\n", p, static_cast<double>(n.x), static_cast<double>(n.y), static_cast<double>(n.z),
+                  static_cast<double>(h.Area(static_cast<uint32_t>(p))), per_polygon[p].model, per_polygon[p].exact_b,
+                  per_polygon[p].model / per_polygon[p].exact_b);
     }
   return 0;
 }
