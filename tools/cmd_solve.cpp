@@ -616,6 +616,11 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
                   "receiver-relative refinement on the spread of F (0: pure BFA)")
       ->capture_default_str()
       ->check(FiniteNonNegative());
+  sub->add_option("--partial-visibility", args->options.partial_visibility_weight,
+                  "standard solver: how many times a link whose occlusion rays were partly blocked counts in the "
+                  "refinement's power test, a shadow's edge across it (1: plain BFA; doc/solver.md)")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1e6));
   sub->add_flag("--leaf-correction", args->options.leaf_correction,
                "correct inherited irradiance by each leaf's own kernel: energy-conserving in bright closed "
                "scenes, 3-5x slower (doc/solver.md)");

@@ -62,13 +62,19 @@ glm::vec3 HrcSolver::NodeRadiosity(NodeId node) const {
 // What refinement does with one candidate link.
 enum class HrcSolver::Step { kKeep, kSplitSelf, kSplitA, kSplitB };
 
-HrcSolver::Step HrcSolver::Decide(NodeId a, NodeId b, const Transfer& transfer, double* excess) const {
+HrcSolver::Step HrcSolver::Decide(NodeId a, NodeId b, const Transfer& transfer, bool near_shadow, double* excess) const {
   if (a == b) return a.is_cluster() ? Step::kSplitSelf : Step::kKeep;  // a planar element does not light itself
   // BFA on the larger of the two directions' powers (unoccluded coupling: see
   // Transfer::coupling_area).
   const float rho_a = MaxChannel(hierarchy_.Reflectance(a)), rho_b = MaxChannel(hierarchy_.Reflectance(b));
   const float b_a = MaxChannel(NodeRadiosity(a)), b_b = MaxChannel(NodeRadiosity(b));
-  const double bfa = static_cast<double>(transfer.coupling_area * std::max(rho_a * b_b, rho_b * b_a));
+  double bfa = static_cast<double>(transfer.coupling_area * std::max(rho_a * b_b, rho_b * b_a));
+  // A shadow's edge may cross the link (SolverOptions::partial_visibility_
+  // weight). Told by its parent's rays, not its own: a link whose own rays
+  // decided it would be kept only where they all passed or all were
+  // blocked, an estimate biased away from the partial values it refines
+  // (a closed furnished room then gained 0.7% of its light).
+  if (near_shadow) bfa *= options_.partial_visibility_weight;
   const uint32_t common = hierarchy_.CommonCluster(a, b);
   const double threshold = EpsilonWatts(common);
   if (excess != nullptr) *excess = threshold > 0.0 ? bfa / threshold : HUGE_VAL;
@@ -153,6 +159,8 @@ uint64_t HrcSolver::Refine() {
     // Nothing stands between the two surface ends (ShaftIsClear), so
     // neither between any of their sub-elements: their links cast no ray.
     bool clear = false;
+    // Split from a link whose rays were partly blocked (Link::near_shadow).
+    bool near_shadow = false;
   };
   // Polygons within a tenth of the visibility offset of the shaft count as
   // touching it: above the corners' rounding, far below what a ray resolves.
@@ -204,7 +212,7 @@ uint64_t HrcSolver::Refine() {
         t.variation = l.variation();
         t.receiver_seen = l.seen(false), t.emitter_seen = l.seen(true);
         t.coupling_area = -1.f;  // EffectiveArea x unoccluded, found with the decision below
-        work.push_back({l.a, l.b, t});
+        work.push_back({l.a, l.b, t, false, l.near_shadow()});
       }
     } else {
       work = std::move(stack.back());
@@ -222,7 +230,7 @@ uint64_t HrcSolver::Refine() {
         if (c.transfer.coupling_area < 0.f)
           c.transfer.coupling_area = EffectiveArea(hierarchy_, c.a, c.b) * c.transfer.unoccluded;
         double excess = 0.0;
-        steps[i] = Decide(c.a, c.b, c.transfer, &excess);
+        steps[i] = Decide(c.a, c.b, c.transfer, c.near_shadow, &excess);
         // A split surface pair whose rays all passed, and whose power is far
         // enough over its threshold that many links will come below it: try
         // to prove that none of them needs rays, once, here in parallel. (A
@@ -237,18 +245,19 @@ uint64_t HrcSolver::Refine() {
     pairs.clear();
     // Two surfaces facing away from each other (TransferEvaluator::FacesAway)
     // would be evaluated to exactly 0 and dropped: they are not made.
-    auto pair = [&](NodeId a, NodeId b, bool clear) {
+    auto pair = [&](NodeId a, NodeId b, bool clear, bool near_shadow) {
       if (a != b && !a.is_cluster() && !b.is_cluster() && transfer_.FacesAway(a.index(), b.index())) return;
-      pairs.push_back({a, b, {}, clear});
+      pairs.push_back({a, b, {}, clear, near_shadow});
     };
     for (size_t w = 0; w < work.size(); ++w) {
       const Candidate& c = work[w];
       rays_ += c.transfer.rays;
+      const bool partly_blocked = c.transfer.visibility > 0.f && c.transfer.visibility < 1.f;
       switch (steps[w]) {
         case Step::kKeep:
           if (c.a != c.b && c.transfer.unoccluded > 0.f) {
             const Link l = Link::Make(c.a, c.b, c.transfer.unoccluded, c.transfer.visibility, c.transfer.variation,
-                                      c.transfer.receiver_seen, c.transfer.emitter_seen);
+                                      c.transfer.receiver_seen, c.transfer.emitter_seen, c.near_shadow);
             // kept <= taken - work.size() + w: the slot was read into `work` already.
             if (old_links) {
               links_[kept++] = l;
@@ -261,17 +270,17 @@ uint64_t HrcSolver::Refine() {
           ++refined;
           ChildrenOf(c.a, kids);
           for (size_t i = 0; i < kids.size(); ++i)
-            for (size_t j = i; j < kids.size(); ++j) pair(kids[i], kids[j], false);
+            for (size_t j = i; j < kids.size(); ++j) pair(kids[i], kids[j], false, partly_blocked);
           break;
         case Step::kSplitA:
           ++refined;
           ChildrenOf(c.a, kids);
-          for (NodeId k : kids) pair(k, c.b, c.clear);
+          for (NodeId k : kids) pair(k, c.b, c.clear, partly_blocked);
           break;
         case Step::kSplitB:
           ++refined;
           ChildrenOf(c.b, kids);
-          for (NodeId k : kids) pair(c.a, k, c.clear);
+          for (NodeId k : kids) pair(c.a, k, c.clear, partly_blocked);
           break;
       }
     }

@@ -79,7 +79,10 @@ class HrcSolver {
  private:
   enum class Step;
   // `excess` (may be null): the link's power over its threshold.
-  Step Decide(NodeId a, NodeId b, const Transfer& transfer, double* excess = nullptr) const;
+  // `near_shadow`: the link was split from one whose rays were partly
+  // blocked (Link::near_shadow); its power then counts
+  // SolverOptions::partial_visibility_weight times.
+  Step Decide(NodeId a, NodeId b, const Transfer& transfer, bool near_shadow, double* excess = nullptr) const;
   // The children of `node`, subdividing a leaf element first.
   void ChildrenOf(NodeId node, std::vector<NodeId>& kids);
   // Irradiance the link brings to its b end (to_b) or its a end.

@@ -199,6 +199,8 @@ Expected<std::unique_ptr<Solution>> Solve(const Scene& scene, const SolverOption
   if (!std::isfinite(options.variation_tolerance) || !(options.epsilon_floor >= 0.0) ||
       !std::isfinite(options.epsilon_floor))
     return Status::InvalidInput("variation tolerance and epsilon floor must be finite numbers (the floor >= 0)");
+  if (!(options.partial_visibility_weight >= 1.0) || !std::isfinite(options.partial_visibility_weight))
+    return Status::InvalidInput("the partial visibility weight must be a finite number >= 1");
   if (!std::isfinite(options.min_element_area))
     return Status::InvalidInput("the smallest element area must be a finite number");
   if (options.max_subdivision_depth > 30)

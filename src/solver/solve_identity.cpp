@@ -35,6 +35,8 @@ uint64_t OptionsFingerprint(const SolverOptions& o) {
   h.AddValue(static_cast<uint8_t>(o.local_epsilon));
   h.AddDouble(o.variation_tolerance);
   h.AddDouble(o.epsilon_floor);
+  // Only where it is not plain BFA: stores of runs made before it keep their fingerprint.
+  if (o.partial_visibility_weight != 1.0) h.AddDouble(o.partial_visibility_weight);
   h.AddDouble(o.min_element_area);
   h.AddValue(static_cast<int32_t>(o.max_subdivision_depth));
   h.AddValue(static_cast<int32_t>(o.visibility_samples));

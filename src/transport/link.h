@@ -12,6 +12,7 @@
 // the others would bias the solution towards shadow.
 #pragma once
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 
@@ -35,18 +36,26 @@ struct Link {
   // has no spread of its own (its variation is its coefficient) and keeps
   // here instead which samples of each cluster end exchanged its light
   // (Transfer::receiver_seen at `a` in the low byte, at `b` in the next).
+  // The top bit, either way (a spread is never negative): the link was
+  // split from one whose rays were partly blocked (near_shadow()).
   uint32_t detail;
 
+  static constexpr uint32_t kNearShadowBit = 1u << 31;
+
   static Link Make(NodeId a, NodeId b, float unoccluded, float visibility, float variation, uint8_t seen_a,
-                   uint8_t seen_b) {
+                   uint8_t seen_b, bool near_shadow = false) {
     const bool cluster = a.is_cluster() || b.is_cluster();
-    return {a, b, unoccluded, visibility,
-            cluster ? static_cast<uint32_t>(seen_a) | static_cast<uint32_t>(seen_b) << 8
-                    : std::bit_cast<uint32_t>(variation)};
+    const uint32_t d = cluster ? static_cast<uint32_t>(seen_a) | static_cast<uint32_t>(seen_b) << 8
+                               : std::bit_cast<uint32_t>(std::max(variation, 0.f)) & ~kNearShadowBit;
+    return {a, b, unoccluded, visibility, d | (near_shadow ? kNearShadowBit : 0u)};
   }
   float variation() const {
-    return a.is_cluster() || b.is_cluster() ? unoccluded * visibility : std::bit_cast<float>(detail);
+    return a.is_cluster() || b.is_cluster() ? unoccluded * visibility
+                                            : std::bit_cast<float>(detail & ~kNearShadowBit);
   }
+  // Split from a link whose occlusion rays were partly blocked: a shadow's
+  // edge may cross it (SolverOptions::partial_visibility_weight).
+  bool near_shadow() const { return (detail & kNearShadowBit) != 0; }
   // The samples seen at the end `b_end` ? b : a (0 at a surface end).
   uint8_t seen(bool b_end) const {
     if (!(a.is_cluster() || b.is_cluster())) return 0;

@@ -207,3 +207,56 @@ TEST(HrcInvariantsTest, ClearShaftsChangeTheRaysNotTheSolution) {
 
 }  // namespace
 }  // namespace hrad
+
+namespace hrad {
+namespace {
+
+// SolverOptions::partial_visibility_weight: a link whose rays were partly
+// blocked counts more in the power test, so the Cornell box's shadows are
+// refined further than plain BFA refines them...
+TEST(HrcInvariantsTest, PartlyBlockedLinksAreRefinedFurther) {
+  SolverOptions plain, weighted;
+  plain.partial_visibility_weight = 1.0;
+  weighted.partial_visibility_weight = 8.0;
+  const CornellTwice two(plain, weighted);
+  ASSERT_TRUE(two.a && two.b);
+  EXPECT_GT(two.stats_b.links, two.stats_a.links);
+  EXPECT_GT(two.stats_b.elements, two.stats_a.elements);
+  // ... where the boxes' shadows fall: the floor (polygon 0 of
+  // MakeCornellBox's) gains leaves.
+  auto floor_leaves = [](const Solution& s) {
+    size_t n = 0;
+    s.ForEachLeaf([&](const LeafPatch& l) { n += l.polygon == 0 ? 1 : 0; });
+    return n;
+  };
+  EXPECT_GT(floor_leaves(*two.b), floor_leaves(*two.a));
+}
+
+// ... and a link that nothing blocks is decided as before: in a closed
+// empty box (every link's rays unblocked) the weight changes nothing.
+TEST(HrcInvariantsTest, PartialVisibilityWeightLeavesUnblockedLinksAlone) {
+  Scene scene = MakeFurnace(0.5f, 1.f, 2);
+  ASSERT_TRUE(ValidateScene(scene, "furnace").ok());
+  SolverOptions plain, weighted;
+  plain.partial_visibility_weight = 1.0;
+  weighted.partial_visibility_weight = 8.0;
+  plain.epsilon = weighted.epsilon = 5e-5;
+  SolveStats sa, sb;
+  auto a = Solve(scene, plain, &sa), b = Solve(scene, weighted, &sb);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(sa.links, sb.links);
+  ExpectSameLeaves(**a, **b);
+}
+
+// A weight below 1 would refine partly blocked links less than BFA: refused.
+TEST(HrcInvariantsTest, PartialVisibilityWeightBelowOneIsRefused) {
+  const Scene scene = MakeCornellBox();
+  SolverOptions options;
+  options.partial_visibility_weight = 0.5;
+  auto s = Solve(scene, options, nullptr);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("partial visibility"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hrad
