@@ -15,12 +15,18 @@ namespace {
 constexpr double kInCorePerPolygonHrc = 3584.0;
 constexpr double kInCorePerPolygonShoot = 4096.0;
 constexpr double kDefaultEpsilon = 2e-4;
-// A finer epsilon makes more links: the standard solver's peak on SH was
-// 167, 313 and 1,258 MB at 2e-4, 5e-5 and 1e-5, MH's 364 and 638 MB at
-// 2e-4 and 5e-5; (2e-4 / epsilon)^0.6 on the default's estimate covers
-// each (SH at 1e-5: 18.8 KB a polygon against 21.6). Coarser than the
-// default, no less than the default's: the structures per polygon stay.
-constexpr double kEpsilonExponent = 0.6;
+// A finer epsilon makes more links, (2e-4 / epsilon)^x times the default's
+// estimate. The shooting solver's x = 0.6 (from the standard solver's peaks
+// before it weighed partly blocked links: SH 167, 313 and 1,258 MB at 2e-4,
+// 5e-5 and 1e-5). The standard solver's 0.75 since it weighs them
+// (SolverOptions::partial_visibility_weight, which refines more the finer
+// epsilon is): SH 214 MB at 2e-4 and 1,771 MB at 1e-5 (26.0 KB a polygon
+// past the process against an estimate of 33.9; at 0.6, 21.6 would have
+// been too low); MH 419 MB and CH 1,705 MB at 2e-4 (2.2 and 2.4 KB against
+// 3.5). Coarser than the default, no less than the default's: the
+// structures per polygon stay.
+constexpr double kEpsilonExponentHrc = 0.75;
+constexpr double kEpsilonExponentShoot = 0.6;
 // The process beside the solver's structures: the binary, its libraries,
 // thread stacks, the allocator's own, the load's buffers (the Cornell box
 // solves in 27 MB; SH at 6 MiB peaks at 29 MB with 11 MB of budget and
@@ -45,7 +51,8 @@ constexpr double kLeastBudget = 4.0 * 1048576.0;
 MemoryPlan PlanMemory(uint64_t input_polygons, double epsilon, Algorithm algorithm, uint64_t limit_bytes) {
   MemoryPlan plan;
   const double polygons = static_cast<double>(input_polygons);
-  const double finer = epsilon > 0.0 ? std::max(1.0, std::pow(kDefaultEpsilon / epsilon, kEpsilonExponent)) : 1.0;
+  const double exponent = algorithm == Algorithm::kHrc ? kEpsilonExponentHrc : kEpsilonExponentShoot;
+  const double finer = epsilon > 0.0 ? std::max(1.0, std::pow(kDefaultEpsilon / epsilon, exponent)) : 1.0;
   const double per_polygon = algorithm == Algorithm::kHrc ? kInCorePerPolygonHrc : kInCorePerPolygonShoot;
   plan.in_core_bytes = static_cast<uint64_t>(kProcessBytes + polygons * per_polygon * finer);
   const double outside = kProcessBytes + polygons * kVisibilityPerPolygon;

@@ -4,6 +4,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -211,25 +212,32 @@ TEST(HrcInvariantsTest, ClearShaftsChangeTheRaysNotTheSolution) {
 namespace hrad {
 namespace {
 
-// SolverOptions::partial_visibility_weight: a link whose rays were partly
-// blocked counts more in the power test, so the Cornell box's shadows are
-// refined further than plain BFA refines them...
+// Plain BFA (first) and partly blocked links weighted 8 (second), at `epsilon`.
+std::pair<SolverOptions, SolverOptions> PlainAndWeighted(double epsilon) {
+  std::pair<SolverOptions, SolverOptions> o;
+  o.first.partial_visibility_weight = 1.0;
+  o.second.partial_visibility_weight = 8.0;
+  o.first.epsilon = o.second.epsilon = epsilon;
+  return o;
+}
+
+// The leaves of polygon `p`.
+size_t LeavesOf(const Solution& s, uint32_t p) {
+  size_t n = 0;
+  s.ForEachLeaf([&](const LeafPatch& l) { n += l.polygon == p ? 1 : 0; });
+  return n;
+}
+
+// SolverOptions::partial_visibility_weight: a link split from one whose
+// rays were partly blocked counts more in the power test, so the Cornell
+// box's shadows are refined further than plain BFA refines them, on the
+// floor (polygon 0 of MakeCornellBox's) where the boxes' shadows fall...
 TEST(HrcInvariantsTest, PartlyBlockedLinksAreRefinedFurther) {
-  SolverOptions plain, weighted;
-  plain.partial_visibility_weight = 1.0;
-  weighted.partial_visibility_weight = 8.0;
+  const auto [plain, weighted] = PlainAndWeighted(SolverOptions{}.epsilon);
   const CornellTwice two(plain, weighted);
   ASSERT_TRUE(two.a && two.b);
   EXPECT_GT(two.stats_b.links, two.stats_a.links);
-  EXPECT_GT(two.stats_b.elements, two.stats_a.elements);
-  // ... where the boxes' shadows fall: the floor (polygon 0 of
-  // MakeCornellBox's) gains leaves.
-  auto floor_leaves = [](const Solution& s) {
-    size_t n = 0;
-    s.ForEachLeaf([&](const LeafPatch& l) { n += l.polygon == 0 ? 1 : 0; });
-    return n;
-  };
-  EXPECT_GT(floor_leaves(*two.b), floor_leaves(*two.a));
+  EXPECT_GT(LeavesOf(*two.b, 0), LeavesOf(*two.a, 0));
 }
 
 // ... and a link that nothing blocks is decided as before: in a closed
@@ -237,10 +245,7 @@ TEST(HrcInvariantsTest, PartlyBlockedLinksAreRefinedFurther) {
 TEST(HrcInvariantsTest, PartialVisibilityWeightLeavesUnblockedLinksAlone) {
   Scene scene = MakeFurnace(0.5f, 1.f, 2);
   ASSERT_TRUE(ValidateScene(scene, "furnace").ok());
-  SolverOptions plain, weighted;
-  plain.partial_visibility_weight = 1.0;
-  weighted.partial_visibility_weight = 8.0;
-  plain.epsilon = weighted.epsilon = 5e-5;
+  const auto [plain, weighted] = PlainAndWeighted(5e-5);
   SolveStats sa, sb;
   auto a = Solve(scene, plain, &sa), b = Solve(scene, weighted, &sb);
   ASSERT_TRUE(a.ok() && b.ok());

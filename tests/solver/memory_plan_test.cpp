@@ -35,6 +35,18 @@ TEST(MemoryPlanTest, TheInCoreEstimateGrowsWithPolygonsAndAFinerEpsilon) {
   EXPECT_LT(PlanMemory(100'000, kEpsilon, Algorithm::kHrc, 0).in_core_bytes, base);
 }
 
+// The standard solver's estimate stays above the peaks measured since it
+// weighs partly blocked links (fab1f42, `/usr/bin/time -v hrad solve`): SH
+// (66,912 polygons) 214 MB at the default epsilon and 1,771 MB at 1e-5,
+// MH (174,786) 419 MB, CH (696,640) 1,705 MB. A solve planned in core on
+// an estimate below its peak is killed.
+TEST(MemoryPlanTest, TheStandardSolversEstimateCoversItsMeasuredPeaks) {
+  EXPECT_GT(PlanMemory(66'912, kEpsilon, Algorithm::kHrc, 0).in_core_bytes, 214'000'000u);
+  EXPECT_GT(PlanMemory(66'912, 1e-5, Algorithm::kHrc, 0).in_core_bytes, 1'771'000'000u);
+  EXPECT_GT(PlanMemory(174'786, kEpsilon, Algorithm::kHrc, 0).in_core_bytes, 419'000'000u);
+  EXPECT_GT(PlanMemory(696'640, kEpsilon, Algorithm::kHrc, 0).in_core_bytes, 1'705'000'000u);
+}
+
 TEST(MemoryPlanTest, TheSwitchFallsWhereTheInCoreEstimateMeetsTheLimitsShare) {
   const uint64_t polygons = 5'000'000;  // XL
   const uint64_t in_core = PlanMemory(polygons, kEpsilon, Algorithm::kShoot, 0).in_core_bytes;
