@@ -6,7 +6,7 @@
 // area-weighted mean radiosity of each is printed with its error, the worst
 // leaf and the worst polygon (its area-weighted mean) against the analytic
 // value (furnace), iterations and time.
-//   convergence [--level-sums] [--no-conserve-delivery] [scene ...]   scenes: furnace0.9 furnace0.99 room0.95 room0.99 (default: all)
+//   convergence [--level-sums] [--no-conserve-delivery] [--plain-bfa] [scene ...]   scenes: furnace0.9 furnace0.99 room0.95 room0.99 (default: all)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -67,8 +67,14 @@ int main(int argc, char** argv) {
   bool level_sums = false;  // --level-sums: SolverOptions::level_sums (the standard solver; shooting ignores it)
   std::vector<std::string> args(argv + 1, argv + argc);
   bool conserve_delivery = true;  // --no-conserve-delivery: SolverOptions::conserve_delivery off (as before it)
-  while (!args.empty() && (args.front() == "--level-sums" || args.front() == "--no-conserve-delivery")) {
-    (args.front() == "--level-sums" ? level_sums : conserve_delivery) = args.front() == "--level-sums";
+  bool plain_bfa = false;  // --plain-bfa: SolverOptions::partial_visibility_weight 1 (as before it)
+  while (!args.empty() &&
+         (args.front() == "--level-sums" || args.front() == "--no-conserve-delivery" || args.front() == "--plain-bfa")) {
+    if (args.front() == "--plain-bfa") {
+      plain_bfa = true;
+    } else {
+      (args.front() == "--level-sums" ? level_sums : conserve_delivery) = args.front() == "--level-sums";
+    }
     args.erase(args.begin());
   }
   if (!args.empty()) names = args;
@@ -85,6 +91,7 @@ int main(int argc, char** argv) {
       defaults.algorithm = algorithm;
       defaults.level_sums = level_sums && algorithm == Algorithm::kHrc;
       defaults.conserve_delivery = conserve_delivery;
+      if (plain_bfa) defaults.partial_visibility_weight = 1.0;
       if (level_sums && algorithm != Algorithm::kHrc) continue;
       SolverOptions tight = defaults;
       tight.tolerance = 1e-7;
