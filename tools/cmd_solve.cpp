@@ -617,8 +617,8 @@ void AddSolveCommand(CLI::App& app, const GlobalOptions& global, CommandList& co
       ->capture_default_str()
       ->check(FiniteNonNegative());
   sub->add_option("--partial-visibility", args->options.partial_visibility_weight,
-                  "standard solver: how many times a link whose occlusion rays were partly blocked counts in the "
-                  "refinement's power test, a shadow's edge across it (1: plain BFA; doc/solver.md)")
+                  "standard solver: how many times a link split from one whose occlusion rays were partly blocked "
+                  "counts in the refinement's power test, a shadow's edge across it (1: plain BFA; doc/solver.md)")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1e6));
   sub->add_flag("--leaf-correction", args->options.leaf_correction,

@@ -47,14 +47,15 @@ struct SolverOptions {
   // turns it off (pure BFA).
   double variation_tolerance = 0.0;
   double epsilon_floor = 0.01;
-  // Standard solver: the BFA power of a link whose occlusion rays found it
-  // partly blocked (0 < visibility < 1) counts this many times over. Its
-  // error is not the kernel's smooth spread over the receiver, which
-  // epsilon measures, but a shadow's edge across it: the light that one
-  // part of the receiver takes and another does not. Where it is trusted
-  // as a mean, a floor under a shelf took the room's light (MH: RMS 0.292
-  // at 1, 0.245 at 8, in 1.17x the time). 1: plain BFA (doc/solver.md,
-  // "Partly blocked links").
+  // Standard solver: the BFA power of a link split from one whose occlusion
+  // rays were partly blocked (0 < visibility < 1; Link::near_shadow) counts
+  // this many times over. Its error is not the kernel's smooth spread over
+  // the receiver, which epsilon measures, but a shadow's edge across it: the
+  // light that one part of the receiver takes and another does not. Where
+  // it is trusted as a mean, a floor under a shelf took the room's light
+  // (MH: RMS 0.292 at 1, 0.246 at 8, in 1.15x the wall time). The parent's
+  // verdict, not the link's own rays': deciding on those biases what is
+  // kept. 1: plain BFA (doc/solver.md, "Partly blocked links").
   double partial_visibility_weight = 8.0;
   // The smallest element (doc/solver.md, "The smallest element"): no
   // element split for a link below 1e-4 x the squared diagonal of the
