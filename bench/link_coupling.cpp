@@ -251,13 +251,12 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("per receiving polygon (surface ends): solver, exact of the leaves' B, solver/exact\n");
-  for (size_t p = 0; p < per_polygon.size() && p < 64; ++p)
-    if (per_polygon[p].exact_b > 0.0)
-    {
-      const glm::vec3 n = h.Normal(static_cast<uint32_t>(p));
-      std::printf("  polygon %3zu (normal %+.2f %+.2f %+.2f, area %.4g): %.6g %.6g %.4f\n", p, static_cast<double>(n.x), static_cast<double>(n.y), static_cast<double>(n.z),
-                  static_cast<double>(h.Area(static_cast<uint32_t>(p))), per_polygon[p].model, per_polygon[p].exact_b,
-                  per_polygon[p].model / per_polygon[p].exact_b);
-    }
+  for (size_t p = 0; p < per_polygon.size() && p < 64; ++p) {
+    if (!(per_polygon[p].exact_b > 0.0)) continue;
+    const glm::vec3 n = h.Normal(static_cast<uint32_t>(p));
+    std::printf("  polygon %3zu (normal %+.2f %+.2f %+.2f, area %.4g): %.6g %.6g %.4f\n", p, static_cast<double>(n.x),
+                static_cast<double>(n.y), static_cast<double>(n.z), static_cast<double>(h.Area(static_cast<uint32_t>(p))),
+                per_polygon[p].model, per_polygon[p].exact_b, per_polygon[p].model / per_polygon[p].exact_b);
+  }
   return 0;
 }
