@@ -450,11 +450,8 @@ void NearField::EmitterAtPoints(std::span<const glm::dvec3> xs, const glm::dvec3
                                 std::span<Sent> out) const {
   // Where no point is near enough to part the emitter, its kernels in one
   // call (the emitter's edges prepared once).
-  bool whole = emitter.is_cluster() || hierarchy_.element(emitter.index()).first_child == kNoChild;
-  if (!whole) {
-    const double apart = kEmitterSmoothDiameters * 2.0 * static_cast<double>(hierarchy_.Radius(emitter));
-    whole = std::all_of(xs.begin(), xs.end(), [&](const glm::dvec3& x) { return transfer_.DistanceTo(x, emitter) > apart; });
-  }
+  const bool whole = emitter.is_cluster() || hierarchy_.element(emitter.index()).first_child == kNoChild ||
+                     std::none_of(xs.begin(), xs.end(), [&](const glm::dvec3& x) { return Parts(x, emitter); });
   if (!whole) {
     for (size_t k = 0; k < xs.size(); ++k) out[k] = EmitterAt(xs[k], normal, emitter);
     return;
@@ -466,6 +463,10 @@ void NearField::EmitterAtPoints(std::span<const glm::dvec3> xs, const glm::dvec3
     const float kk = static_cast<float>(std::max(0.0, kernel[k]));
     out[k] = {kk * b, kk * r};
   }
+}
+
+bool NearField::Parts(const glm::dvec3& x, NodeId element) const {
+  return !(transfer_.DistanceTo(x, element) > kEmitterSmoothDiameters * 2.0 * static_cast<double>(hierarchy_.Radius(element)));
 }
 
 NearField::Sent NearField::EmitterAt(const glm::dvec3& x, const glm::dvec3& normal, NodeId emitter) const {
@@ -483,8 +484,7 @@ NearField::Sent NearField::EmitterAt(const glm::dvec3& x, const glm::dvec3& norm
     const uint32_t d = stack[--top];
     const NodeId node = NodeId::Element(d);
     const ElementNode el = hierarchy_.element(d);
-    if (el.first_child != kNoChild && top + 4 <= stack.size() &&
-        !(transfer_.DistanceTo(x, node) > kEmitterSmoothDiameters * 2.0 * static_cast<double>(hierarchy_.Radius(node)))) {
+    if (el.first_child != kNoChild && top + 4 <= stack.size() && Parts(x, node)) {
       for (uint32_t k = 0; k < 4; ++k) stack[top++] = el.first_child + k;
       continue;
     }

@@ -165,6 +165,9 @@ class NearField {
     glm::vec3 reflected;  // of B - E
   };
   Sent EmitterAt(const glm::dvec3& x, const glm::dvec3& normal, NodeId emitter) const;
+  // Whether x is near enough to `element` to take its children apart
+  // (within kEmitterSmoothDiameters of its diameters; a NaN distance parts).
+  bool Parts(const glm::dvec3& x, NodeId element) const;
   // EmitterAt at each of `xs` (at most 4) into `out`, as one batch of
   // kernels where no point parts the emitter.
   void EmitterAtPoints(std::span<const glm::dvec3> xs, const glm::dvec3& normal, NodeId emitter,

@@ -86,6 +86,11 @@ class HierarchySolution final : public Solution {
     // subtree is visited.
     std::vector<float> above;
     const bool tell = near_field_ != nullptr;
+    // What the far links gave element `e` at `depth` (the polygon's
+    // clusters' with the polygon itself).
+    auto far_gathered = [&](uint32_t e, int depth, uint32_t polygon) {
+      return near_field_->FarGathered(e) + (depth == 0 ? near_field_->FarFromClusters(polygon) : 0.f);
+    };
     LeafPatch patch;
     for (uint32_t p = 0; p < scene.polygon_count(); ++p) {
       stack.assign(1, Visit{p, 0, 0});
@@ -98,7 +103,7 @@ class HierarchySolution final : public Solution {
         if (el.first_child != kNoChild) {
           if (tell && at.depth < LeafPatch::kMaxGatheredDepth) {
             above.resize(static_cast<size_t>(level));
-            above.push_back(near_field_->FarGathered(e) + (at.depth == 0 ? near_field_->FarFromClusters(p) : 0.f));
+            above.push_back(far_gathered(e, at.depth, p));
           }
           for (uint32_t k = 4; k-- > 0;) {
             const uint64_t bits = at.depth < LeafPatch::kMaxGatheredDepth ? uint64_t{k} << (2 * at.depth) : 0;
@@ -118,7 +123,7 @@ class HierarchySolution final : public Solution {
         patch.gathered.clear();
         if (tell) {
           patch.gathered.assign(above.begin(), above.begin() + level);
-          patch.gathered.push_back(near_field_->FarGathered(e) + (at.depth == 0 ? near_field_->FarFromClusters(p) : 0.f));
+          patch.gathered.push_back(far_gathered(e, at.depth, p));
         }
         visit(patch);
       }
